@@ -1,0 +1,1 @@
+//! Directed-graph representation and the vertical-horizontal decomposition (paper section 3).

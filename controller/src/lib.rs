@@ -1,0 +1,4 @@
+//! Decomposition, day-ahead scheduling and economic MPC for the integrated energy system.
+
+pub mod decomposition;
+pub mod mpc;

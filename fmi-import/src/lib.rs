@@ -1,0 +1,1 @@
+//! A safe importer for FMI 2.0 Co-Simulation FMUs.

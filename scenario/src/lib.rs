@@ -1,0 +1,1 @@
+//! Scenario data and the seeded real-time curve generator.

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The project's one test command: sets up everything on a fresh machine and runs every check.
+#   bash tests/run-all.sh
+# Steps: Python virtual environment with the independent FMI tools (tests/requirements.txt),
+# formatting and lint gates, the Rust test suite, then the cross-tool tests under tests/.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+
+venv="$root/.venv"
+if [[ ! -x "$venv/bin/python" ]]; then
+    python3 -m venv "$venv"
+fi
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/requirements.txt
+export IES_PYTHON="$venv/bin/python"
+export PATH="$venv/bin:$PATH"
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+echo "== cargo clippy (all targets, -D warnings)"
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+echo "== cargo test"
+cargo test --workspace --quiet 2>&1 | tee /tmp/ies-cargo-test.log
+echo "== cross-tool tests (pytest)"
+"$venv/bin/python" -m pytest -q tests
