@@ -1,0 +1,340 @@
+//! The variable table: the one source of names, units, descriptions and bounds.
+//!
+//! It generates the FMU's `modelDescription.xml` and gives the controller its indices. Names are
+//! the paper's symbols (Table "Definition of state, input, disturbance, and output variables")
+//! and their order is the paper's vector order (section 2.2).
+
+use serde::Serialize;
+
+/// Metadata of one model variable.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct VarSpec {
+    /// The paper's symbol, ASCII (`I_f`, `G_H2`, `t_br`).
+    pub name: &'static str,
+    /// Unit as written in the FMU (`kW`, `degC`, `kg/s`, `1` for dimensionless).
+    pub unit: &'static str,
+    /// What the variable is.
+    pub description: &'static str,
+    /// Lower operating bound (for inputs: with the unit on, paper's z_r u_min), or -inf.
+    pub min: f64,
+    /// Upper operating bound, or +inf.
+    pub max: f64,
+    /// Typical magnitude for variables whose nominal value is zero (used to scale Jacobian
+    /// columns and integrator tolerances, spec section 6.1); `None` means "use |nominal|".
+    pub typical: Option<f64>,
+}
+
+const INF: f64 = f64::INFINITY;
+
+const fn v(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    min: f64,
+    max: f64,
+    typical: Option<f64>,
+) -> VarSpec {
+    VarSpec {
+        name,
+        unit,
+        description,
+        min,
+        max,
+        typical,
+    }
+}
+
+/// The 23 states x1..x23.
+pub const STATES: [VarSpec; crate::NX] = [
+    v("I_f", "A", "Inside current in FC", -INF, INF, None),
+    v(
+        "G_H2",
+        "mol/s",
+        "Molar flow rate of hydrogen in FC",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "p_O2",
+        "atm",
+        "Partial pressure of oxygen in FC",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "p_H2O",
+        "atm",
+        "Partial pressure of vapor in FC",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "p_H2",
+        "atm",
+        "Partial pressure of hydrogen in FC",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "P_mtf",
+        "kW",
+        "Electrical power increment due to fuel flow rate change in MT",
+        -INF,
+        INF,
+        Some(10.0),
+    ),
+    v(
+        "t_abf",
+        "K",
+        "Chilled water temperature increment due to MT exhaust variation in AB",
+        -INF,
+        INF,
+        Some(1.0),
+    ),
+    v(
+        "t_abw",
+        "K",
+        "Chilled water temperature increment due to return flow rate change in AB",
+        -INF,
+        INF,
+        Some(1.0),
+    ),
+    v(
+        "t_abt",
+        "K",
+        "Chilled water temperature increment due to return temperature change in AB",
+        -INF,
+        INF,
+        Some(1.0),
+    ),
+    v(
+        "t_c",
+        "degC",
+        "Condensing temperature in EC",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "t_cs",
+        "degC",
+        "Condenser shell temperature in EC",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "t_cwm",
+        "degC",
+        "Mean temperature of cooling water in EC",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "t_e",
+        "degC",
+        "Evaporating temperature in EC",
+        0.5,
+        INF,
+        None,
+    ),
+    v(
+        "t_es",
+        "degC",
+        "Evaporator shell temperature in EC",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "t_ewm",
+        "degC",
+        "Mean temperature of chilled water in EC",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "v_cap",
+        "V",
+        "Capacitor voltage in BA (RC branch, per cell)",
+        -INF,
+        INF,
+        Some(0.01),
+    ),
+    v(
+        "C_soc",
+        "1",
+        "Capacity state in BA (state of charge)",
+        0.2,
+        0.9,
+        None,
+    ),
+    v(
+        "I_ba",
+        "A",
+        "Through current in BA (positive when discharging)",
+        -INF,
+        INF,
+        Some(50.0),
+    ),
+    v(
+        "C_sot",
+        "1",
+        "Capacity state in CS (fraction of water in the cold tank)",
+        0.1,
+        0.9,
+        None,
+    ),
+    v(
+        "C_stc",
+        "kJ",
+        "Heat capacity (enthalpy above 0 degC) of water in cold tank in CS",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "C_sth",
+        "kJ",
+        "Heat capacity (enthalpy above 0 degC) of water in hot tank in CS",
+        -INF,
+        INF,
+        None,
+    ),
+    v(
+        "t_re",
+        "degC",
+        "Return water temperature in fan coil unit",
+        -INF,
+        INF,
+        None,
+    ),
+    v("t_br", "degC", "Building temperature", 22.0, 26.0, None),
+];
+
+/// The 7 continuous inputs u1..u7. Bounds are those with the unit switched on (spec section 1).
+pub const INPUTS: [VarSpec; crate::NU] = [
+    v(
+        "G_ff",
+        "kg/s",
+        "Flow rate of feed natural gas in FC",
+        0.75e-3,
+        1.80e-3,
+        None,
+    ),
+    v(
+        "G_fm",
+        "kg/s",
+        "Flow rate of feed natural gas in MT",
+        2.857e-3,
+        6.857e-3,
+        None,
+    ),
+    v(
+        "G_ab",
+        "kg/s",
+        "Chilled water flow rate in AB",
+        1.79,
+        4.31,
+        None,
+    ),
+    v(
+        "N_ec",
+        "rpm",
+        "Compressor speed in EC",
+        1450.0,
+        3600.0,
+        None,
+    ),
+    v(
+        "G_ec",
+        "kg/s",
+        "Chilled water flow rate in EC",
+        1.20,
+        2.87,
+        None,
+    ),
+    v(
+        "G_stu",
+        "kg/s",
+        "Absolute value of the water flow rate in CS",
+        0.0,
+        1.0,
+        Some(1.0),
+    ),
+    v(
+        "P_bar",
+        "kW",
+        "Reference signal of output power in BA (positive discharges)",
+        -40.0,
+        40.0,
+        Some(40.0),
+    ),
+];
+
+/// The 4 integer inputs z1..z4.
+pub const INTEGER_INPUTS: [VarSpec; crate::NZ] = [
+    v("z_fc", "1", "FC switched on (1) or off (0)", 0.0, 1.0, None),
+    v(
+        "z_ma",
+        "1",
+        "MT and AB switched on (1) or off (0)",
+        0.0,
+        1.0,
+        None,
+    ),
+    v("z_ec", "1", "EC switched on (1) or off (0)", 0.0, 1.0, None),
+    v(
+        "z_st",
+        "1",
+        "CS discharging (1) or charging (0)",
+        0.0,
+        1.0,
+        None,
+    ),
+];
+
+/// The 4 disturbances w1..w4.
+pub const DISTURBANCES: [VarSpec; crate::NW] = [
+    v("t_a", "degC", "Ambient temperature", -INF, INF, None),
+    v("S_ra", "W/m2", "Solar radiation", 0.0, INF, None),
+    v("P_d", "kW", "Electric loads in microgrid", -INF, INF, None),
+    v("Q_o", "kW", "Other cooling loads", -INF, INF, None),
+];
+
+/// The 2 controlled outputs y1, y2.
+pub const OUTPUTS: [VarSpec; crate::NY] = [
+    v(
+        "P_sl",
+        "kW",
+        "Electricity delivered to the utility grid (paper eq. 14)",
+        -INF,
+        INF,
+        None,
+    ),
+    v("t_br", "degC", "Building temperature", 22.0, 26.0, None),
+];
+
+/// Indices of the states whose dynamics are pure integrators (energy and water stores).
+pub const INTEGRATING_STATES: [usize; 4] = [16, 18, 19, 20];
+
+/// Index of a state by its name.
+pub fn state_index(name: &str) -> Option<usize> {
+    STATES.iter().position(|s| s.name == name)
+}
+
+/// Index of a continuous input by its name.
+pub fn input_index(name: &str) -> Option<usize> {
+    INPUTS.iter().position(|s| s.name == name)
+}
+
+/// Index of a disturbance by its name.
+pub fn disturbance_index(name: &str) -> Option<usize> {
+    DISTURBANCES.iter().position(|s| s.name == name)
+}
