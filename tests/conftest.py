@@ -1,0 +1,34 @@
+"""Shared fixtures for the cross-tool tests.
+
+The Rust artefacts are built once per session with cargo (release profile), so the tests
+exercise exactly what a user gets from README's commands.
+"""
+import os
+import pathlib
+import subprocess
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def _target_dir() -> pathlib.Path:
+    return pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+
+
+@pytest.fixture(scope="session")
+def workspace_root() -> pathlib.Path:
+    return ROOT
+
+
+@pytest.fixture(scope="session")
+def ies_bin() -> pathlib.Path:
+    """The `ies` command line, built in release mode."""
+    subprocess.run(
+        ["cargo", "build", "--release", "--quiet", "-p", "harness", "--bin", "ies"],
+        cwd=ROOT,
+        check=True,
+    )
+    path = _target_dir() / "release" / "ies"
+    assert path.is_file(), f"cargo did not produce {path}"
+    return path
