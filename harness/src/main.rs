@@ -1,0 +1,43 @@
+//! `ies`: the command line of the integrated energy system project.
+//!
+//! Each subcommand lives in its own module; this file only parses arguments and reports errors
+//! readably (the error and its causes, no backtrace) with a non-zero exit status.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod model;
+
+/// Distributed economic MPC of a grid-connected integrated energy system.
+#[derive(Debug, Parser)]
+#[command(name = "ies", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Report the plant model: nominal point, time constants and Jacobians.
+    Model(model::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
+        Command::Model(args) => model::run(&args).map_err(Into::into),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err}");
+            let mut source = err.source();
+            while let Some(cause) = source {
+                eprintln!("  caused by: {cause}");
+                source = cause.source();
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
