@@ -1,0 +1,298 @@
+//! FMU state snapshots (`fmi2GetFMUstate` ...) and their byte format
+//! (`fmi2SerializeFMUstate`).
+//!
+//! A snapshot is the whole [`Core`]: state-machine state, time, experiment setup, x, u, z, w,
+//! parameters and the integrator's step-size memory and counters (restoring the solver state
+//! makes a restored run repeat itself bit for bit; OpenModelica #12260 shows what happens
+//! otherwise).
+//!
+//! Byte format, little endian, fixed length for this build:
+//! `b"IESFMUS\0"`, `u32` format version, `u32` NX, `u32` number of parameters, `u32` interface
+//! (0 ME, 1 CS), `u32` state bit, then `f64`s: time, start time, stop flag, stop time, tolerance
+//! flag, tolerance, last successful time, rtol, atol\[NX\], max step, min step, step hint; `u64`
+//! accepted, rejected, evaluations; `f64` x\[NX\], u\[NU\]; `i32` z\[NZ\]; `f64` w\[NW\], parameters.
+
+use plant_model::{Plant, NU, NW, NX, NZ};
+
+use crate::instance::Core;
+use crate::state_machine::ModelState;
+use crate::types::InterfaceType;
+use crate::variables::PARAMETERS;
+
+const MAGIC: &[u8; 8] = b"IESFMUS\0";
+const VERSION: u32 = 1;
+/// Marks a live snapshot allocated by this FMU (best-effort check of foreign pointers).
+const LIVE: u64 = 0x01E5_F55A_9500_0001;
+
+/// An FMU state.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    live: u64,
+    interface: InterfaceType,
+    core: Core,
+}
+
+/// Why bytes could not be deserialized.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum SnapshotError {
+    /// Wrong length.
+    #[error("serialized FMU state has {found} bytes, expected {expected}")]
+    Size {
+        /// Expected length.
+        expected: usize,
+        /// Given length.
+        found: usize,
+    },
+    /// Not ours.
+    #[error("serialized FMU state does not start with the magic bytes of this FMU")]
+    Magic,
+    /// Other layout.
+    #[error("serialized FMU state has format version {found}/{nx} states/{np} parameters, this FMU writes {VERSION}/{NX}/{}", PARAMETERS.len())]
+    Layout {
+        /// Version found.
+        found: u32,
+        /// NX found.
+        nx: u32,
+        /// Parameter count found.
+        np: u32,
+    },
+    /// Corrupt field.
+    #[error("serialized FMU state has an invalid {0}")]
+    Field(&'static str),
+}
+
+impl Snapshot {
+    /// A snapshot of `core`.
+    #[must_use]
+    pub const fn new(interface: InterfaceType, core: Core) -> Self {
+        Self {
+            live: LIVE,
+            interface,
+            core,
+        }
+    }
+
+    /// Whether this looks like a live snapshot of this FMU.
+    #[must_use]
+    pub const fn is_live(&self) -> bool {
+        self.live == LIVE
+    }
+
+    /// Marks the snapshot dead just before it is freed.
+    pub fn kill(&mut self) {
+        self.live = 0;
+    }
+
+    /// Interface of the instance it came from.
+    #[must_use]
+    pub const fn interface(&self) -> InterfaceType {
+        self.interface
+    }
+
+    /// The saved state.
+    #[must_use]
+    pub const fn core(&self) -> &Core {
+        &self.core
+    }
+
+    /// Overwrites this snapshot (`fmi2GetFMUstate` with a non-NULL `*FMUstate` reuses it).
+    pub fn overwrite(&mut self, other: Self) {
+        *self = other;
+    }
+
+    /// Length of [`Snapshot::serialize`]'s output.
+    #[must_use]
+    pub const fn serialized_size() -> usize {
+        8 + 4 * 5
+            + 8 * 8
+            + 8 * NX
+            + 8 * 3
+            + 8 * 3
+            + 8 * NX
+            + 8 * NU
+            + 4 * NZ
+            + 8 * NW
+            + 8 * PARAMETERS.len()
+    }
+
+    /// The bytes of the format described in the module docs.
+    #[must_use]
+    pub fn serialize(&self) -> Vec<u8> {
+        let c = &self.core;
+        let mut b = Vec::with_capacity(Self::serialized_size());
+        b.extend_from_slice(MAGIC);
+        let u32s = [
+            VERSION,
+            NX as u32,
+            PARAMETERS.len() as u32,
+            match self.interface {
+                InterfaceType::ModelExchange => 0,
+                InterfaceType::CoSimulation => 1,
+            },
+            u32::from(c.state.bit()),
+        ];
+        for v in u32s {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        let flag = |o: Option<f64>| (if o.is_some() { 1.0 } else { 0.0 }, o.unwrap_or(0.0));
+        let (stop_flag, stop) = flag(c.stop_time);
+        let (tol_flag, tol) = flag(c.tolerance);
+        let mut f64s = vec![
+            c.time,
+            c.start_time,
+            stop_flag,
+            stop,
+            tol_flag,
+            tol,
+            c.last_successful_time,
+            c.integrator.rtol,
+        ];
+        f64s.extend_from_slice(&c.integrator.atol);
+        f64s.extend_from_slice(&[
+            c.integrator.max_step,
+            c.integrator.min_step,
+            c.integrator.step_hint,
+        ]);
+        for v in f64s {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        let s = c.integrator.stats;
+        for v in [s.accepted, s.rejected, s.evaluations] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in c.x.iter().chain(&c.u) {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in c.z {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in c.w {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        for p in PARAMETERS {
+            b.extend_from_slice(&(p.get)(&c.plant.params).to_le_bytes());
+        }
+        b
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+}
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> [u8; N] {
+        // Lengths were checked up front, so `split_at` cannot run short; stay total anyway.
+        let mut out = [0u8; N];
+        let n = N.min(self.bytes.len());
+        out[..n].copy_from_slice(&self.bytes[..n]);
+        self.bytes = &self.bytes[n..];
+        out
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.take())
+    }
+    fn i32(&mut self) -> i32 {
+        i32::from_le_bytes(self.take())
+    }
+    fn u64(&mut self) -> u64 {
+        u64::from_le_bytes(self.take())
+    }
+    fn f64(&mut self) -> f64 {
+        f64::from_le_bytes(self.take())
+    }
+    fn f64s<const N: usize>(&mut self) -> [f64; N] {
+        std::array::from_fn(|_| self.f64())
+    }
+}
+
+/// Parses bytes written by [`Snapshot::serialize`]; `template` supplies what the format does
+/// not store (the parameters that are not FMU parameters).
+pub fn deserialize(bytes: &[u8], template: &Core) -> Result<Snapshot, SnapshotError> {
+    let expected = Snapshot::serialized_size();
+    if bytes.len() != expected {
+        return Err(SnapshotError::Size {
+            expected,
+            found: bytes.len(),
+        });
+    }
+    if &bytes[..8] != MAGIC {
+        return Err(SnapshotError::Magic);
+    }
+    let mut r = Reader { bytes: &bytes[8..] };
+    let (version, nx, np) = (r.u32(), r.u32(), r.u32());
+    if version != VERSION || nx as usize != NX || np as usize != PARAMETERS.len() {
+        return Err(SnapshotError::Layout {
+            found: version,
+            nx,
+            np,
+        });
+    }
+    let interface = match r.u32() {
+        0 => InterfaceType::ModelExchange,
+        1 => InterfaceType::CoSimulation,
+        _ => return Err(SnapshotError::Field("interface type")),
+    };
+    let state = u16::try_from(r.u32())
+        .ok()
+        .and_then(ModelState::from_bit)
+        .ok_or(SnapshotError::Field("state-machine state"))?;
+    let mut core = template.clone();
+    core.state = state;
+    core.time = r.f64();
+    core.start_time = r.f64();
+    let stop_flag = r.f64();
+    let stop = r.f64();
+    core.stop_time = (stop_flag != 0.0).then_some(stop);
+    let tol_flag = r.f64();
+    let tol = r.f64();
+    core.tolerance = (tol_flag != 0.0).then_some(tol);
+    core.last_successful_time = r.f64();
+    core.integrator.rtol = r.f64();
+    core.integrator.atol = r.f64s();
+    core.integrator.max_step = r.f64();
+    core.integrator.min_step = r.f64();
+    core.integrator.step_hint = r.f64();
+    core.integrator.stats.accepted = r.u64();
+    core.integrator.stats.rejected = r.u64();
+    core.integrator.stats.evaluations = r.u64();
+    core.x = r.f64s();
+    core.u = r.f64s();
+    core.z = std::array::from_fn(|_| r.i32());
+    core.w = r.f64s();
+    let mut params = core.plant.params.clone();
+    for p in PARAMETERS {
+        let v = r.f64();
+        if !(v.is_finite() && v > 0.0) {
+            return Err(SnapshotError::Field("parameter value"));
+        }
+        (p.set)(&mut params, v);
+    }
+    core.plant = Plant::new(params);
+    let finite = [
+        core.time,
+        core.start_time,
+        stop,
+        tol,
+        core.last_successful_time,
+    ]
+    .into_iter()
+    .chain(core.x)
+    .chain(core.u)
+    .chain(core.w)
+    .chain(core.integrator.atol)
+    .chain([
+        core.integrator.rtol,
+        core.integrator.max_step,
+        core.integrator.min_step,
+        core.integrator.step_hint,
+    ])
+    .all(f64::is_finite);
+    if !finite {
+        return Err(SnapshotError::Field("real value (not finite)"));
+    }
+    if core.z.iter().any(|&z| z != 0 && z != 1) {
+        return Err(SnapshotError::Field("integer input (not 0 or 1)"));
+    }
+    Ok(Snapshot::new(interface, core))
+}

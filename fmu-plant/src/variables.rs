@@ -1,0 +1,505 @@
+//! The FMU's variable table: every FMI variable with its value reference, causality,
+//! variability, unit, bounds and start value, built from plant-model's table
+//! (`plant_model::variables`, `plant_model::model::QUANTITIES`) and the nominal equilibrium.
+//!
+//! This one table drives `modelDescription.xml`, the `fmi2Get/Set*` dispatch, the GUID and the
+//! documentation, so value references cannot drift between them.
+//!
+//! Value references (unique across types, grouped by role):
+//!
+//! | vr | variables | FMI causality |
+//! | --- | --- | --- |
+//! | 0..7 | u = G_ff .. P_bar | input (Real) |
+//! | 7..11 | w = t_a .. Q_o | input (Real) |
+//! | 11..15 | z = z_fc .. z_st | input (Integer) |
+//! | 100..123 | x = I_f .. t_br (x23 = t_br is also the output y2) | output, initial exact |
+//! | 200 | y1 = P_sl | output, calculated |
+//! | 300.. | unit quantities P_pv, P_fc, ... (plant-model's `QUANTITIES`) | output, calculated |
+//! | 400..423 | der(I_f) .. der(t_br) | local, calculated |
+//! | 500.. | main physical parameters | parameter, fixed |
+
+use plant_model::model::QUANTITIES;
+use plant_model::variables::{DISTURBANCES, INPUTS, INTEGER_INPUTS, OUTPUTS, STATES};
+use plant_model::{OperatingPoint, Params, VarSpec, NU, NW, NX, NZ};
+
+/// First value reference of each group.
+pub mod vr {
+    /// u1..u7.
+    pub const INPUT: u32 = 0;
+    /// w1..w4.
+    pub const DISTURBANCE: u32 = 7;
+    /// z1..z4.
+    pub const INTEGER_INPUT: u32 = 11;
+    /// x1..x23.
+    pub const STATE: u32 = 100;
+    /// y1 = P_sl.
+    pub const P_SL: u32 = 200;
+    /// Unit quantities.
+    pub const QUANTITY: u32 = 300;
+    /// der(x1)..der(x23).
+    pub const DERIVATIVE: u32 = 400;
+    /// Parameters.
+    pub const PARAMETER: u32 = 500;
+}
+
+/// What a variable is inside the instance (index into the model's vectors).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// u\[i\].
+    Input(usize),
+    /// w\[i\].
+    Disturbance(usize),
+    /// z\[i\].
+    IntegerInput(usize),
+    /// x\[i\].
+    State(usize),
+    /// y\[i\] (only y1 = P_sl; y2 = t_br is the state x23).
+    Output(usize),
+    /// Quantity i of `QUANTITIES`.
+    Quantity(usize),
+    /// dx\[i\].
+    Derivative(usize),
+    /// Parameter i of [`PARAMETERS`].
+    Parameter(usize),
+}
+
+/// FMI causality.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    /// `input`.
+    Input,
+    /// `output`.
+    Output,
+    /// `local`.
+    Local,
+    /// `parameter`.
+    Parameter,
+}
+
+impl Causality {
+    /// XML spelling.
+    #[must_use]
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Input => "input",
+            Self::Output => "output",
+            Self::Local => "local",
+            Self::Parameter => "parameter",
+        }
+    }
+}
+
+/// FMI variability.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    /// `continuous`.
+    Continuous,
+    /// `discrete`.
+    Discrete,
+    /// `fixed`.
+    Fixed,
+}
+
+impl Variability {
+    /// XML spelling.
+    #[must_use]
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Continuous => "continuous",
+            Self::Discrete => "discrete",
+            Self::Fixed => "fixed",
+        }
+    }
+}
+
+/// FMI `initial` attribute (absent for inputs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    /// `exact`.
+    Exact,
+    /// `calculated`.
+    Calculated,
+}
+
+impl Initial {
+    /// XML spelling.
+    #[must_use]
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Exact => "exact",
+            Self::Calculated => "calculated",
+        }
+    }
+}
+
+/// What the FMU does with a value outside `[min, max]` (documented per variable).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RangePolicy {
+    /// Store the nearest bound and return `fmi2Warning`.
+    Clamp,
+    /// Keep the old value and return `fmi2Error`.
+    Reject,
+}
+
+/// Start value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    /// Real start.
+    Real(f64),
+    /// Integer start.
+    Integer(i32),
+}
+
+/// One FMI variable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FmuVariable {
+    /// Unique name (`G_ff`, `der(I_f)`).
+    pub name: String,
+    /// Value reference.
+    pub vr: u32,
+    /// Where its value lives.
+    pub role: Role,
+    /// Causality.
+    pub causality: Causality,
+    /// Variability.
+    pub variability: Variability,
+    /// `initial`, if written.
+    pub initial: Option<Initial>,
+    /// Unit symbol (`None` for dimensionless).
+    pub unit: Option<&'static str>,
+    /// Description.
+    pub description: String,
+    /// Declared minimum (finite values only are written).
+    pub min: f64,
+    /// Declared maximum.
+    pub max: f64,
+    /// Policy for values outside `[min, max]` (settable variables only).
+    pub range_policy: RangePolicy,
+    /// Start value.
+    pub start: Option<Start>,
+}
+
+impl FmuVariable {
+    /// Whether this is an FMI Integer (the z); otherwise Real.
+    #[must_use]
+    pub const fn is_integer(&self) -> bool {
+        matches!(self.role, Role::IntegerInput(_))
+    }
+}
+
+/// One FMU parameter: a field of [`Params`].
+pub struct ParameterSpec {
+    /// Name.
+    pub name: &'static str,
+    /// Unit.
+    pub unit: Option<&'static str>,
+    /// Description.
+    pub description: &'static str,
+    /// Reads the field.
+    pub get: fn(&Params) -> f64,
+    /// Writes the field.
+    pub set: fn(&mut Params, f64),
+}
+
+macro_rules! parameters {
+    ($( $name:literal, $unit:expr, $desc:literal, $($field:ident).+ ; )*) => {
+        /// The main physical parameters exposed as FMI parameters (`fixed`: settable only
+        /// before `fmi2ExitInitializationMode`). Values must be finite and positive.
+        pub const PARAMETERS: &[ParameterSpec] = &[
+            $( ParameterSpec {
+                name: $name,
+                unit: $unit,
+                description: $desc,
+                get: |p: &Params| p.$($field).+,
+                set: |p: &mut Params, v: f64| p.$($field).+ = v,
+            }, )*
+        ];
+    };
+}
+
+parameters! {
+    "N0", None, "Number of SOFC cells in the stack", fc.n0;
+    "T_fc", Some("K"), "SOFC stack temperature", fc.t_stack;
+    "E0", Some("V"), "SOFC ideal standard potential per cell", fc.e0;
+    "U_opt", None, "SOFC optimal fuel utilization", fc.u_opt;
+    "P_mt0", Some("kW"), "MT design electrical power", mt.p_mt0;
+    "K_mt", Some("kJ/kg"), "MT incremental power gain per fuel flow", mt.k_mt;
+    "T_mt", Some("s"), "MT power time constant", mt.t_mt;
+    "V_d", Some("m3"), "EC compressor displacement per revolution", ec.v_d;
+    "eta_cp0", None, "EC design compressor efficiency", ec.eta_cp0;
+    "UA_ew", Some("kW/K"), "EC evaporator water-to-shell conductance", ec.ua_ew;
+    "UA_cw", Some("kW/K"), "EC condenser shell-to-water conductance", ec.ua_cw;
+    "n_sb", None, "Battery cells in series", ba.n_sb;
+    "n_pb", None, "Battery strings in parallel", ba.n_pb;
+    "Q_cell", Some("A.h"), "Battery cell capacity", ba.q_cell;
+    "R_0b", Some("Ohm"), "Battery cell series resistance", ba.r_0b;
+    "M_st", Some("kg"), "Total water in the cold storage", st.m_st;
+    "G_stu_max", Some("kg/s"), "Maximum cold-storage flow", st.g_stu_max;
+    "UA_fc", Some("kW/K"), "Fan-coil conductance", bld.ua_fc;
+    "C_fc", Some("kJ/K"), "Fan-coil heat capacity", bld.c_fc;
+    "U_br", Some("kW/K"), "Building envelope conductance", bld.u_br;
+    "C_br", Some("kJ/K"), "Building heat capacity", bld.c_br;
+    "n_sp", None, "PV modules in series per string", pv.n_sp;
+    "n_pp", None, "PV strings in parallel", pv.n_pp;
+    "H_0", Some("m"), "Pump shut-off head", pump.h_0;
+}
+
+/// Number of parameters.
+#[must_use]
+pub fn n_parameters() -> usize {
+    PARAMETERS.len()
+}
+
+fn unit_of(spec: &VarSpec) -> Option<&'static str> {
+    match spec.unit {
+        "1" | "-" | "" => None,
+        u => Some(u),
+    }
+}
+
+fn operating_range(spec: &VarSpec) -> String {
+    if spec.min.is_finite() || spec.max.is_finite() {
+        format!(" (operating range [{}, {}])", spec.min, spec.max)
+    } else {
+        String::new()
+    }
+}
+
+/// Builds the table at the nominal operating point `op` with parameters `params`.
+#[must_use]
+pub fn table(op: &OperatingPoint, params: &Params) -> Vec<FmuVariable> {
+    let mut v = Vec::with_capacity(NU + NW + NZ + 2 * NX + 1 + QUANTITIES.len() + PARAMETERS.len());
+    for (i, spec) in INPUTS.iter().enumerate() {
+        // The unit may be switched off (z = 0 with u = 0), so the accepted range is the hull of
+        // 0 and the operating range z_r [u_min, u_max] (spec section 1).
+        v.push(FmuVariable {
+            name: spec.name.to_owned(),
+            vr: vr::INPUT + i as u32,
+            role: Role::Input(i),
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            unit: unit_of(spec),
+            description: format!("{}{}", spec.description, operating_range(spec)),
+            min: spec.min.min(0.0),
+            max: spec.max,
+            range_policy: RangePolicy::Clamp,
+            start: Some(Start::Real(op.u[i])),
+        });
+    }
+    for (i, spec) in DISTURBANCES.iter().enumerate() {
+        v.push(FmuVariable {
+            name: spec.name.to_owned(),
+            vr: vr::DISTURBANCE + i as u32,
+            role: Role::Disturbance(i),
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            unit: unit_of(spec),
+            description: format!("{} (disturbance)", spec.description),
+            min: spec.min,
+            max: spec.max,
+            range_policy: RangePolicy::Clamp,
+            start: Some(Start::Real(op.w[i])),
+        });
+    }
+    for (i, spec) in INTEGER_INPUTS.iter().enumerate() {
+        v.push(FmuVariable {
+            name: spec.name.to_owned(),
+            vr: vr::INTEGER_INPUT + i as u32,
+            role: Role::IntegerInput(i),
+            causality: Causality::Input,
+            variability: Variability::Discrete,
+            initial: None,
+            unit: None,
+            description: spec.description.to_owned(),
+            min: 0.0,
+            max: 1.0,
+            range_policy: RangePolicy::Reject,
+            start: Some(Start::Integer(op.z[i])),
+        });
+    }
+    for (i, spec) in STATES.iter().enumerate() {
+        let also = if spec.name == OUTPUTS[1].name {
+            " (also the controlled output y2)"
+        } else {
+            ""
+        };
+        v.push(FmuVariable {
+            name: spec.name.to_owned(),
+            vr: vr::STATE + i as u32,
+            role: Role::State(i),
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Exact),
+            unit: unit_of(spec),
+            description: format!(
+                "State x{}: {}{}{}",
+                i + 1,
+                spec.description,
+                operating_range(spec),
+                also
+            ),
+            min: f64::NEG_INFINITY,
+            max: f64::INFINITY,
+            range_policy: RangePolicy::Reject,
+            start: Some(Start::Real(op.x[i])),
+        });
+    }
+    let p_sl = &OUTPUTS[0];
+    v.push(FmuVariable {
+        name: p_sl.name.to_owned(),
+        vr: vr::P_SL,
+        role: Role::Output(0),
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        initial: Some(Initial::Calculated),
+        unit: unit_of(p_sl),
+        description: format!("Output y1: {}", p_sl.description),
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
+        range_policy: RangePolicy::Reject,
+        start: None,
+    });
+    for (i, spec) in QUANTITIES.iter().enumerate() {
+        v.push(FmuVariable {
+            name: spec.name.to_owned(),
+            vr: vr::QUANTITY + i as u32,
+            role: Role::Quantity(i),
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            unit: unit_of(spec),
+            description: spec.description.to_owned(),
+            min: f64::NEG_INFINITY,
+            max: f64::INFINITY,
+            range_policy: RangePolicy::Reject,
+            start: None,
+        });
+    }
+    for (i, spec) in STATES.iter().enumerate() {
+        v.push(FmuVariable {
+            name: format!("der({})", spec.name),
+            vr: vr::DERIVATIVE + i as u32,
+            role: Role::Derivative(i),
+            causality: Causality::Local,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            unit: derivative_unit(spec.unit),
+            description: format!("Time derivative of {} (paper eq. 1a)", spec.name),
+            min: f64::NEG_INFINITY,
+            max: f64::INFINITY,
+            range_policy: RangePolicy::Reject,
+            start: None,
+        });
+    }
+    for (i, spec) in PARAMETERS.iter().enumerate() {
+        v.push(FmuVariable {
+            name: spec.name.to_owned(),
+            vr: vr::PARAMETER + i as u32,
+            role: Role::Parameter(i),
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            unit: spec.unit,
+            description: spec.description.to_owned(),
+            min: 0.0,
+            max: f64::INFINITY,
+            range_policy: RangePolicy::Reject,
+            start: Some(Start::Real((spec.get)(params))),
+        });
+    }
+    v
+}
+
+/// The unit of the time derivative of a quantity in `unit` (per second).
+#[must_use]
+pub fn derivative_unit(unit: &str) -> Option<&'static str> {
+    Some(match unit {
+        "A" => "A/s",
+        "mol/s" => "mol/s2",
+        "atm" => "atm/s",
+        "kW" => "kW/s",
+        "K" | "degC" => "K/s",
+        "V" => "V/s",
+        "kJ" => "kW",
+        _ => "1/s",
+    })
+}
+
+/// Finds a variable by value reference in a table built by [`table`] (the table is sorted
+/// by value reference within each group, so a linear search over at most ~120 entries).
+#[must_use]
+pub fn find(table: &[FmuVariable], vr: u32) -> Option<&FmuVariable> {
+    table.iter().find(|v| v.vr == vr)
+}
+
+/// Index of a state variable in the table (position in `ModelVariables`, 0-based).
+#[must_use]
+pub fn state_position(table: &[FmuVariable], i: usize) -> Option<usize> {
+    table.iter().position(|v| v.role == Role::State(i))
+}
+
+/// The role of a value reference, by arithmetic on the layout above (no table search).
+#[must_use]
+pub fn role_of(vr: u32) -> Option<Role> {
+    let in_group = |start: u32, n: usize| -> Option<usize> {
+        vr.checked_sub(start).map(|d| d as usize).filter(|&d| d < n)
+    };
+    if let Some(i) = in_group(vr::INPUT, NU) {
+        Some(Role::Input(i))
+    } else if let Some(i) = in_group(vr::DISTURBANCE, NW) {
+        Some(Role::Disturbance(i))
+    } else if let Some(i) = in_group(vr::INTEGER_INPUT, NZ) {
+        Some(Role::IntegerInput(i))
+    } else if let Some(i) = in_group(vr::STATE, NX) {
+        Some(Role::State(i))
+    } else if vr == vr::P_SL {
+        Some(Role::Output(0))
+    } else if let Some(i) = in_group(vr::QUANTITY, QUANTITIES.len()) {
+        Some(Role::Quantity(i))
+    } else if let Some(i) = in_group(vr::DERIVATIVE, NX) {
+        Some(Role::Derivative(i))
+    } else {
+        in_group(vr::PARAMETER, PARAMETERS.len()).map(Role::Parameter)
+    }
+}
+
+/// Name of the variable with this role (for log messages).
+#[must_use]
+pub fn name_of(role: Role) -> String {
+    match role {
+        Role::Input(i) => INPUTS[i].name.to_owned(),
+        Role::Disturbance(i) => DISTURBANCES[i].name.to_owned(),
+        Role::IntegerInput(i) => INTEGER_INPUTS[i].name.to_owned(),
+        Role::State(i) => STATES[i].name.to_owned(),
+        Role::Output(i) => OUTPUTS[i].name.to_owned(),
+        Role::Quantity(i) => QUANTITIES[i].name.to_owned(),
+        Role::Derivative(i) => format!("der({})", STATES[i].name),
+        Role::Parameter(i) => PARAMETERS[i].name.to_owned(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roles_match_the_table_and_names_are_unique() {
+        let plant = plant_model::Plant::default();
+        let op = plant.nominal().expect("nominal point");
+        let t = table(&op, &plant.params);
+        let mut names: Vec<&str> = t.iter().map(|v| v.name.as_str()).collect();
+        names.sort_unstable();
+        let n = names.len();
+        names.dedup();
+        assert_eq!(names.len(), n, "duplicate variable names");
+        for v in &t {
+            assert_eq!(role_of(v.vr), Some(v.role), "{}", v.name);
+            assert_eq!(name_of(v.role), v.name);
+        }
+        assert_eq!(role_of(15), None);
+        assert_eq!(role_of(123), None);
+        assert_eq!(role_of(u32::MAX), None);
+    }
+}
