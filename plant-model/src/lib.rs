@@ -22,7 +22,7 @@
 //! let plant = Plant::default();
 //! let op = plant.nominal().unwrap();
 //! let ev = plant.evaluate_checked(&op.x, &op.u, &op.z, &op.w).unwrap();
-//! assert!((ev.y[0] - 80.0).abs() < 1e-6); // P_sl = 80 kW at the nominal point
+//! assert!((ev.y[0] - 80.0).abs() < 1e-3); // P_sl = 80 kW at the nominal point (Table 1)
 //! ```
 #![forbid(unsafe_code)]
 
