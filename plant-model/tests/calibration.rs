@@ -1,5 +1,6 @@
 //! The plant against the paper's Table 1 and Table 2 and the spec's off-design figures.
 
+#![allow(clippy::needless_range_loop)] // index loops over several parallel arrays read best
 use plant_model::variables::{state_index, STATES};
 use plant_model::{analysis, Plant, NU, NX};
 

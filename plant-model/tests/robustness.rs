@@ -1,5 +1,6 @@
 //! Bad input gets a typed error, and the plant stays finite and physical in every mode.
 
+#![allow(clippy::needless_range_loop)] // index loops over several parallel arrays read best
 use plant_model::{Integrator, ModelError, OperatingPoint, Plant, NX};
 
 #[test]
@@ -206,7 +207,7 @@ fn storage_guard_holds_c_sot_inside_the_unit_interval() {
     op.x[18] = 0.9;
     let traj = run(&plant, &op, 1.0 * 3600.0);
     let max = traj.iter().map(|x| x[18]).fold(0.0, f64::max);
-    assert!(max < 1.0 && max >= 0.979, "maximum C_sot {max}");
+    assert!((0.979..1.0).contains(&max), "maximum C_sot {max}");
 }
 
 /// The adaptive integrator's error against a much tighter reference over one hour of
