@@ -312,15 +312,15 @@ impl Plant {
         t
     }
 
-    /// Typical magnitudes of [x; u; w] at `op` for scaling (spec section 6.1): |nominal|, or
-    /// the table's typical value where the nominal value is zero.
+    /// Typical magnitudes of [x; u; w] at `op` for scaling (spec section 6.1): the table's
+    /// typical value for the variables whose nominal value is zero, |nominal| for the others.
     pub fn typical_magnitudes(&self, op: &OperatingPoint) -> Vec<f64> {
-        let pick = |spec: &crate::VarSpec, value: f64| {
-            if value != 0.0 {
-                value.abs()
-            } else {
-                spec.typical.unwrap_or(1.0)
-            }
+        // Variables with a table magnitude are those whose nominal is zero; a solved nominal of
+        // 1e-10 there is rounding, not a scale.
+        let pick = |spec: &crate::VarSpec, value: f64| match spec.typical {
+            Some(t) => t,
+            None if value != 0.0 => value.abs(),
+            None => 1.0,
         };
         STATES
             .iter()
