@@ -32,3 +32,12 @@ def ies_bin() -> pathlib.Path:
     path = _target_dir() / "release" / "ies"
     assert path.is_file(), f"cargo did not produce {path}"
     return path
+
+
+@pytest.fixture(scope="session")
+def ies_fmu() -> pathlib.Path:
+    """`target/fmu/ies.fmu`, built and packed by `cargo xtask fmu` (release cdylib)."""
+    subprocess.run(["cargo", "xtask", "fmu"], cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    path = _target_dir() / "fmu" / "ies.fmu"
+    assert path.is_file(), f"cargo xtask fmu did not produce {path}"
+    return path
