@@ -8,7 +8,7 @@
 //! adaptive) → `plant_model::model::evaluate`.
 
 use num_dual::Dual64;
-use plant_model::{Evaluation, Integrator, Params, Plant, NQ, NU, NW, NX, NZ};
+use plant_model::{Evaluation, Integrator, Plant, NU, NW, NX, NZ};
 
 use crate::logger::Logger;
 use crate::model_description;
@@ -764,13 +764,4 @@ fn unreachable_variable(role: Role) -> FmuVariable {
         range_policy: RangePolicy::Reject,
         start: None,
     }
-}
-
-/// Number of unit quantities (re-exported for the boundary's tests).
-pub const N_QUANTITIES: usize = NQ;
-
-/// The current parameters, as the FMU exposes them.
-#[must_use]
-pub fn parameter_values(params: &Params) -> Vec<f64> {
-    PARAMETERS.iter().map(|p| (p.get)(params)).collect()
 }

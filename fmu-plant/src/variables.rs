@@ -244,12 +244,6 @@ parameters! {
     "H_0", Some("m"), "Pump shut-off head", pump.h_0;
 }
 
-/// Number of parameters.
-#[must_use]
-pub fn n_parameters() -> usize {
-    PARAMETERS.len()
-}
-
 fn unit_of(spec: &VarSpec) -> Option<&'static str> {
     match spec.unit {
         "1" | "-" | "" => None,
@@ -265,58 +259,89 @@ fn operating_range(spec: &VarSpec) -> String {
     }
 }
 
+/// A calculated continuous output-like variable; the other kinds override fields of it.
+fn calculated(
+    name: String,
+    vr: u32,
+    role: Role,
+    unit: Option<&'static str>,
+    description: String,
+) -> FmuVariable {
+    FmuVariable {
+        name,
+        vr,
+        role,
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        initial: Some(Initial::Calculated),
+        unit,
+        description,
+        min: f64::NEG_INFINITY,
+        max: f64::INFINITY,
+        range_policy: RangePolicy::Reject,
+        start: None,
+    }
+}
+
 /// Builds the table at the nominal operating point `op` with parameters `params`.
 #[must_use]
 pub fn table(op: &OperatingPoint, params: &Params) -> Vec<FmuVariable> {
     let mut v = Vec::with_capacity(NU + NW + NZ + 2 * NX + 1 + QUANTITIES.len() + PARAMETERS.len());
+    let offset = |start: u32, i: usize| start + i as u32;
     for (i, spec) in INPUTS.iter().enumerate() {
         // The unit may be switched off (z = 0 with u = 0), so the accepted range is the hull of
         // 0 and the operating range z_r [u_min, u_max] (spec section 1).
+        let description = format!("{}{}", spec.description, operating_range(spec));
         v.push(FmuVariable {
-            name: spec.name.to_owned(),
-            vr: vr::INPUT + i as u32,
-            role: Role::Input(i),
             causality: Causality::Input,
-            variability: Variability::Continuous,
             initial: None,
-            unit: unit_of(spec),
-            description: format!("{}{}", spec.description, operating_range(spec)),
             min: spec.min.min(0.0),
             max: spec.max,
             range_policy: RangePolicy::Clamp,
             start: Some(Start::Real(op.u[i])),
+            ..calculated(
+                spec.name.to_owned(),
+                offset(vr::INPUT, i),
+                Role::Input(i),
+                unit_of(spec),
+                description,
+            )
         });
     }
     for (i, spec) in DISTURBANCES.iter().enumerate() {
+        let description = format!("{} (disturbance)", spec.description);
         v.push(FmuVariable {
-            name: spec.name.to_owned(),
-            vr: vr::DISTURBANCE + i as u32,
-            role: Role::Disturbance(i),
             causality: Causality::Input,
-            variability: Variability::Continuous,
             initial: None,
-            unit: unit_of(spec),
-            description: format!("{} (disturbance)", spec.description),
             min: spec.min,
             max: spec.max,
             range_policy: RangePolicy::Clamp,
             start: Some(Start::Real(op.w[i])),
+            ..calculated(
+                spec.name.to_owned(),
+                offset(vr::DISTURBANCE, i),
+                Role::Disturbance(i),
+                unit_of(spec),
+                description,
+            )
         });
     }
     for (i, spec) in INTEGER_INPUTS.iter().enumerate() {
+        let role = Role::IntegerInput(i);
         v.push(FmuVariable {
-            name: spec.name.to_owned(),
-            vr: vr::INTEGER_INPUT + i as u32,
-            role: Role::IntegerInput(i),
             causality: Causality::Input,
             variability: Variability::Discrete,
             initial: None,
-            unit: None,
-            description: spec.description.to_owned(),
             min: 0.0,
             max: 1.0,
-            range_policy: RangePolicy::Reject,
             start: Some(Start::Integer(op.z[i])),
+            ..calculated(
+                spec.name.to_owned(),
+                offset(vr::INTEGER_INPUT, i),
+                role,
+                None,
+                spec.description.to_owned(),
+            )
         });
     }
     for (i, spec) in STATES.iter().enumerate() {
@@ -325,88 +350,74 @@ pub fn table(op: &OperatingPoint, params: &Params) -> Vec<FmuVariable> {
         } else {
             ""
         };
+        let description = format!(
+            "State x{}: {}{}{}",
+            i + 1,
+            spec.description,
+            operating_range(spec),
+            also
+        );
         v.push(FmuVariable {
-            name: spec.name.to_owned(),
-            vr: vr::STATE + i as u32,
-            role: Role::State(i),
-            causality: Causality::Output,
-            variability: Variability::Continuous,
             initial: Some(Initial::Exact),
-            unit: unit_of(spec),
-            description: format!(
-                "State x{}: {}{}{}",
-                i + 1,
-                spec.description,
-                operating_range(spec),
-                also
-            ),
-            min: f64::NEG_INFINITY,
-            max: f64::INFINITY,
-            range_policy: RangePolicy::Reject,
             start: Some(Start::Real(op.x[i])),
+            ..calculated(
+                spec.name.to_owned(),
+                offset(vr::STATE, i),
+                Role::State(i),
+                unit_of(spec),
+                description,
+            )
         });
     }
     let p_sl = &OUTPUTS[0];
-    v.push(FmuVariable {
-        name: p_sl.name.to_owned(),
-        vr: vr::P_SL,
-        role: Role::Output(0),
-        causality: Causality::Output,
-        variability: Variability::Continuous,
-        initial: Some(Initial::Calculated),
-        unit: unit_of(p_sl),
-        description: format!("Output y1: {}", p_sl.description),
-        min: f64::NEG_INFINITY,
-        max: f64::INFINITY,
-        range_policy: RangePolicy::Reject,
-        start: None,
-    });
+    let description = format!("Output y1: {}", p_sl.description);
+    v.push(calculated(
+        p_sl.name.to_owned(),
+        vr::P_SL,
+        Role::Output(0),
+        unit_of(p_sl),
+        description,
+    ));
     for (i, spec) in QUANTITIES.iter().enumerate() {
-        v.push(FmuVariable {
-            name: spec.name.to_owned(),
-            vr: vr::QUANTITY + i as u32,
-            role: Role::Quantity(i),
-            causality: Causality::Output,
-            variability: Variability::Continuous,
-            initial: Some(Initial::Calculated),
-            unit: unit_of(spec),
-            description: spec.description.to_owned(),
-            min: f64::NEG_INFINITY,
-            max: f64::INFINITY,
-            range_policy: RangePolicy::Reject,
-            start: None,
-        });
+        let role = Role::Quantity(i);
+        v.push(calculated(
+            spec.name.to_owned(),
+            offset(vr::QUANTITY, i),
+            role,
+            unit_of(spec),
+            spec.description.to_owned(),
+        ));
     }
     for (i, spec) in STATES.iter().enumerate() {
+        let description = format!("Time derivative of {} (paper eq. 1a)", spec.name);
+        let name = format!("der({})", spec.name);
+        let role = Role::Derivative(i);
         v.push(FmuVariable {
-            name: format!("der({})", spec.name),
-            vr: vr::DERIVATIVE + i as u32,
-            role: Role::Derivative(i),
             causality: Causality::Local,
-            variability: Variability::Continuous,
-            initial: Some(Initial::Calculated),
-            unit: derivative_unit(spec.unit),
-            description: format!("Time derivative of {} (paper eq. 1a)", spec.name),
-            min: f64::NEG_INFINITY,
-            max: f64::INFINITY,
-            range_policy: RangePolicy::Reject,
-            start: None,
+            ..calculated(
+                name,
+                offset(vr::DERIVATIVE, i),
+                role,
+                derivative_unit(spec.unit),
+                description,
+            )
         });
     }
     for (i, spec) in PARAMETERS.iter().enumerate() {
+        let role = Role::Parameter(i);
         v.push(FmuVariable {
-            name: spec.name.to_owned(),
-            vr: vr::PARAMETER + i as u32,
-            role: Role::Parameter(i),
             causality: Causality::Parameter,
             variability: Variability::Fixed,
             initial: Some(Initial::Exact),
-            unit: spec.unit,
-            description: spec.description.to_owned(),
             min: 0.0,
-            max: f64::INFINITY,
-            range_policy: RangePolicy::Reject,
             start: Some(Start::Real((spec.get)(params))),
+            ..calculated(
+                spec.name.to_owned(),
+                offset(vr::PARAMETER, i),
+                role,
+                spec.unit,
+                spec.description.to_owned(),
+            )
         });
     }
     v
@@ -425,13 +436,6 @@ pub fn derivative_unit(unit: &str) -> Option<&'static str> {
         "kJ" => "kW",
         _ => "1/s",
     })
-}
-
-/// Finds a variable by value reference in a table built by [`table`] (the table is sorted
-/// by value reference within each group, so a linear search over at most ~120 entries).
-#[must_use]
-pub fn find(table: &[FmuVariable], vr: u32) -> Option<&FmuVariable> {
-    table.iter().find(|v| v.vr == vr)
 }
 
 /// Index of a state variable in the table (position in `ModelVariables`, 0-based).
