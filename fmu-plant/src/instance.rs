@@ -392,7 +392,8 @@ impl PlantInstance {
 
     /// `fmi2SetReal`. Policy (documented in `documentation/index.html`): non-finite values are
     /// rejected with `fmi2Error`; inputs and disturbances outside their declared range are
-    /// clamped with `fmi2Warning`; states (before the end of initialization only) and parameters
+    /// clamped with `fmi2Warning`; states (before the end of initialization, and in Model
+    /// Exchange also in event and continuous-time mode) and parameters
     /// (fixed: before the end of initialization only, finite and > 0) are rejected when invalid.
     /// Values are applied in order; the first error stops the call.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
@@ -417,7 +418,15 @@ impl PlantInstance {
                     }
                 }
                 Role::State(i) => {
-                    if !self.before_initialization_end() {
+                    // Model Exchange importers that address states by value reference (CasADi's
+                    // FMU import does) may also set them in event and continuous-time mode, as
+                    // fmi2SetContinuousStates would.
+                    let me_running = self.interface == InterfaceType::ModelExchange
+                        && matches!(
+                            self.core.state,
+                            ModelState::EventMode | ModelState::ContinuousTimeMode
+                        );
+                    if !self.before_initialization_end() && !me_running {
                         return self.error(&format!(
                             "{F}: state {} can only be set before fmi2ExitInitializationMode (use fmi2SetFMUstate to restore a state, or fmi2SetContinuousStates in Model Exchange)",
                             spec.name

@@ -574,7 +574,8 @@ no asynchronous steps (<code>fmi2CancelStep</code> always returns fmi2Error).</l
 <b>fmi2Warning</b> naming the variable. The accepted range of u is the hull of 0 (unit off) and the operating range
 z&middot;[u_min, u_max]; staying within the operating range is the controller's job.</li>
 <li>Integer inputs z other than 0 or 1: <b>fmi2Error</b>, value rejected.</li>
-<li>States (settable before <code>fmi2ExitInitializationMode</code> only) and parameters (fixed: settable before
+<li>States (settable before <code>fmi2ExitInitializationMode</code>; in Model Exchange also in event and
+continuous-time mode, like <code>fmi2SetContinuousStates</code>) and parameters (fixed: settable before
 <code>fmi2ExitInitializationMode</code> only, finite and positive): otherwise <b>fmi2Error</b>, value rejected.
 The initial point must satisfy 0 &lt; C_sot &lt; 1 (checked at <code>fmi2ExitInitializationMode</code>).</li>
 <li>Unknown value references, a value reference of the wrong type, setting a calculated variable: <b>fmi2Error</b>.</li>

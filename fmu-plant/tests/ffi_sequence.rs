@@ -579,6 +579,12 @@ fn model_exchange_sequence_matches_plant_model() {
             OK
         );
         assert_eq!((enter, term), (0, 0));
+        // In Model Exchange, states may also be set by value reference (CasADi does this).
+        let mut x_back = [0.0; 23];
+        assert_eq!(inst.set(&[vr::T_BR], &[26.0]), OK, "{}", inst.log.dump());
+        assert_eq!((fmu.get_states)(inst.c, x_back.as_mut_ptr(), 23), OK);
+        assert_eq!(x_back[22], 26.0);
+        assert_eq!(inst.set(&[vr::T_BR], &[x[22]]), OK);
         // Wrong length and an integer change outside event mode are refused.
         assert_eq!((fmu.get_derivatives)(inst.c, dx.as_mut_ptr(), 22), ERROR);
     }
