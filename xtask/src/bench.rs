@@ -156,6 +156,8 @@ pub fn run(fmu: &Path, stop_time: f64, step: f64) -> Result<(), XtaskError> {
         );
     }
 
+    safe_api(&iface, &inputs, stop_time, step)?;
+
     let python = workspace_root().join(".venv").join("bin").join("python");
     let script = workspace_root()
         .join("tests")
@@ -178,5 +180,56 @@ pub fn run(fmu: &Path, stop_time: f64, step: f64) -> Result<(), XtaskError> {
     } else {
         println!("fmpy: skipped ({} not found)", python.display());
     }
+    Ok(())
+}
+
+/// The same run through the safe instance API (no C ABI), to report the integrator's counters.
+fn safe_api(
+    iface: &Interface,
+    inputs: &[(u32, f64, usize, bool)],
+    stop_time: f64,
+    step: f64,
+) -> Result<(), XtaskError> {
+    use ies::instance::PlantInstance;
+    use ies::logger::Logger;
+    use ies::types::{InterfaceType, Status};
+    let ok = |s: Status, call: &str| {
+        if s == Status::Ok {
+            Ok(())
+        } else {
+            Err(XtaskError::Fmi(format!("{call} returned {s:?}")))
+        }
+    };
+    let mut inst = PlantInstance::new(
+        "bench",
+        InterfaceType::CoSimulation,
+        &iface.guid,
+        Logger::silent("bench"),
+    )
+    .map_err(|e| XtaskError::Fmi(e.to_string()))?;
+    ok(inst.setup_experiment(None, 0.0, Some(stop_time)), "setup")?;
+    ok(inst.enter_initialization_mode(), "enter init")?;
+    ok(inst.exit_initialization_mode(), "exit init")?;
+    let vrs: Vec<u32> = inputs.iter().map(|i| i.0).collect();
+    let mut values = vec![0.0; inputs.len()];
+    let steps = (stop_time / step).round() as u64;
+    for k in 0..steps {
+        let t = k as f64 * step;
+        for (v, &(_, start, i, dist)) in values.iter_mut().zip(inputs) {
+            *v = input_at(start, i, dist, t);
+        }
+        ok(inst.set_real(&vrs, &values), "set_real")?;
+        ok(inst.do_step(t, step), "do_step")?;
+    }
+    let stats = inst.core().integrator.stats;
+    // The xtask binary itself is a dev build, so only the counts are meaningful here; the
+    // release-build timing is the libloading figure above.
+    println!(
+        "integrator work for the same run: {} accepted and {} rejected Dormand-Prince steps, {} right-hand-side evaluations ({:.1} per communication step)",
+        stats.accepted,
+        stats.rejected,
+        stats.evaluations,
+        stats.evaluations as f64 / steps.max(1) as f64
+    );
     Ok(())
 }
