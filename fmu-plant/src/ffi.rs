@@ -200,27 +200,61 @@ unsafe fn out<'a, T>(
         .ok_or_else(|| inst.report(Status::Error, &format!("{}: {what} is NULL", f.name())))
 }
 
-/// An FMU state created by this FMU, or an error.
+/// An FMU state created by this instance, or an error.
 ///
 /// # Safety
-/// `s` is NULL or a snapshot allocated by this FMU and not yet freed.
+/// Every address registered in `inst` is a live `Box<Snapshot>` (the boundary registers only
+/// its own allocations and unregisters before freeing), so only registered pointers are
+/// dereferenced.
 unsafe fn snapshot_ref<'a>(
     inst: &PlantInstance,
     f: Function,
     s: Fmi2FmuState,
 ) -> Result<&'a mut Snapshot, Status> {
-    // SAFETY: NULL is handled by `as_mut`; otherwise a live `Box<Snapshot>` by the contract.
-    match unsafe { s.cast::<Snapshot>().as_mut() } {
-        Some(snap) if snap.is_live() => Ok(snap),
-        Some(_) => Err(inst.report(
+    if s.is_null() {
+        return Err(inst.report(Status::Error, &format!("{}: FMUstate is NULL", f.name())));
+    }
+    if !inst.owns_state(s as usize) {
+        return Err(inst.report(
             Status::Error,
             &format!(
-                "{}: FMUstate is not an FMU state of this FMU (or was freed)",
+                "{}: FMUstate {s:p} was not created by this instance or was already freed",
                 f.name()
             ),
-        )),
-        None => Err(inst.report(Status::Error, &format!("{}: FMUstate is NULL", f.name()))),
+        ));
     }
+    // SAFETY: registered, hence a live `Box<Snapshot>` allocated by this instance.
+    let snap = unsafe { &mut *s.cast::<Snapshot>() };
+    if snap.is_live() {
+        Ok(snap)
+    } else {
+        Err(inst.report(
+            Status::Error,
+            &format!("{}: FMUstate is corrupted", f.name()),
+        ))
+    }
+}
+
+/// Stores `snap` in `*slot`: a new registered allocation when the slot is NULL, otherwise
+/// the existing state of this instance is overwritten (FMI 2.0.5: reuse `*FMUstate`).
+///
+/// # Safety
+/// As [`snapshot_ref`].
+unsafe fn store_snapshot(
+    inst: &mut PlantInstance,
+    f: Function,
+    slot: &mut Fmi2FmuState,
+    snap: Snapshot,
+) -> Result<Status, Status> {
+    if slot.is_null() {
+        let p = Box::into_raw(Box::new(snap));
+        inst.register_state(p as usize);
+        *slot = p.cast::<c_void>();
+    } else {
+        // SAFETY: forwarded contract.
+        unsafe { snapshot_ref(inst, f, *slot) }?.overwrite(snap);
+    }
+    Ok(Status::Ok)
 }
 
 fn status_of(r: Result<Status, Status>) -> Status {
@@ -360,7 +394,13 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
     }
     boxed.magic = 0;
     // SAFETY: allocated by `Box::into_raw` in `fmi2Instantiate`, freed exactly once here.
-    let owned = unsafe { Box::from_raw(c.cast::<Boxed>()) };
+    let mut owned = unsafe { Box::from_raw(c.cast::<Boxed>()) };
+    // FMU states the importer did not free go with the instance (FMI 2.0.5: "frees all the
+    // allocated memory ... allocated by the functions of the FMU interface").
+    for address in owned.instance.take_states() {
+        // SAFETY: registered addresses are live `Box<Snapshot>`s of this instance.
+        drop(unsafe { Box::from_raw(address as *mut Snapshot) });
+    }
     let _ = catch_unwind(AssertUnwindSafe(move || drop(owned)));
 }
 
@@ -645,12 +685,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
             status_of((|| {
                 let slot = out(inst, F, "FMUstate", state)?;
                 let snap = inst.snapshot();
-                if slot.is_null() {
-                    *slot = Box::into_raw(Box::new(snap)).cast::<c_void>();
-                } else {
-                    snapshot_ref(inst, F, *slot)?.overwrite(snap);
-                }
-                Ok(Status::Ok)
+                store_snapshot(inst, F, slot, snap)
             })())
         })
     }
@@ -693,6 +728,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
                     return Ok(Status::Ok);
                 }
                 snapshot_ref(inst, F, *slot)?.kill();
+                inst.unregister_state(*slot as usize);
                 // SAFETY: allocated by `Box::into_raw` in `fmi2GetFMUstate` or
                 // `fmi2DeSerializeFMUstate`, freed once here; the slot is cleared.
                 drop(Box::from_raw(slot.cast::<Snapshot>()));
@@ -776,12 +812,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 let data = slice(inst, F, "serializedState", bytes.cast::<u8>(), size)?;
                 let slot = out(inst, F, "FMUstate", state)?;
                 let snap = inst.deserialize(data)?;
-                if slot.is_null() {
-                    *slot = Box::into_raw(Box::new(snap)).cast::<c_void>();
-                } else {
-                    snapshot_ref(inst, F, *slot)?.overwrite(snap);
-                }
-                Ok(Status::Ok)
+                store_snapshot(inst, F, slot, snap)
             })())
         })
     }

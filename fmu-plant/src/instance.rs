@@ -7,6 +7,8 @@
 //! [`PlantInstance::do_step`] → [`plant_model::Integrator::integrate`] (Dormand–Prince 5(4),
 //! adaptive) → `plant_model::model::evaluate`.
 
+use std::collections::BTreeSet;
+
 use num_dual::Dual64;
 use plant_model::{Evaluation, Integrator, Plant, NU, NW, NX, NZ};
 
@@ -68,6 +70,10 @@ pub struct PlantInstance {
     table: Vec<FmuVariable>,
     /// Evaluation at the current (x, u, z, w), recomputed when dirty.
     cache: Option<Evaluation<f64>>,
+    /// Addresses of the FMU states this instance handed out and has not yet freed: the
+    /// boundary checks membership before it dereferences an `fmi2FMUstate`, and
+    /// `fmi2FreeInstance` frees whatever is left.
+    owned_states: BTreeSet<usize>,
 }
 
 /// Why instantiation was refused.
@@ -139,6 +145,7 @@ impl PlantInstance {
             nominals,
             table,
             cache: None,
+            owned_states: BTreeSet::new(),
         })
     }
 
@@ -513,6 +520,27 @@ impl PlantInstance {
     #[must_use]
     pub fn snapshot(&self) -> Snapshot {
         Snapshot::new(self.interface, self.core.clone())
+    }
+
+    /// Records an FMU state handed out at `address`.
+    pub fn register_state(&mut self, address: usize) {
+        self.owned_states.insert(address);
+    }
+
+    /// Whether `address` is a live FMU state of this instance.
+    #[must_use]
+    pub fn owns_state(&self, address: usize) -> bool {
+        self.owned_states.contains(&address)
+    }
+
+    /// Forgets the FMU state at `address`; false if it was not ours.
+    pub fn unregister_state(&mut self, address: usize) -> bool {
+        self.owned_states.remove(&address)
+    }
+
+    /// Takes all remaining FMU state addresses (at `fmi2FreeInstance`).
+    pub fn take_states(&mut self) -> Vec<usize> {
+        std::mem::take(&mut self.owned_states).into_iter().collect()
     }
 
     /// `fmi2SetFMUstate`.

@@ -586,6 +586,9 @@ other interface, NULL pointers, wrong array lengths: <b>fmi2Error</b> with "ille
 1e-9&middot;max(1, |t|), a step size that is not positive, or a step past stopTime: <b>fmi2Error</b>. If the
 integrator cannot complete a step (the state leaves the model's domain), <b>fmi2Discard</b> and the state stays at the
 communication point (<code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> tells where).</li>
+<li>An FMU state belongs to the instance that created it (another instance's, a freed or a foreign pointer:
+<b>fmi2Error</b>, never dereferenced); move states between instances in serialized form. States not freed by the
+importer are freed by <code>fmi2FreeInstance</code>.</li>
 <li>After fmi2Error the instance only accepts getters, <code>fmi2SetFMUstate</code> (roll back),
 <code>fmi2Reset</code> and <code>fmi2FreeInstance</code>. An internal panic is caught at the boundary and reported as
 fmi2Error; other instances are unaffected.</li>

@@ -440,7 +440,29 @@ fn get_fmu_state_reuses_the_given_state() {
     assert_eq!(inst.step(5.0, 5.0), OK);
     unsafe { assert_eq!((fmu.set_fmu_state)(inst.c, state), OK) };
     assert_eq!(inst.get(&vr::states()).1, a);
+    // A state belongs to the instance that made it: another instance refuses it without
+    // dereferencing it, and so does a second free.
+    let other = Instance::cs(&fmu);
+    other.initialize(None);
+    unsafe { assert_eq!((fmu.set_fmu_state)(other.c, state), ERROR) };
+    assert!(
+        other
+            .log
+            .contains(ERROR, "was not created by this instance"),
+        "{}",
+        other.log.dump()
+    );
+    let stale = state;
     unsafe { assert_eq!((fmu.free_fmu_state)(inst.c, &mut state), OK) };
+    assert!(state.is_null());
+    unsafe { assert_eq!((fmu.set_fmu_state)(inst.c, stale), ERROR) };
+    assert!(inst.log.contains(ERROR, "already freed"));
+    // States the importer never frees are released with the instance.
+    let spare = Instance::cs(&fmu);
+    let mut leftover: *mut c_void = std::ptr::null_mut();
+    spare.initialize(None);
+    unsafe { assert_eq!((fmu.get_fmu_state)(spare.c, &mut leftover), OK) };
+    drop(spare);
 }
 
 #[test]
@@ -497,8 +519,20 @@ fn directional_derivatives_match_central_differences() {
         // Central differences through a second instance in the same state.
         let mut state: *mut c_void = std::ptr::null_mut();
         unsafe { assert_eq!((fmu.get_fmu_state)(inst.c, &mut state), OK) };
+        // FMU states belong to their instance: move it to the probe in serialized form.
         let probe = Instance::cs(&fmu);
-        unsafe { assert_eq!((fmu.set_fmu_state)(probe.c, state), OK) };
+        let mut size = 0usize;
+        unsafe { assert_eq!((fmu.serialized_size)(inst.c, state, &mut size), OK) };
+        let mut bytes = vec![0 as c_char; size];
+        let mut copy: *mut c_void = std::ptr::null_mut();
+        unsafe {
+            assert_eq!((fmu.serialize)(inst.c, state, bytes.as_mut_ptr(), size), OK);
+            assert_eq!(
+                (fmu.deserialize)(probe.c, bytes.as_ptr(), size, &mut copy),
+                OK
+            );
+            assert_eq!((fmu.set_fmu_state)(probe.c, copy), OK);
+        }
         let base = probe.get(&[known]).1[0];
         let h = 1e-6 * base.abs().max(1e-3);
         let eval = |x: f64| -> Vec<f64> {
