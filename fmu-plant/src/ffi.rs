@@ -115,6 +115,21 @@ pub fn guard_instance(
     if status >= Status::Error && status != Status::Pending {
         instance.set_state(ModelState::Error);
     }
+    let getter = matches!(
+        function,
+        Function::GetReal | Function::GetInteger | Function::GetBoolean | Function::GetString
+    );
+    if instance.logger().logging_on() && !getter {
+        // Only with debug logging on (logEvents): a trace of the calls and their outcome.
+        instance.report(
+            Status::Ok,
+            &format!(
+                "{name} -> {status:?} (t = {} s, state {})",
+                instance.core().time,
+                instance.state().name()
+            ),
+        );
+    }
     status
 }
 

@@ -666,3 +666,27 @@ fn log_messages_escape_percent_and_name_the_call() {
         inst.log.dump()
     );
 }
+
+#[test]
+fn debug_logging_traces_calls_only_when_on() {
+    let fmu = fmu();
+    let inst = Instance::cs(&fmu);
+    inst.initialize(None);
+    assert_eq!(inst.step(0.0, 5.0), OK);
+    assert!(!inst.log.contains(OK, "fmi2DoStep"), "{}", inst.log.dump());
+    let cat = CString::new("logEvents").unwrap();
+    // SAFETY: live instance, one category string.
+    unsafe {
+        assert_eq!(
+            (fmu.set_debug_logging)(inst.c, 1, 1, [cat.as_ptr()].as_ptr()),
+            OK
+        )
+    };
+    assert_eq!(inst.step(5.0, 5.0), OK);
+    assert!(
+        inst.log
+            .contains(OK, "fmi2DoStep -> Ok (t = 10 s, state StepComplete)"),
+        "{}",
+        inst.log.dump()
+    );
+}
