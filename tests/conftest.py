@@ -1,7 +1,8 @@
 """Shared fixtures for the cross-tool tests.
 
-The Rust artefacts are built once per session with cargo (release profile), so the tests
-exercise exactly what a user gets from README's commands.
+The Rust artefacts are built once per session with cargo. The `ies` binary is built with the
+dev profile, whose dependencies are optimized (workspace Cargo.toml), so it shares the build of
+`cargo test` instead of compiling the whole dependency tree a second time in release mode.
 """
 import os
 import pathlib
@@ -23,13 +24,13 @@ def workspace_root() -> pathlib.Path:
 
 @pytest.fixture(scope="session")
 def ies_bin() -> pathlib.Path:
-    """The `ies` command line, built in release mode."""
+    """The `ies` command line."""
     subprocess.run(
-        ["cargo", "build", "--release", "--quiet", "-p", "harness", "--bin", "ies"],
+        ["cargo", "build", "--quiet", "-p", "harness", "--bin", "ies"],
         cwd=ROOT,
         check=True,
     )
-    path = _target_dir() / "release" / "ies"
+    path = _target_dir() / "debug" / "ies"
     assert path.is_file(), f"cargo did not produce {path}"
     return path
 
