@@ -2,7 +2,8 @@
 # The project's one test command: sets up everything on a fresh machine and runs every check.
 #   bash tests/run-all.sh
 # Steps: Python virtual environment with the independent FMI tools (tests/requirements.txt),
-# formatting and lint gates, the Rust test suite, then the cross-tool tests under tests/.
+# formatting and lint gates, the FMU (target/fmu/ies.fmu), the Rust test suite, then the
+# cross-tool tests under tests/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -19,6 +20,9 @@ echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy (all targets, -D warnings)"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
+echo "== FMU (cargo xtask fmu)"
+cargo xtask fmu
+export IES_FMU="${CARGO_TARGET_DIR:-$root/target}/fmu/ies.fmu"
 echo "== cargo test"
 cargo test --workspace --quiet 2>&1 | tee /tmp/ies-cargo-test.log
 echo "== cross-tool tests (pytest)"
