@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod decompose;
 mod model;
 
 /// Distributed economic MPC of a grid-connected integrated energy system.
@@ -21,12 +22,16 @@ struct Cli {
 enum Command {
     /// Report the plant model: nominal point, time constants and Jacobians.
     Model(model::Args),
+    /// The vertical-horizontal decomposition of the paper's section 3 (graph, time scales,
+    /// Algorithm 1, subsystems, both orders compared).
+    Decompose(decompose::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
         Command::Model(args) => model::run(&args).map_err(Into::into),
+        Command::Decompose(args) => decompose::run(&args).map_err(Into::into),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
