@@ -1,0 +1,1008 @@
+//! Sequential quadratic programming with multiple shooting on a [`QpSolver`].
+//!
+//! # The QP of one iteration
+//!
+//! The decision vector is `w = [x_0, u_0, x_1, u_1, ..., x_{N-1}, u_{N-1}, x_N, s_1, ..., s_N]`
+//! (`s_k`: one slack per soft state bound at stage `k`). Each iteration solves, for the step `d`,
+//!
+//! ```text
+//! min 1/2 d^T H d + grad^T d
+//! s.t. d_x0 = x_hat - x_0                                          (rows 0..nx)
+//!      A_k d_xk + B_k d_uk - d_x(k+1) = -(F(x_k,u_k,p_k) - x_{k+1})   (nx rows per stage)
+//!      then, per stage k = 0..N-1: input bounds (upper, lower for each input), rate limits
+//!      (upper, lower for each limited input); then per stage k = 1..N: soft state bounds
+//!      (upper if finite, lower if finite, for each bound) and slack signs (-d_s <= s)
+//! ```
+//!
+//! with `A_k, B_k` the exact sensitivities of `F` (forward-mode AD through the integrator) and `H`
+//! block diagonal per stage: `2 J^T J` of the least-squares residuals (Gauss-Newton), plus the
+//! exact Hessian of the economic terms and, optionally, of `lambda^T F` (the dynamics' curvature),
+//! that sum clipped to positive semidefinite per block, plus a small diagonal regularization. The
+//! structure is built once when the solver is created; each iteration rewrites the values.
+//!
+//! # Globalization
+//!
+//! A backtracking line search on the exact L1 merit `phi(w) = J(w) + mu * (||c(w)||_1 +
+//! sum max(0, linear violations))`, with `mu` raised above the largest QP multiplier, accepts
+//! a step only when `phi` decreases (Armijo); a step that cannot decrease `phi` is rejected, so an
+//! iteration never makes the merit worse.
+
+use std::time::Instant;
+
+use nalgebra::DMatrix;
+use num_dual::HyperDual64;
+
+use super::derivatives::{self, Dual};
+use super::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, StageInput};
+use super::qp::{ClarabelQp, CscMatrix, QpData, QpError, QpSolver, QpStatus};
+
+/// How much work one call does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// SQP iterations until the step and the constraint violation are below tolerance.
+    Converged,
+    /// One SQP iteration per call from the shifted previous solution (real-time iteration).
+    /// A call without a previous plan (the first one, or after [`Sqp::reset`]) has nothing to
+    /// warm start from and iterates to convergence instead.
+    RealTime,
+}
+
+/// Choice of the QP Hessian.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HessianOptions {
+    /// Use the exact (clipped) Hessian of the economic terms; otherwise they contribute no
+    /// curvature.
+    pub economic_exact: bool,
+    /// Add the curvature of the dynamics, `sum_i lambda_i Hess F_i` (needs one hyper-dual pass
+    /// of the integrator per Hessian entry: affordable for small subsystems only).
+    pub dynamics_exact: bool,
+    /// Eigenvalue floor of the clipped non-least-squares part (`>= 0`).
+    pub eig_floor: f64,
+    /// Diagonal regularization added to every state and input.
+    pub regularization: f64,
+}
+
+impl Default for HessianOptions {
+    fn default() -> Self {
+        Self {
+            economic_exact: true,
+            dynamics_exact: false,
+            eig_floor: 0.0,
+            regularization: 1e-8,
+        }
+    }
+}
+
+/// Settings of the SQP.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SqpSettings {
+    /// Converged or real-time iteration.
+    pub mode: Mode,
+    /// Iteration limit of [`Mode::Converged`].
+    pub max_iter: usize,
+    /// Step tolerance: converged when `||d||_inf <= tol_step * (1 + ||w||_inf)`.
+    pub tol_step: f64,
+    /// Constraint violation tolerance (L1 over the horizon).
+    pub tol_feas: f64,
+    /// Armijo constant of the line search.
+    pub armijo: f64,
+    /// Backtracking factor.
+    pub backtrack: f64,
+    /// Smallest step length tried before the step is rejected.
+    pub min_alpha: f64,
+    /// Hessian choice.
+    pub hessian: HessianOptions,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        Self {
+            mode: Mode::Converged,
+            max_iter: 50,
+            tol_step: 1e-8,
+            tol_feas: 1e-8,
+            armijo: 1e-4,
+            backtrack: 0.5,
+            min_alpha: 1e-6,
+            hessian: HessianOptions::default(),
+        }
+    }
+}
+
+/// Why a solve fell back to the shifted previous plan.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FailureKind {
+    /// The QP backend returned an unusable status (infeasible, numerical trouble, limit).
+    Qp(QpStatus),
+    /// The QP backend reported an error.
+    Backend(String),
+    /// The model or the cost produced a non-finite value.
+    NonFinite,
+}
+
+/// How a solve ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolveStatus {
+    /// [`Mode::Converged`] reached the tolerances.
+    Converged,
+    /// [`Mode::Converged`] hit the iteration limit; the plan is the last accepted iterate.
+    IterationLimit,
+    /// [`Mode::RealTime`] took its step.
+    RealTimeStep,
+    /// No step decreased the merit any further; the plan is the last accepted iterate.
+    Stalled,
+    /// The solve failed; the plan is the shifted previous plan (or the initial guess).
+    Fallback(FailureKind),
+}
+
+/// A plan over the horizon.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// States `x_0..=x_N`.
+    pub x: Vec<Vec<f64>>,
+    /// Inputs `u_0..u_{N-1}`; `u[0]` is the input to apply.
+    pub u: Vec<Vec<f64>>,
+    /// Slacks of the soft state bounds at stages `1..=N`.
+    pub slack: Vec<Vec<f64>>,
+    /// Objective value including the slack penalty.
+    pub cost: f64,
+    /// L1 norm of the dynamics defects `F(x_k,u_k,p_k) - x_{k+1}` and of `x_0 - x_hat`.
+    pub defect: f64,
+}
+
+/// Figures of one call.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SolveStats {
+    /// SQP iterations that solved a QP.
+    pub sqp_iterations: usize,
+    /// Interior-point iterations summed over the QPs.
+    pub qp_iterations: u32,
+    /// Wall time in the QP backend, seconds.
+    pub qp_time: f64,
+    /// Wall time of linearization and assembly, seconds.
+    pub linearize_time: f64,
+    /// Wall time of the whole call, seconds.
+    pub total_time: f64,
+    /// Accepted step length of each iteration (0 for a rejected step).
+    pub step_lengths: Vec<f64>,
+    /// Merit at the start and at the end of the call (at the final penalty parameter).
+    pub merit: (f64, f64),
+    /// Merit before and after each iteration's step, at that iteration's penalty parameter.
+    pub merit_steps: Vec<(f64, f64)>,
+    /// `||d||_inf` of the last step.
+    pub last_step: f64,
+}
+
+/// The result of one call: always a plan to apply, with how it was obtained.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveReport {
+    /// How the solve ended.
+    pub status: SolveStatus,
+    /// The plan (see [`SolveStatus`] for which one).
+    pub plan: Plan,
+    /// Iterations and times.
+    pub stats: SolveStats,
+}
+
+impl SolveReport {
+    /// The input to apply now.
+    pub fn u0(&self) -> &[f64] {
+        &self.plan.u[0]
+    }
+    /// Whether the plan is the fallback.
+    pub fn is_fallback(&self) -> bool {
+        matches!(self.status, SolveStatus::Fallback(_))
+    }
+}
+
+/// Index arithmetic of the decision vector.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    nx: usize,
+    nu: usize,
+    ns: usize,
+    horizon: usize,
+    n: usize,
+}
+
+impl Layout {
+    fn ix(&self, k: usize) -> usize {
+        k * (self.nx + self.nu)
+    }
+    fn iu(&self, k: usize) -> usize {
+        k * (self.nx + self.nu) + self.nx
+    }
+    /// Slacks of stage `k` in `1..=N`.
+    fn is(&self, k: usize) -> usize {
+        self.n_states_inputs() + (k - 1) * self.ns
+    }
+    fn n_states_inputs(&self) -> usize {
+        self.horizon * (self.nx + self.nu) + self.nx
+    }
+}
+
+/// Derivatives of one linearization point.
+struct Linearization {
+    /// `F(x_k, u_k, p_k)`, per stage.
+    f: Vec<Vec<f64>>,
+    /// `[A_k B_k]`, per stage.
+    jac: Vec<DMatrix<f64>>,
+    /// Gradient of the stage cost w.r.t. `[x_k; u_k]`, and the terminal one w.r.t. `x_N`.
+    grad: Vec<Vec<f64>>,
+    /// Hessian blocks (stages and terminal).
+    hess: Vec<DMatrix<f64>>,
+}
+
+/// Collects matrix entries in a fixed order: the first pass records the pattern, later passes
+/// only overwrite values in the same order.
+#[derive(Debug, Default)]
+struct Entries {
+    at: Vec<(usize, usize)>,
+    val: Vec<f64>,
+    cursor: usize,
+    recording: bool,
+}
+
+impl Entries {
+    fn put(&mut self, r: usize, c: usize, v: f64) {
+        if self.recording {
+            self.at.push((r, c));
+            self.val.push(v);
+        } else {
+            self.val[self.cursor] = v;
+        }
+        self.cursor += 1;
+    }
+}
+
+/// The SQP solver of one agent: the problem, its QP structure, the backend and the warm start.
+pub struct Sqp<D, O, S = ClarabelQp> {
+    ocp: Ocp<D, O>,
+    settings: SqpSettings,
+    backend: S,
+    layout: Layout,
+    p_entries: Entries,
+    a_entries: Entries,
+    p_slot: Vec<usize>,
+    a_slot: Vec<usize>,
+    qp: Option<QpData>,
+    backend_ready: bool,
+    /// Last plan (primal) and dynamics multipliers, for the shifted warm start.
+    w: Option<Vec<f64>>,
+    lam: Vec<f64>,
+    guess: Option<Vec<Vec<f64>>>,
+    calls: usize,
+    fallbacks: usize,
+}
+
+impl<D, O, S> std::fmt::Debug for Sqp<D, O, S> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Sqp")
+            .field("settings", &self.settings)
+            .field("layout", &self.layout)
+            .field("calls", &self.calls)
+            .field("fallbacks", &self.fallbacks)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<D: DiscreteDynamics, O: Objective> Sqp<D, O, ClarabelQp> {
+    /// A solver on the clarabel backend.
+    pub fn new(ocp: Ocp<D, O>, settings: SqpSettings) -> Self {
+        Self::with_backend(ocp, settings, ClarabelQp::new())
+    }
+}
+
+impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
+    /// A solver on any QP backend.
+    pub fn with_backend(ocp: Ocp<D, O>, settings: SqpSettings, backend: S) -> Self {
+        let (nx, nu, ns, n) = (
+            ocp.nx(),
+            ocp.nu(),
+            ocp.constraints.state_bounds.len(),
+            ocp.horizon,
+        );
+        let layout = Layout {
+            nx,
+            nu,
+            ns,
+            horizon: n,
+            n: n * (nx + nu + ns) + nx,
+        };
+        Self {
+            ocp,
+            settings,
+            backend,
+            layout,
+            p_entries: Entries::default(),
+            a_entries: Entries::default(),
+            p_slot: Vec::new(),
+            a_slot: Vec::new(),
+            qp: None,
+            backend_ready: false,
+            w: None,
+            lam: vec![0.0; n * nx],
+            guess: None,
+            calls: 0,
+            fallbacks: 0,
+        }
+    }
+
+    /// The problem.
+    pub fn ocp(&self) -> &Ocp<D, O> {
+        &self.ocp
+    }
+    /// The settings.
+    pub fn settings(&self) -> &SqpSettings {
+        &self.settings
+    }
+    /// Changes the settings (e.g. the mode) between calls.
+    pub fn set_settings(&mut self, settings: SqpSettings) {
+        self.settings = settings;
+    }
+    /// Number of solve calls so far.
+    pub fn calls(&self) -> usize {
+        self.calls
+    }
+    /// Number of calls that fell back to the shifted previous plan.
+    pub fn fallbacks(&self) -> usize {
+        self.fallbacks
+    }
+    /// The QP of the last iteration (for diagnostics and tests).
+    pub fn last_qp(&self) -> Option<&QpData> {
+        self.qp.as_ref()
+    }
+
+    /// Sets the input sequence (`N` vectors) of the next call's initial guess; states are then
+    /// simulated from the measurement. Replaces the shifted warm start once.
+    pub fn set_initial_guess(&mut self, u: Vec<Vec<f64>>) -> Result<(), ProblemError> {
+        if u.len() != self.ocp.horizon || u.iter().any(|v| v.len() != self.layout.nu) {
+            return Err(ProblemError::Dimension {
+                what: "initial guess (N inputs)",
+                expected: self.ocp.horizon * self.layout.nu,
+                got: u.iter().map(Vec::len).sum(),
+            });
+        }
+        self.guess = Some(u);
+        Ok(())
+    }
+
+    /// Forgets the previous plan (the next call starts from the input held constant).
+    pub fn reset(&mut self) {
+        self.w = None;
+        self.lam.iter_mut().for_each(|l| *l = 0.0);
+    }
+
+    /// Solves the problem for one sample. Errors only on malformed input; a failed solve returns
+    /// `Ok` with [`SolveStatus::Fallback`] and the shifted previous plan.
+    pub fn solve(&mut self, input: &StageInput) -> Result<SolveReport, ProblemError> {
+        input.validate(&self.ocp)?;
+        let start = Instant::now();
+        self.calls += 1;
+        let mut stats = SolveStats::default();
+        let mut w = self.initial_point(input);
+        let mut lam = self.shifted_multipliers();
+        let fallback_w = w.clone();
+        let mut mu = 1.0;
+        let mut merit = self.merit(&w, input, mu);
+        // Real-time iteration needs a previous plan to warm start from; without one, converge.
+        let mode = match self.settings.mode {
+            Mode::RealTime if self.w.is_none() => Mode::Converged,
+            m => m,
+        };
+        let iterations = match mode {
+            Mode::Converged => self.settings.max_iter.max(1),
+            Mode::RealTime => 1,
+        };
+        let mut status = match mode {
+            Mode::Converged => SolveStatus::IterationLimit,
+            Mode::RealTime => SolveStatus::RealTimeStep,
+        };
+        for _ in 0..iterations {
+            let t_lin = Instant::now();
+            let lin = match self.linearize(&w, input, &lam) {
+                Some(l) => l,
+                None => {
+                    status = SolveStatus::Fallback(FailureKind::NonFinite);
+                    break;
+                }
+            };
+            self.assemble(&w, input, &lin);
+            stats.linearize_time += t_lin.elapsed().as_secs_f64();
+            let sol = match self.solve_qp() {
+                Ok(s) => s,
+                Err(e) => {
+                    status = SolveStatus::Fallback(FailureKind::Backend(e.to_string()));
+                    break;
+                }
+            };
+            stats.sqp_iterations += 1;
+            stats.qp_iterations += sol.iterations;
+            stats.qp_time += sol.solve_time;
+            if !sol.status.is_usable() {
+                status = SolveStatus::Fallback(FailureKind::Qp(sol.status));
+                break;
+            }
+            let d = &sol.x;
+            let step = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            stats.last_step = step;
+            if !step.is_finite() {
+                status = SolveStatus::Fallback(FailureKind::NonFinite);
+                break;
+            }
+            // Exact-penalty parameter above the largest multiplier.
+            let ymax = sol.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if mu < 1.1 * ymax {
+                mu = 2.0 * ymax;
+                merit = self.merit(&w, input, mu);
+            }
+            let infeas = self.infeasibility(&w, input);
+            let qd: f64 = self
+                .qp
+                .as_ref()
+                .map_or(0.0, |qp| qp.q.iter().zip(d).map(|(a, b)| a * b).sum());
+            let slope = qd - mu * infeas;
+            let wnorm = w.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let small = step <= self.settings.tol_step * (1.0 + wnorm);
+            let mut alpha = 1.0;
+            let mut accepted = None;
+            while alpha >= self.settings.min_alpha {
+                let trial: Vec<f64> = w.iter().zip(d).map(|(a, b)| a + alpha * b).collect();
+                let m = self.merit(&trial, input, mu);
+                if m <= merit + self.settings.armijo * alpha * slope.min(0.0) {
+                    accepted = Some((trial, m));
+                    break;
+                }
+                alpha *= self.settings.backtrack;
+            }
+            match accepted {
+                Some((trial, m)) => {
+                    stats.merit_steps.push((merit, m));
+                    w = trial;
+                    merit = m;
+                    let (nl, ny) = (lam.len(), self.layout.nx);
+                    for (l, y) in lam.iter_mut().zip(&sol.y[ny..ny + nl]) {
+                        *l += alpha * (y - *l);
+                    }
+                    stats.step_lengths.push(alpha);
+                }
+                None => {
+                    stats.merit_steps.push((merit, merit));
+                    stats.step_lengths.push(0.0);
+                    if mode == Mode::Converged {
+                        // No decrease is possible when the predicted one is at rounding level.
+                        let at_roundoff = slope.abs() <= 1e3 * f64::EPSILON * (1.0 + merit.abs());
+                        let feasible = infeas <= self.settings.tol_feas;
+                        status = if small || (at_roundoff && feasible) {
+                            SolveStatus::Converged
+                        } else {
+                            SolveStatus::Stalled
+                        };
+                        break;
+                    }
+                }
+            }
+            if mode == Mode::Converged
+                && small
+                && self.infeasibility(&w, input) <= self.settings.tol_feas
+            {
+                status = SolveStatus::Converged;
+                break;
+            }
+        }
+        let w_out = if let SolveStatus::Fallback(_) = status {
+            self.fallbacks += 1;
+            // The shifted previous plan, re-simulated from the measurement so it is consistent.
+            lam = self.shifted_multipliers();
+            self.simulate_from(&fallback_w, input)
+        } else {
+            w
+        };
+        stats.merit = (
+            self.merit(&fallback_w, input, mu),
+            self.merit(&w_out, input, mu),
+        );
+        let plan = self.plan(&w_out, input);
+        self.w = Some(w_out);
+        self.lam = lam;
+        stats.total_time = start.elapsed().as_secs_f64();
+        Ok(SolveReport {
+            status,
+            plan,
+            stats,
+        })
+    }
+
+    fn solve_qp(&mut self) -> Result<super::qp::QpSolution, QpError> {
+        let qp = self.qp.as_ref().ok_or(QpError::NotSetUp)?;
+        if self.backend_ready {
+            self.backend.update(qp)?;
+        } else {
+            self.backend.setup(qp)?;
+            self.backend_ready = true;
+        }
+        self.backend.solve()
+    }
+
+    /// The warm start: the previous plan shifted by one stage (last input held, last state
+    /// predicted), the measured initial state, inputs clamped into this call's bounds; or, on the
+    /// first call, the held input and its simulated trajectory.
+    fn initial_point(&mut self, input: &StageInput) -> Vec<f64> {
+        let l = self.layout;
+        let n = self.ocp.horizon;
+        let mut w = vec![0.0; l.n];
+        if let Some(guess) = self.guess.take() {
+            for (k, u) in guess.iter().enumerate() {
+                w[l.iu(k)..l.iu(k) + l.nu].copy_from_slice(u);
+            }
+            return self.simulate_from(&w, input);
+        }
+        match &self.w {
+            Some(prev) => {
+                for k in 0..n {
+                    let src = (k + 1).min(n - 1);
+                    w[l.iu(k)..l.iu(k) + l.nu].copy_from_slice(&prev[l.iu(src)..l.iu(src) + l.nu]);
+                    w[l.ix(k)..l.ix(k) + l.nx]
+                        .copy_from_slice(&prev[l.ix(k + 1)..l.ix(k + 1) + l.nx]);
+                }
+                let mut xn = vec![0.0; l.nx];
+                self.ocp.dynamics.step(
+                    &prev[l.ix(n)..l.ix(n) + l.nx],
+                    &prev[l.iu(n - 1)..l.iu(n - 1) + l.nu],
+                    &input.params[n],
+                    &mut xn,
+                );
+                if xn.iter().all(|v| v.is_finite()) {
+                    w[l.ix(n)..l.ix(n) + l.nx].copy_from_slice(&xn);
+                } else {
+                    w[l.ix(n)..l.ix(n) + l.nx].copy_from_slice(&prev[l.ix(n)..l.ix(n) + l.nx]);
+                }
+                w[..l.nx].copy_from_slice(&input.x0);
+                self.clamp_inputs(&mut w, input);
+                self.fit_slacks(&mut w, input);
+                w
+            }
+            None => {
+                for k in 0..n {
+                    w[l.iu(k)..l.iu(k) + l.nu].copy_from_slice(&input.u_prev);
+                }
+                self.simulate_from(&w, input)
+            }
+        }
+    }
+
+    fn shifted_multipliers(&self) -> Vec<f64> {
+        let nx = self.layout.nx;
+        let n = self.ocp.horizon;
+        let mut lam = vec![0.0; n * nx];
+        for k in 0..n {
+            let src = (k + 1).min(n - 1);
+            lam[k * nx..(k + 1) * nx].copy_from_slice(&self.lam[src * nx..(src + 1) * nx]);
+        }
+        lam
+    }
+
+    /// Clamps inputs into bounds, simulates the states from `x_hat`, and sets the slacks.
+    fn simulate_from(&self, w: &[f64], input: &StageInput) -> Vec<f64> {
+        let l = self.layout;
+        let mut w = w.to_vec();
+        self.clamp_inputs(&mut w, input);
+        w[..l.nx].copy_from_slice(&input.x0);
+        let mut xn = vec![0.0; l.nx];
+        for k in 0..self.ocp.horizon {
+            self.ocp.dynamics.step(
+                &w[l.ix(k)..l.ix(k) + l.nx],
+                &w[l.iu(k)..l.iu(k) + l.nu],
+                &input.params[k],
+                &mut xn,
+            );
+            if xn.iter().any(|v| !v.is_finite()) {
+                // Keep the previous state: the solve will report the non-finite model.
+                let prev = w[l.ix(k)..l.ix(k) + l.nx].to_vec();
+                w[l.ix(k + 1)..l.ix(k + 1) + l.nx].copy_from_slice(&prev);
+            } else {
+                w[l.ix(k + 1)..l.ix(k + 1) + l.nx].copy_from_slice(&xn);
+            }
+        }
+        self.fit_slacks(&mut w, input);
+        w
+    }
+
+    fn clamp_inputs(&self, w: &mut [f64], input: &StageInput) {
+        let l = self.layout;
+        for k in 0..self.ocp.horizon {
+            let (lo, hi) = (input.u_lo(&self.ocp, k), input.u_hi(&self.ocp, k));
+            for i in 0..l.nu {
+                let v = &mut w[l.iu(k) + i];
+                *v = v.clamp(lo[i], hi[i]);
+            }
+        }
+    }
+
+    fn fit_slacks(&self, w: &mut [f64], input: &StageInput) {
+        let l = self.layout;
+        for k in 1..=self.ocp.horizon {
+            for (j, b) in self.ocp.constraints.state_bounds.iter().enumerate() {
+                let (lo, hi) = input.x_bound(&self.ocp, k, j);
+                let x = w[l.ix(k) + b.index];
+                w[l.is(k) + j] = (lo - x).max(x - hi).max(0.0);
+            }
+        }
+    }
+
+    /// Rate-limit bypass constant `V` of stage `k`: larger than any change the input bounds allow.
+    fn bypass(&self, input: &StageInput, k: usize, i: usize, du: (f64, f64)) -> f64 {
+        let (lo, hi) = (input.u_lo(&self.ocp, k)[i], input.u_hi(&self.ocp, k)[i]);
+        let (plo, phi) = if k == 0 {
+            (input.u_prev[i], input.u_prev[i])
+        } else {
+            (
+                input.u_lo(&self.ocp, k - 1)[i],
+                input.u_hi(&self.ocp, k - 1)[i],
+            )
+        };
+        hi.max(phi) - lo.min(plo) + (du.1 - du.0) + 1.0
+    }
+
+    /// Visits the linear inequality rows `sum coef * w[col] <= rhs` in the fixed QP row order.
+    fn for_each_linear_row(&self, input: &StageInput, mut f: impl FnMut(&[(usize, f64)], f64)) {
+        let l = self.layout;
+        let n = self.ocp.horizon;
+        let c = &self.ocp.constraints;
+        for k in 0..n {
+            let (lo, hi) = (input.u_lo(&self.ocp, k), input.u_hi(&self.ocp, k));
+            for i in 0..l.nu {
+                f(&[(l.iu(k) + i, 1.0)], hi[i]);
+                f(&[(l.iu(k) + i, -1.0)], -lo[i]);
+            }
+            for r in &c.rate_limits {
+                let i = r.index;
+                let v = if input.bypass_rate[k] {
+                    self.bypass(input, k, i, (r.min, r.max))
+                } else {
+                    0.0
+                };
+                if k == 0 {
+                    f(&[(l.iu(0) + i, 1.0)], r.max + v + input.u_prev[i]);
+                    f(&[(l.iu(0) + i, -1.0)], v - r.min - input.u_prev[i]);
+                } else {
+                    f(&[(l.iu(k) + i, 1.0), (l.iu(k - 1) + i, -1.0)], r.max + v);
+                    f(&[(l.iu(k) + i, -1.0), (l.iu(k - 1) + i, 1.0)], v - r.min);
+                }
+            }
+        }
+        for k in 1..=n {
+            for (j, b) in c.state_bounds.iter().enumerate() {
+                let (lo, hi) = input.x_bound(&self.ocp, k, j);
+                let (x, s) = (l.ix(k) + b.index, l.is(k) + j);
+                if b.max.is_finite() {
+                    f(&[(x, 1.0), (s, -1.0)], hi);
+                }
+                if b.min.is_finite() {
+                    f(&[(x, -1.0), (s, -1.0)], -lo);
+                }
+            }
+            for j in 0..l.ns {
+                f(&[(l.is(k) + j, -1.0)], 0.0);
+            }
+        }
+    }
+
+    /// Objective value at `w` (stage, terminal, slack penalty).
+    fn objective(&self, w: &[f64], input: &StageInput) -> f64 {
+        let l = self.layout;
+        let o = &self.ocp.objective;
+        let n = self.ocp.horizon;
+        let mut r = vec![0.0; o.n_residuals()];
+        let mut cost = 0.0;
+        for k in 0..n {
+            let (x, u) = (&w[l.ix(k)..l.ix(k) + l.nx], &w[l.iu(k)..l.iu(k) + l.nu]);
+            if !r.is_empty() {
+                o.residuals(k, x, u, &input.params[k], &mut r);
+                cost += r.iter().map(|v| v * v).sum::<f64>();
+            }
+            if o.has_economic() {
+                cost += o.economic(k, x, u, &input.params[k]);
+            }
+        }
+        let xn = &w[l.ix(n)..l.ix(n) + l.nx];
+        let mut rn = vec![0.0; o.n_terminal_residuals()];
+        if !rn.is_empty() {
+            o.terminal_residuals(xn, &input.params[n], &mut rn);
+            cost += rn.iter().map(|v| v * v).sum::<f64>();
+        }
+        cost += o.terminal_economic(xn, &input.params[n]);
+        let rho = self.ocp.constraints.slack_weight;
+        cost + rho * w[l.n_states_inputs()..].iter().sum::<f64>()
+    }
+
+    /// L1 norm of the dynamics defects and of `x_0 - x_hat`.
+    fn defect(&self, w: &[f64], input: &StageInput) -> f64 {
+        let l = self.layout;
+        let mut xn = vec![0.0; l.nx];
+        let mut sum: f64 = w[..l.nx]
+            .iter()
+            .zip(&input.x0)
+            .map(|(a, b)| (a - b).abs())
+            .sum();
+        for k in 0..self.ocp.horizon {
+            self.ocp.dynamics.step(
+                &w[l.ix(k)..l.ix(k) + l.nx],
+                &w[l.iu(k)..l.iu(k) + l.nu],
+                &input.params[k],
+                &mut xn,
+            );
+            sum += xn
+                .iter()
+                .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
+                .map(|(a, b)| (a - b).abs())
+                .sum::<f64>();
+        }
+        sum
+    }
+
+    /// L1 violation of all constraints at `w`.
+    fn infeasibility(&self, w: &[f64], input: &StageInput) -> f64 {
+        let mut lin = 0.0;
+        self.for_each_linear_row(input, |row, rhs| {
+            let lhs: f64 = row.iter().map(|&(c, a)| a * w[c]).sum();
+            lin += (lhs - rhs).max(0.0);
+        });
+        self.defect(w, input) + lin
+    }
+
+    fn merit(&self, w: &[f64], input: &StageInput, mu: f64) -> f64 {
+        let m = self.objective(w, input) + mu * self.infeasibility(w, input);
+        if m.is_nan() {
+            f64::INFINITY
+        } else {
+            m
+        }
+    }
+
+    fn plan(&self, w: &[f64], input: &StageInput) -> Plan {
+        let l = self.layout;
+        let n = self.ocp.horizon;
+        Plan {
+            x: (0..=n)
+                .map(|k| w[l.ix(k)..l.ix(k) + l.nx].to_vec())
+                .collect(),
+            u: (0..n)
+                .map(|k| w[l.iu(k)..l.iu(k) + l.nu].to_vec())
+                .collect(),
+            slack: (1..=n)
+                .map(|k| w[l.is(k)..l.is(k) + l.ns].to_vec())
+                .collect(),
+            cost: self.objective(w, input),
+            defect: self.defect(w, input),
+        }
+    }
+
+    /// Sensitivities, gradients and Hessian blocks at `w`; `None` if anything is non-finite.
+    fn linearize(&self, w: &[f64], input: &StageInput, lam: &[f64]) -> Option<Linearization> {
+        let l = self.layout;
+        let (nx, m) = (l.nx, l.nx + l.nu);
+        let n = self.ocp.horizon;
+        let dynm = &self.ocp.dynamics;
+        let obj = &self.ocp.objective;
+        let hopt = self.settings.hessian;
+        let nr = obj.n_residuals();
+        let mut lin = Linearization {
+            f: Vec::with_capacity(n),
+            jac: Vec::with_capacity(n),
+            grad: Vec::with_capacity(n + 1),
+            hess: Vec::with_capacity(n + 1),
+        };
+        for k in 0..n {
+            let v = &w[l.ix(k)..l.ix(k) + m];
+            let p = &input.params[k];
+            let mut fk = vec![0.0; nx];
+            let mut jk = DMatrix::zeros(nx, m);
+            derivatives::jacobian(
+                v,
+                nx,
+                |vd, out| dynm.step(&vd[..nx], &vd[nx..], p, out),
+                &mut fk,
+                &mut jk,
+            );
+            let mut g = vec![0.0; m];
+            let mut h = DMatrix::zeros(m, m);
+            let mut curvature = DMatrix::zeros(m, m);
+            let mut need_curv = false;
+            if nr > 0 {
+                add_least_squares(
+                    v,
+                    nr,
+                    |vd, out| obj.residuals(k, &vd[..nx], &vd[nx..], p, out),
+                    &mut g,
+                    &mut h,
+                );
+            }
+            if obj.has_economic() {
+                add_gradient(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p), &mut g);
+                if hopt.economic_exact {
+                    curvature +=
+                        derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
+                    need_curv = true;
+                }
+            }
+            if hopt.dynamics_exact {
+                let lk = &lam[k * nx..(k + 1) * nx];
+                if lk.iter().any(|&x| x != 0.0) {
+                    curvature += derivatives::hessian(v, |vd| {
+                        let mut out = vec![HyperDual64::from(0.0); nx];
+                        dynm.step(&vd[..nx], &vd[nx..], p, &mut out);
+                        out.iter().zip(lk).map(|(o, &y)| *o * y).sum()
+                    });
+                    need_curv = true;
+                }
+            }
+            if need_curv {
+                derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
+                h += curvature;
+            }
+            for i in 0..m {
+                h[(i, i)] += hopt.regularization;
+            }
+            lin.f.push(fk);
+            lin.jac.push(jk);
+            lin.grad.push(g);
+            lin.hess.push(h);
+        }
+        // Terminal terms.
+        let xn = &w[l.ix(n)..l.ix(n) + nx];
+        let p = &input.params[n];
+        let mut g = vec![0.0; nx];
+        let mut h = DMatrix::zeros(nx, nx);
+        let nrt = obj.n_terminal_residuals();
+        if nrt > 0 {
+            add_least_squares(
+                xn,
+                nrt,
+                |vd, out| obj.terminal_residuals(vd, p, out),
+                &mut g,
+                &mut h,
+            );
+        }
+        if add_gradient(xn, |vd| obj.terminal_economic(vd, p), &mut g) && hopt.economic_exact {
+            let mut c = derivatives::hessian(xn, |vd| obj.terminal_economic(vd, p));
+            derivatives::clip_eigenvalues(&mut c, hopt.eig_floor);
+            h += c;
+        }
+        for i in 0..nx {
+            h[(i, i)] += hopt.regularization;
+        }
+        lin.grad.push(g);
+        lin.hess.push(h);
+        let finite = lin
+            .f
+            .iter()
+            .flatten()
+            .chain(lin.grad.iter().flatten())
+            .all(|v| v.is_finite())
+            && lin
+                .jac
+                .iter()
+                .chain(&lin.hess)
+                .all(|m| m.iter().all(|v| v.is_finite()));
+        finite.then_some(lin)
+    }
+
+    /// Writes the QP of the linearization `lin` at `w`; the first call records the structure.
+    fn assemble(&mut self, w: &[f64], input: &StageInput, lin: &Linearization) {
+        let l = self.layout;
+        let (nx, m) = (l.nx, l.nx + l.nu);
+        let n = self.ocp.horizon;
+        let recording = self.qp.is_none();
+        let mut pe = std::mem::take(&mut self.p_entries);
+        let mut ae = std::mem::take(&mut self.a_entries);
+        pe.recording = recording;
+        ae.recording = recording;
+        pe.cursor = 0;
+        ae.cursor = 0;
+
+        // Hessian: upper triangles of the stage blocks [x_k, u_k] and of the terminal block.
+        for (k, h) in lin.hess.iter().enumerate() {
+            let off = l.ix(k);
+            let dim = if k < n { m } else { nx };
+            for j in 0..dim {
+                for i in 0..=j {
+                    pe.put(off + i, off + j, h[(i, j)]);
+                }
+            }
+        }
+        let mut q = vec![0.0; l.n];
+        for (k, g) in lin.grad.iter().enumerate() {
+            q[l.ix(k)..l.ix(k) + g.len()].copy_from_slice(g);
+        }
+        for v in &mut q[l.n_states_inputs()..] {
+            *v = self.ocp.constraints.slack_weight;
+        }
+
+        // Equalities: initial state, then the linearized dynamics.
+        let mut b = Vec::new();
+        for (i, (x_hat, x0)) in input.x0.iter().zip(&w[..nx]).enumerate() {
+            ae.put(i, l.ix(0) + i, 1.0);
+            b.push(x_hat - x0);
+        }
+        for k in 0..n {
+            for i in 0..nx {
+                let row = nx + k * nx + i;
+                for c in 0..m {
+                    ae.put(row, l.ix(k) + c, lin.jac[k][(i, c)]);
+                }
+                ae.put(row, l.ix(k + 1) + i, -1.0);
+                b.push(-(lin.f[k][i] - w[l.ix(k + 1) + i]));
+            }
+        }
+        let n_eq = b.len();
+        // Inequalities (step form: coef . d <= rhs - coef . w).
+        let mut rows = Vec::new();
+        self.for_each_linear_row(input, |row, rhs| rows.push((row.to_vec(), rhs)));
+        for (row, rhs) in rows {
+            let r = b.len();
+            let mut lhs = 0.0;
+            for (c, a) in row {
+                ae.put(r, c, a);
+                lhs += a * w[c];
+            }
+            b.push(rhs - lhs);
+        }
+
+        if recording {
+            let (p, ps) = CscMatrix::pattern(l.n, l.n, &pe.at);
+            let (a, as_) = CscMatrix::pattern(b.len(), l.n, &ae.at);
+            self.p_slot = ps;
+            self.a_slot = as_;
+            self.qp = Some(QpData {
+                p,
+                q: vec![0.0; l.n],
+                a,
+                b: vec![0.0; b.len()],
+                n_eq,
+            });
+        }
+        if let Some(qp) = self.qp.as_mut() {
+            qp.p.nzval.iter_mut().for_each(|v| *v = 0.0);
+            for (s, v) in self.p_slot.iter().zip(&pe.val) {
+                qp.p.nzval[*s] += v;
+            }
+            qp.a.nzval.iter_mut().for_each(|v| *v = 0.0);
+            for (s, v) in self.a_slot.iter().zip(&ae.val) {
+                qp.a.nzval[*s] += v;
+            }
+            qp.q = q;
+            qp.b = b;
+        }
+        self.p_entries = pe;
+        self.a_entries = ae;
+    }
+}
+
+/// Adds the gradient `2 J^T r` and the Gauss-Newton Hessian `2 J^T J` of `||r(v)||^2`.
+fn add_least_squares(
+    v: &[f64],
+    nr: usize,
+    residuals: impl Fn(&[Dual], &mut [Dual]),
+    g: &mut [f64],
+    h: &mut DMatrix<f64>,
+) {
+    let mut r = vec![0.0; nr];
+    let mut jr = DMatrix::zeros(nr, v.len());
+    derivatives::jacobian(v, nr, residuals, &mut r, &mut jr);
+    let gr = jr.transpose() * nalgebra::DVector::from_column_slice(&r) * 2.0;
+    g.iter_mut().zip(gr.iter()).for_each(|(a, b)| *a += b);
+    *h += jr.transpose() * &jr * 2.0;
+}
+
+/// Adds the gradient of a scalar term; returns whether it is non-zero.
+fn add_gradient(v: &[f64], term: impl Fn(&[Dual]) -> Dual, g: &mut [f64]) -> bool {
+    let mut e = [0.0];
+    let mut je = DMatrix::zeros(1, v.len());
+    derivatives::jacobian(v, 1, |vd, out| out[0] = term(vd), &mut e, &mut je);
+    g.iter_mut().zip(je.iter()).for_each(|(a, b)| *a += b);
+    je.iter().any(|&d| d != 0.0)
+}
+
+#[cfg(test)]
+mod tests;
