@@ -109,13 +109,15 @@ impl Integrator {
         }
         plant.validate(x, u, z, w)?;
         let mut stats = Stats::default();
+        let p = &plant.params;
+        let p_pv = crate::units::pv::array_power(&p.pv, w[0], w[1]);
         let rhs = |x: &[f64; NX], stats: &mut Stats| -> Option<[f64; NX]> {
             stats.evaluations += 1;
             let c_sot = x[18];
             if !(c_sot > 0.0 && c_sot < 1.0) {
                 return None;
             }
-            let dx = plant.evaluate(x, u, z, w).dx;
+            let dx = crate::model::evaluate_with_pv(p, x, u, z, w, p_pv).dx;
             dx.iter().all(|v| v.is_finite()).then_some(dx)
         };
         let mut t = t0;

@@ -89,9 +89,24 @@ pub fn evaluate<T: Scalar>(
     z: &[i32; NZ],
     w: &[T; NW],
 ) -> Evaluation<T> {
+    // 1. PV.
+    let p_pv = pv::array_power(&p.pv, w[0], w[1]);
+    evaluate_with_pv(p, x, u, z, w, p_pv)
+}
+
+/// [`evaluate`] with the PV power already known (it depends on t_a and S_ra only, so an
+/// integrator holding w over a step computes its maximum power point once).
+pub(crate) fn evaluate_with_pv<T: Scalar>(
+    p: &Params,
+    x: &[T; NX],
+    u: &[T; NU],
+    z: &[i32; NZ],
+    w: &[T; NW],
+    p_pv: T,
+) -> Evaluation<T> {
     let [g_ff, g_fm, g_ab, n_ec, g_ec, g_stu, p_bar] = *u;
     let [z_fc, z_ma, z_ec, z_st] = *z;
-    let [t_a, s_ra, p_d, q_o] = *w;
+    let [t_a, _, p_d, q_o] = *w;
     let x_fc: [T; 5] = slice(x, 0);
     let x_ma: [T; 4] = slice(x, 5);
     let x_ec: [T; 6] = slice(x, 9);
@@ -100,9 +115,7 @@ pub fn evaluate<T: Scalar>(
     let t_re = x[21];
     let t_br = x[22];
 
-    // 1. PV.
-    let p_pv = pv::array_power(&p.pv, t_a, s_ra);
-    // 2. SOFC.
+    // 2. SOFC (1., the PV, is done by the caller).
     let d_fc = sofc::derivatives(&p.fc, &x_fc, g_ff);
     let (v_fc, p_fc) = sofc::power(&p.fc, &x_fc, z_fc);
     // 3. MT power and AB supply temperature.
