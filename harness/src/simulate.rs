@@ -1,0 +1,269 @@
+//! `ies simulate FMU [--start S] [--stop T] [--step H] [--input inputs.csv] [--set name=value ...]
+//! [--output out.csv]`: simulates any FMI 2.0 Co-Simulation FMU the way `fmpy simulate` does
+//! (the run itself is `fmi_import::simulate`, whose module docs list the rules), and writes the
+//! outputs as CSV in FMPy's format (`"time","y1",...`, Python float formatting, `True`/`False`).
+//!
+//! Options map to FMPy's: `--start` = `--start-time`, `--stop` = `--stop-time`, `--step` =
+//! `--output-interval` (the communication step), `--input` = `--input-file` (first column is
+//! time), `--set a=1` = `--start-values a 1`, `--output` = `--output-file` (stdout if absent).
+
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use fmi_import::simulation::{python_float_repr, TimeGrid};
+use fmi_import::{Fmu, InputTable, SimulationOptions, SimulationResult, Value};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Arguments of `ies simulate`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The FMI 2.0 Co-Simulation FMU (.fmu file).
+    pub fmu: PathBuf,
+    /// Start time (s); default: the FMU's DefaultExperiment, else 0.
+    #[arg(long, allow_negative_numbers = true)]
+    pub start: Option<f64>,
+    /// Stop time (s); default: the FMU's DefaultExperiment, else start + 1.
+    #[arg(long, allow_negative_numbers = true)]
+    pub stop: Option<f64>,
+    /// Communication step = output interval (s); default as fmpy (DefaultExperiment stepSize,
+    /// doubled until at most 1000 steps, else a round value giving 500 to 1000 steps).
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Input CSV: first column time (s), other columns named after FMU variables.
+    #[arg(long)]
+    pub input: Option<PathBuf>,
+    /// Start value NAME=VALUE (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Output CSV (default: standard output).
+    #[arg(long)]
+    pub output: Option<PathBuf>,
+    /// Turn on the FMU's debug logging (its messages go to standard error).
+    #[arg(long)]
+    pub debug_logging: bool,
+}
+
+/// What can go wrong in `ies simulate`.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Opening or running the FMU failed.
+    #[error(transparent)]
+    Fmi(#[from] fmi_import::Error),
+    /// Reading the input or writing the output failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The input CSV could not be parsed.
+    #[error("{path}: {message}")]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong and where.
+        message: String,
+    },
+    /// A `--set` argument is not `name=value`.
+    #[error("--set {0:?}: expected NAME=VALUE")]
+    BadSet(String),
+}
+
+/// Prints the FMU's log messages (warnings and errors; everything with `--debug-logging`) on
+/// standard error.
+struct StderrLogger;
+
+impl log::Log for StderrLogger {
+    fn enabled(&self, metadata: &log::Metadata<'_>) -> bool {
+        metadata.level() <= log::max_level()
+    }
+    fn log(&self, record: &log::Record<'_>) {
+        if self.enabled(record.metadata()) {
+            eprintln!("{}: {}", record.level(), record.args());
+        }
+    }
+    fn flush(&self) {}
+}
+
+static LOGGER: StderrLogger = StderrLogger;
+
+/// Runs `ies simulate`.
+///
+/// # Errors
+/// See [`Error`].
+pub fn run(args: &Args) -> Result<(), Error> {
+    // Another subcommand may already have installed a logger: keep it then.
+    if log::set_logger(&LOGGER).is_ok() {
+        log::set_max_level(if args.debug_logging {
+            log::LevelFilter::Info
+        } else {
+            log::LevelFilter::Warn
+        });
+    }
+    let start_values = args
+        .set
+        .iter()
+        .map(|s| {
+            s.split_once('=')
+                .filter(|(name, _)| !name.trim().is_empty())
+                .map(|(name, value)| (name.trim().to_owned(), value.to_owned()))
+                .ok_or_else(|| Error::BadSet(s.clone()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let input = args.input.as_deref().map(read_input).transpose()?;
+    let options = SimulationOptions {
+        start_time: args.start,
+        stop_time: args.stop,
+        output_interval: args.step,
+        start_values,
+        input,
+        debug_logging: args.debug_logging,
+    };
+    let fmu = Fmu::open(&args.fmu)?;
+    let grid = TimeGrid::resolve(fmu.model_description(), &options)?;
+    let steps = grid.regular_steps();
+    // A bar only for long runs; indicatif draws nothing when stderr is not a terminal.
+    let bar = if steps >= 1000 {
+        ProgressBar::new(steps)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} steps  t = {msg} s  ({eta} left)")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let result = fmi_import::simulate(&fmu, &options, &mut |t| {
+        bar.set_position(((t - grid.start_time) / grid.output_interval).round() as u64);
+        bar.set_message(format!("{t:.6}"));
+    });
+    bar.finish_and_clear();
+    let result = result?;
+    match &args.output {
+        Some(path) => {
+            let io = |source| Error::Io {
+                path: path.clone(),
+                source,
+            };
+            let file = std::fs::File::create(path).map_err(io)?;
+            let mut w = BufWriter::new(file);
+            write_csv(&mut w, &result).map_err(io)?;
+            w.flush().map_err(io)?;
+        }
+        None => {
+            let stdout = std::io::stdout();
+            let mut w = BufWriter::new(stdout.lock());
+            let io = |source| Error::Io {
+                path: PathBuf::from("<stdout>"),
+                source,
+            };
+            write_csv(&mut w, &result).map_err(io)?;
+            w.flush().map_err(io)?;
+        }
+    }
+    Ok(())
+}
+
+/// Reads an input CSV: a header row, the first column time (s), the others numeric (booleans
+/// as 0/1), as `fmpy.util.read_csv` reads it.
+fn read_input(path: &Path) -> Result<InputTable, Error> {
+    let err = |message: String| Error::Input {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| err(e.to_string()))?;
+    let headers: Vec<String> = reader
+        .headers()
+        .map_err(|e| err(e.to_string()))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    if headers.is_empty() {
+        return Err(err("no columns".into()));
+    }
+    let mut time = Vec::new();
+    let mut columns = vec![Vec::new(); headers.len() - 1];
+    for (row, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| err(e.to_string()))?;
+        for (j, field) in record.iter().enumerate() {
+            let v: f64 = field.parse().map_err(|_| {
+                err(format!(
+                    "line {}: column {:?}: {field:?} is not a number",
+                    row + 2,
+                    headers[j]
+                ))
+            })?;
+            if j == 0 {
+                time.push(v);
+            } else {
+                columns[j - 1].push(v);
+            }
+        }
+    }
+    InputTable::new(time, headers[1..].to_vec(), columns).map_err(|e| err(e.to_string()))
+}
+
+/// Writes the result as `fmpy.util.write_csv` does.
+fn write_csv(w: &mut impl Write, result: &SimulationResult) -> std::io::Result<()> {
+    write!(w, "\"time\"")?;
+    for name in &result.names {
+        write!(w, ",\"{name}\"")?;
+    }
+    writeln!(w)?;
+    for (t, row) in result.time.iter().zip(&result.rows) {
+        write!(w, "{}", python_float_repr(*t))?;
+        for v in row {
+            match v {
+                Value::Real(x) => write!(w, ",{}", python_float_repr(*x))?,
+                Value::Integer(i) => write!(w, ",{i}")?,
+                Value::Boolean(b) => write!(w, ",{}", if *b { "True" } else { "False" })?,
+                Value::String(s) => write!(w, ",{s}")?,
+            }
+        }
+        writeln!(w)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_is_written_like_fmpy() {
+        let result = SimulationResult {
+            names: vec!["x".into(), "n".into(), "on".into()],
+            time: vec![0.0, 0.1],
+            rows: vec![
+                vec![Value::Real(1.0), Value::Integer(0), Value::Boolean(true)],
+                vec![Value::Real(1e-5), Value::Integer(3), Value::Boolean(false)],
+            ],
+        };
+        let mut out = Vec::new();
+        write_csv(&mut out, &result).unwrap();
+        assert_eq!(
+            String::from_utf8(out).unwrap(),
+            "\"time\",\"x\",\"n\",\"on\"\n0.0,1.0,0,True\n0.1,1e-05,3,False\n"
+        );
+    }
+
+    #[test]
+    fn input_csv_is_read_with_time_first() {
+        let path =
+            std::env::temp_dir().join(format!("ies-simulate-input-{}.csv", std::process::id()));
+        std::fs::write(&path, "\"time\",\"u\",\"on\"\n0,1.5,1\n1, 2.5 ,0\n").unwrap();
+        let table = read_input(&path).unwrap();
+        assert_eq!(table.time, vec![0.0, 1.0]);
+        assert_eq!(table.names, vec!["u", "on"]);
+        assert_eq!(table.columns, vec![vec![1.5, 2.5], vec![1.0, 0.0]]);
+        std::fs::write(&path, "time,u\n0,abc\n").unwrap();
+        assert!(matches!(read_input(&path), Err(Error::Input { message, .. }) if message.contains("line 2")));
+        std::fs::write(&path, "time,u\n1,0\n0,1\n").unwrap();
+        assert!(matches!(read_input(&path), Err(Error::Input { message, .. }) if message.contains("decrease")));
+        std::fs::remove_file(&path).unwrap();
+    }
+}
