@@ -129,6 +129,10 @@ pub enum Error {
     /// An FMU state handle that was freed or belongs to another instance.
     #[error("FMU state handle is not valid for this instance")]
     InvalidState,
+    /// The `fmi` crate (second importer, feature `fmi-crate`) reported an error.
+    #[cfg(feature = "fmi-crate")]
+    #[error("fmi crate: {0}")]
+    FmiCrate(String),
     /// The instance returned fmi2Error or fmi2Fatal earlier; only a few calls remain allowed.
     #[error("the instance is unusable after an earlier {0:?}")]
     Unusable(Status),

@@ -27,12 +27,15 @@
 //!   `vsnprintf` and forwards to the `log` crate, target [`LOG_TARGET`].
 //! - Every failure is an [`Error`]; nothing here panics on user input or FMU behaviour.
 
+#[cfg(feature = "fmi-crate")]
+pub mod cross_check;
 mod error;
 mod ffi;
 mod fmu;
 mod instance;
 mod logging;
 pub mod model_description;
+pub mod simulation;
 
 pub use error::{Error, Result};
 pub use ffi::Status;
@@ -43,3 +46,4 @@ pub use model_description::{
     Causality, CoSimulation, DefaultExperiment, Initial, ModelDescription, ScalarVariable, Value,
     VarType, Variability,
 };
+pub use simulation::{simulate, InputTable, SimulationOptions, SimulationResult};

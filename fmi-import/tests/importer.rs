@@ -457,3 +457,62 @@ fn broken_archives_give_typed_errors() {
     );
     assert!(matches!(Fmu::open(&not_elf), Err(Error::Load { .. })));
 }
+
+#[test]
+fn simulate_follows_fmpy_rules_for_grid_events_and_inputs() {
+    use fmi_import::{simulate, InputTable, SimulationOptions};
+    let fmu = Fmu::open(lag_fmu("simulate-fmpy")).unwrap();
+    // u ramps 0 → 2 over [0, 1]; bias (discrete) steps to 3 at t = 0.55, off the 0.1 grid.
+    let input = InputTable::new(
+        vec![0.0, 0.55, 1.0],
+        vec!["u".into(), "bias".into()],
+        vec![vec![0.0, 1.1, 2.0], vec![0.0, 3.0, 3.0]],
+    )
+    .unwrap();
+    let options = SimulationOptions {
+        stop_time: Some(1.0),
+        output_interval: Some(0.1),
+        start_values: vec![("tau".into(), "0.5".into()), ("label".into(), "run".into())],
+        input: Some(input),
+        ..SimulationOptions::default()
+    };
+    let mut calls = 0;
+    let result = simulate(&fmu, &options, &mut |_| calls += 1).unwrap();
+    assert_eq!(result.names, vec!["x", "n", "live_states"]);
+    // 0, 0.1 … 0.5, the event 0.55, 0.6 … 1.0: 12 samples, 11 steps.
+    assert_eq!(result.time.len(), 12);
+    assert_eq!(calls, 11);
+    assert!((result.time[6] - 0.55).abs() < 1e-12);
+    assert!((result.time[7] - 0.6).abs() < 1e-12);
+    // Replay by hand with the same inputs: u applied at the start of each step (linear),
+    // bias after the event.
+    let mut x = 1.0;
+    for k in 0..11 {
+        let (t0, t1) = (result.time[k], result.time[k + 1]);
+        let u = if t0 <= 0.55 {
+            t0 / 0.55 * 1.1
+        } else {
+            1.1 + (t0 - 0.55) / 0.45 * 0.9
+        };
+        let bias = if t0 >= 0.55 - 1e-12 { 3.0 } else { 0.0 };
+        let h = t1 - t0;
+        let nsub = ((h / 0.01) - 1e-9).ceil().max(1.0) as usize;
+        for _ in 0..nsub {
+            x += h / nsub as f64 * (u + bias - x) / 0.5;
+        }
+        assert_eq!(result.rows[k + 1][1], Value::Integer(k as i32 + 1));
+        match result.rows[k + 1][0] {
+            Value::Real(xr) => assert!((xr - x).abs() < 1e-12, "t = {t1}: {xr} vs {x}"),
+            ref other => panic!("{other:?}"),
+        }
+    }
+    // A start value for a variable that does not exist is an error, not ignored.
+    let bad = SimulationOptions {
+        start_values: vec![("nope".into(), "1".into())],
+        ..SimulationOptions::default()
+    };
+    assert!(matches!(
+        simulate(&fmu, &bad, &mut |_| {}),
+        Err(Error::UnknownVariable { .. })
+    ));
+}
