@@ -11,6 +11,10 @@ use super::{Schedule, ScheduleError, ScheduleSettings, SolveStats};
 const T_RE_RANGE: [f64; 2] = [0.0, 40.0];
 /// Hour, s.
 const H: f64 = 3600.0;
+/// Column scaling: the MILP's G_ff and G_fm columns are in g/s and its N_ec column in
+/// 1000 r/min, so that all coefficients are of moderate size (HiGHS took about 10 s on the
+/// unscaled problem). Physical value = column value * SCALE.
+const SCALE: [f64; NU] = [1e-3, 1e-3, 1.0, 1e3, 1.0, 1.0, 1.0];
 
 /// Columns of one hour.
 struct HourCols {
@@ -107,10 +111,10 @@ pub fn plan_with_model(
             // A tiny preference for "charging" when the storage is idle makes the plan unique.
             z_st: pb.add_integer_column(-1e-6, 0..=1),
             z_pmp: pb.add_integer_column(0.0, 0..=1),
-            g_ff: pb.add_column(fuel, 0.0..=b[0][1]),
-            g_fm: pb.add_column(fuel, 0.0..=b[1][1]),
+            g_ff: pb.add_column(fuel * SCALE[0], 0.0..=b[0][1] / SCALE[0]),
+            g_fm: pb.add_column(fuel * SCALE[1], 0.0..=b[1][1] / SCALE[1]),
             g_ab: pb.add_column(0.0, 0.0..=b[2][1]),
-            n_ec: pb.add_column(0.0, 0.0..=b[3][1]),
+            n_ec: pb.add_column(0.0, 0.0..=b[3][1] / SCALE[3]),
             g_ec: pb.add_column(0.0, 0.0..=b[4][1]),
             g_dis: pb.add_column(0.0, 0.0..=b[5][1]),
             g_ch: pb.add_column(0.0, 0.0..=b[5][1]),
@@ -160,15 +164,16 @@ pub fn plan_with_model(
     for (k, v) in hours.iter().enumerate() {
         let w = scenario.day_ahead.hour(k);
         // Input bounds z_r u_min <= u_r <= z_r u_max (paper eq. 11f).
-        for (u, z, [lo, hi]) in [
-            (v.g_ff, v.z_fc, b[0]),
-            (v.g_fm, v.z_ma, b[1]),
-            (v.g_ab, v.z_ma, b[2]),
-            (v.n_ec, v.z_ec, b[3]),
-            (v.g_ec, v.z_ec, b[4]),
+        for (u, z, i) in [
+            (v.g_ff, v.z_fc, 0),
+            (v.g_fm, v.z_ma, 1),
+            (v.g_ab, v.z_ma, 2),
+            (v.n_ec, v.z_ec, 3),
+            (v.g_ec, v.z_ec, 4),
         ] {
-            pb.add_row(0.0.., [(u, 1.0), (z, -lo)]);
-            pb.add_row(..=0.0, [(u, 1.0), (z, -hi)]);
+            let [lo, hi] = b[i];
+            pb.add_row(0.0.., [(u, SCALE[i]), (z, -lo)]);
+            pb.add_row(..=0.0, [(u, SCALE[i]), (z, -hi)]);
         }
         // Cold storage: discharge flow with z_st = 1, charge flow with z_st = 0, and charging
         // draws from the chillers' water (G_stu <= G_ab + G_ec).
@@ -177,7 +182,10 @@ pub fn plan_with_model(
         pb.add_row(..=0.0, [(v.g_ch, 1.0), (v.g_ab, -1.0), (v.g_ec, -1.0)]);
         // P_fc: hypograph of the concave sampled map, zero when the FC is off.
         for (a0, a1) in m.p_fc.lines() {
-            pb.add_row(..=0.0, [(v.p_fc, 1.0), (v.z_fc, -a0), (v.g_ff, -a1)]);
+            pb.add_row(
+                ..=0.0,
+                [(v.p_fc, 1.0), (v.z_fc, -a0), (v.g_ff, -a1 * SCALE[0])],
+            );
         }
         pb.add_row(..=0.0, [(v.p_fc, 1.0), (v.z_fc, -m.p_fc_range[1])]);
         // P_mt: affine in G_fm when on.
@@ -186,7 +194,7 @@ pub fn plan_with_model(
             [
                 (v.p_mt, 1.0),
                 (v.z_ma, -m.p_mt.coef[0]),
-                (v.g_fm, -m.p_mt.coef[1]),
+                (v.g_fm, -m.p_mt.coef[1] * SCALE[1]),
             ],
         );
         // Pump: epigraph of the convex sampled map, running whenever water flows.
@@ -214,7 +222,7 @@ pub fn plan_with_model(
             [
                 (v.q_ab, 1.0),
                 (v.z_ma, -q[0]),
-                (v.g_fm, -q[1]),
+                (v.g_fm, -q[1] * SCALE[1]),
                 (v.g_ab, -q[2]),
                 (v.w_ma, -q[3]),
             ],
@@ -225,7 +233,7 @@ pub fn plan_with_model(
             [
                 (v.q_ec, 1.0),
                 (v.z_ec, -q[0]),
-                (v.n_ec, -q[1]),
+                (v.n_ec, -q[1] * SCALE[3]),
                 (v.g_ec, -q[2]),
                 (v.w_ec, -q[3]),
             ],
@@ -236,7 +244,7 @@ pub fn plan_with_model(
             [
                 (v.p_cp, 1.0),
                 (v.z_ec, -q[0]),
-                (v.n_ec, -q[1]),
+                (v.n_ec, -q[1] * SCALE[3]),
                 (v.g_ec, -q[2]),
                 (v.w_ec, -q[3]),
             ],
@@ -398,10 +406,10 @@ pub fn plan_with_model(
             }
         };
         let u: [f64; NU] = [
-            on(val(v.g_ff), z[0], 0),
-            on(val(v.g_fm), z[1], 1),
+            on(val(v.g_ff) * SCALE[0], z[0], 0),
+            on(val(v.g_fm) * SCALE[1], z[1], 1),
             on(val(v.g_ab), z[1], 2),
-            on(val(v.n_ec), z[2], 3),
+            on(val(v.n_ec) * SCALE[3], z[2], 3),
             on(val(v.g_ec), z[2], 4),
             (g_dis + g_ch).clamp(0.0, b[5][1]),
             val(v.p_bar).clamp(b[6][0], b[6][1]),

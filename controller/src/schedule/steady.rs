@@ -350,21 +350,17 @@ impl SteadyModel {
         let p_cp = Affine::fit(vec!["N_ec", "G_ec", "t_re"], &cp_rows)?;
         let t_re = Affine::fit(vec!["t_br", "Q_sl"], &re_rows)?;
 
-        // Cold storage at half flow, both modes, nominal tanks.
-        let per_flow = |z_st: i32,
-                        qs: &mut dyn FnMut(
-            [f64; NX],
-            [f64; NU],
-            [i32; NZ],
-        ) -> Result<QuasiSteady, ScheduleError>| {
+        // Cold storage at half flow, both modes, nominal tanks: Q_st and dC_sot/dtau per kg/s.
+        let mut per_flow = [(0.0, 0.0); 2];
+        for (slot, z_st) in per_flow.iter_mut().zip([1, 0]) {
             let mut u = op.u;
             let mut z = op.z;
             u[5] = 0.5;
             z[3] = z_st;
-            qs(op.x, u, z).map(|s| (s.ev.q.q_st / 0.5, s.ev.dx[C_SOT] / 0.5))
-        };
-        let (q_dis, sot_dis) = per_flow(1, &mut qs)?;
-        let (q_ch, sot_ch) = per_flow(0, &mut qs)?;
+            let s = qs(op.x, u, z)?;
+            *slot = (s.ev.q.q_st / 0.5, s.ev.dx[C_SOT] / 0.5);
+        }
+        let [(q_dis, sot_dis), (q_ch, sot_ch)] = per_flow;
 
         // Battery: dC_soc/dtau against P_bar.
         let mut rows = Vec::new();

@@ -251,9 +251,9 @@ fn plan_beats_constant_nominal_operation() {
         &f.plant,
         &f.day,
         0.25,
-        &vec![op.u; HOURS],
-        &vec![op.z; HOURS],
-        &vec![op.x[T_BR]; HOURS],
+        &[op.u; HOURS],
+        &[op.z; HOURS],
+        &[op.x[T_BR]; HOURS],
     )
     .unwrap();
     eprintln!("profit: plan {planned:.2} CAD, constant nominal {nominal:.2} CAD");
@@ -307,4 +307,25 @@ fn bad_capacity_is_rejected() {
         &ScheduleSettings::for_capacity(1.5),
     );
     assert!(matches!(err, Err(ScheduleError::Settings(_))));
+}
+
+#[test]
+fn a_looser_gap_gives_nearly_the_same_profit() {
+    let f = fixture();
+    let mut settings = ScheduleSettings::for_capacity(0.25);
+    settings.mip_rel_gap = 1e-2;
+    let loose = plan_with_model(&f.plant, &f.model, &f.day, &settings).unwrap();
+    eprintln!(
+        "gap 1e-2: {:.1} ms, objective {:.3}; gap {:e}: {:.1} ms, objective {:.3}",
+        loose.stats.solve_ms,
+        loose.stats.objective,
+        f.case1.stats.mip_gap,
+        f.case1.stats.solve_ms,
+        f.case1.stats.objective
+    );
+    // Both objectives are within the looser gap of each other (the objective is negative:
+    // profit less the fuel of the hours without sales).
+    let tight = f.case1.stats.objective;
+    assert!(loose.stats.objective <= tight + 1e-6);
+    assert!(loose.stats.objective >= tight - 0.011 * tight.abs().max(1.0));
 }
