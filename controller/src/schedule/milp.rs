@@ -348,6 +348,7 @@ pub fn plan_with_model(
     let mut model = pb.optimise(Sense::Maximise);
     model.make_quiet();
     model.set_option("mip_rel_gap", settings.mip_rel_gap);
+    model.set_option("mip_abs_gap", settings.mip_abs_gap);
     model.set_option("time_limit", settings.time_limit_s);
     model.set_option("threads", 1);
     model.set_option("random_seed", 0);

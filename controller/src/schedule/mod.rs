@@ -70,6 +70,8 @@ pub struct ScheduleSettings {
     pub min_baseline_kw: f64,
     /// Relative MIP gap at which HiGHS stops.
     pub mip_rel_gap: f64,
+    /// Absolute MIP gap at which HiGHS stops, CAD (the day's objective is only tens of CAD).
+    pub mip_abs_gap: f64,
     /// Time limit of the solve, s.
     pub time_limit_s: f64,
 }
@@ -83,6 +85,7 @@ impl ScheduleSettings {
             comfort_penalty: 100.0,
             min_baseline_kw: 0.0,
             mip_rel_gap: 1e-4,
+            mip_abs_gap: 0.05,
             time_limit_s: 60.0,
         }
     }

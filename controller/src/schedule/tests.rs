@@ -314,9 +314,10 @@ fn a_looser_gap_gives_nearly_the_same_profit() {
     let f = fixture();
     let mut settings = ScheduleSettings::for_capacity(0.25);
     settings.mip_rel_gap = 1e-2;
+    settings.mip_abs_gap = 1.0;
     let loose = plan_with_model(&f.plant, &f.model, &f.day, &settings).unwrap();
     eprintln!(
-        "gap 1e-2: {:.1} ms, objective {:.3}; gap {:e}: {:.1} ms, objective {:.3}",
+        "gap 1e-2 / 1 CAD: {:.1} ms, objective {:.3}; gap {:e}: {:.1} ms, objective {:.3}",
         loose.stats.solve_ms,
         loose.stats.objective,
         f.case1.stats.mip_gap,
@@ -327,5 +328,8 @@ fn a_looser_gap_gives_nearly_the_same_profit() {
     // profit less the fuel of the hours without sales).
     let tight = f.case1.stats.objective;
     assert!(loose.stats.objective <= tight + 1e-6);
-    assert!(loose.stats.objective >= tight - 0.011 * tight.abs().max(1.0));
+    assert!(
+        loose.stats.objective
+            >= tight - 1.0 - 0.011 * tight.abs() - f.case1.stats.mip_gap * tight.abs() - 0.05
+    );
 }
