@@ -165,7 +165,8 @@ pub struct SolveStats {
     pub total_time: f64,
     /// Accepted step length of each iteration (0 for a rejected step).
     pub step_lengths: Vec<f64>,
-    /// Merit at the start and at the end of the call (at the final penalty parameter).
+    /// Merit at the start of the call (penalty parameter 1) and at its end (final penalty
+    /// parameter; compare [`Self::merit_steps`] for pairs at one penalty).
     pub merit: (f64, f64),
     /// Merit before and after each iteration's step, at that iteration's penalty parameter.
     pub merit_steps: Vec<(f64, f64)>,
@@ -385,6 +386,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let fallback_w = w.clone();
         let mut mu = 1.0;
         let mut merit = self.merit(&w, input, mu);
+        let merit_start = merit;
         // Real-time iteration needs a previous plan to warm start from; without one, converge.
         let mode = match self.settings.mode {
             Mode::RealTime if self.w.is_none() => Mode::Converged,
@@ -494,14 +496,13 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             self.fallbacks += 1;
             // The shifted previous plan, re-simulated from the measurement so it is consistent.
             lam = self.shifted_multipliers();
-            self.simulate_from(&fallback_w, input)
+            let w_fb = self.simulate_from(&fallback_w, input);
+            merit = self.merit(&w_fb, input, mu);
+            w_fb
         } else {
             w
         };
-        stats.merit = (
-            self.merit(&fallback_w, input, mu),
-            self.merit(&w_out, input, mu),
-        );
+        stats.merit = (merit_start, merit);
         let plan = self.plan(&w_out, input);
         self.w = Some(w_out);
         self.lam = lam;
