@@ -34,7 +34,8 @@ fn lag_fmu_gives_identical_trajectories() {
     let ours = run_fmi_import(&path, &run).unwrap();
     let theirs = run_fmi_crate(&path, &run).unwrap();
     assert_eq!(ours.len(), 51);
-    assert!(ours[50][0] > 2.9, "x approaches u = 3: {}", ours[50][0]);
+    // x(5 s) ≈ 3 − 2 e^(−5/2) = 2.836 for tau = 2 s.
+    assert!((ours[50][0] - 2.836).abs() < 0.01, "x(5) = {}", ours[50][0]);
     assert_same(&ours, &theirs);
 }
 
