@@ -1,12 +1,24 @@
 #!/usr/bin/env bash
 # The project's one test command: sets up everything on a fresh machine and runs every check.
 #   bash tests/run-all.sh
-# Steps: Python virtual environment with the independent FMI tools (tests/requirements.txt),
+# Steps: system packages (cmake, libclang-dev), a Python virtual environment with the independent FMI tools (tests/requirements.txt),
 # formatting and lint gates, the FMU (target/fmu/ies.fmu), the Rust test suite, then the
 # cross-tool tests under tests/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
+
+# System packages: cmake and libclang build HiGHS (highs-sys) and the `fmi` crate's bindings.
+missing=()
+for pkg in cmake libclang-dev; do
+    dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+done
+if (( ${#missing[@]} )); then
+    sudo_cmd=()
+    [[ $(id -u) -eq 0 ]] || sudo_cmd=(sudo)
+    "${sudo_cmd[@]}" apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq "${missing[@]}"
+fi
 
 venv="$root/.venv"
 if [[ ! -x "$venv/bin/python" ]]; then
