@@ -261,9 +261,13 @@ mod tests {
         assert_eq!(table.names, vec!["u", "on"]);
         assert_eq!(table.columns, vec![vec![1.5, 2.5], vec![1.0, 0.0]]);
         std::fs::write(&path, "time,u\n0,abc\n").unwrap();
-        assert!(matches!(read_input(&path), Err(Error::Input { message, .. }) if message.contains("line 2")));
+        assert!(
+            matches!(read_input(&path), Err(Error::Input { message, .. }) if message.contains("line 2"))
+        );
         std::fs::write(&path, "time,u\n1,0\n0,1\n").unwrap();
-        assert!(matches!(read_input(&path), Err(Error::Input { message, .. }) if message.contains("decrease")));
+        assert!(
+            matches!(read_input(&path), Err(Error::Input { message, .. }) if message.contains("decrease"))
+        );
         std::fs::remove_file(&path).unwrap();
     }
 }
