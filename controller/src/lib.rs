@@ -1,5 +1,6 @@
 //! Decomposition, day-ahead scheduling and economic MPC for the integrated energy system.
 
+pub mod closed_loop;
 pub mod decomposition;
 pub mod mpc;
 pub mod schedule;

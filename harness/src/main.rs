@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 mod decompose;
 mod model;
+mod simulate;
 
 /// Distributed economic MPC of a grid-connected integrated energy system.
 #[derive(Debug, Parser)]
@@ -25,12 +26,15 @@ enum Command {
     /// The vertical-horizontal decomposition of the paper's section 3 (graph, time scales,
     /// Algorithm 1, subsystems, both orders compared).
     Decompose(decompose::Args),
+    /// Simulate any FMI 2.0 Co-Simulation FMU like `fmpy simulate` (outputs as CSV).
+    Simulate(simulate::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
         Command::Model(args) => model::run(&args).map_err(Into::into),
+        Command::Simulate(args) => simulate::run(&args).map_err(Into::into),
         Command::Decompose(args) => decompose::run(&args).map_err(Into::into),
     };
     match result {

@@ -1,0 +1,299 @@
+//! The closed-loop master: steps an FMU of the plant through the FMI interface under a
+//! [`Controller`], on one realization of a scenario day, and records every communication point.
+//!
+//! Communication points are t_k = t0 + k h (never accumulated). At each t_k the master reads the
+//! measured states and outputs from the FMU, the disturbances and the grid's regulation factor
+//! from the scenario, asks the controller for the action, sets inputs and disturbances, and
+//! calls `fmi2DoStep(t_k, h)`. The indices of eq. (14) are sampled at t_{k+1}, after the step,
+//! against the instruction valid at t_{k+1} (see [`crate::kpi`] for units).
+
+use controller::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
+use controller::schedule::Schedule;
+use fmi_import::{CommunicationGrid, Fmu, Instance, ModelDescription, VarType};
+use plant_model::variables::{DISTURBANCES, INPUTS, INTEGER_INPUTS, STATES};
+use plant_model::{Params, NU, NW, NX, NZ, QUANTITIES};
+use scenario::{Realization, Scenario};
+use serde::Serialize;
+
+use crate::kpi::{FinalKpis, Kpis, Normalization, Sample};
+
+/// Errors of a closed-loop run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The FMU failed or is not the plant this master expects.
+    #[error("FMU: {0}")]
+    Fmu(#[from] fmi_import::Error),
+    /// The controller failed.
+    #[error("controller: {0}")]
+    Control(#[from] ControlError),
+    /// The settings are unusable.
+    #[error("settings: {0}")]
+    Settings(String),
+}
+
+/// The value references of the plant's variables in an FMU, resolved once by name.
+#[derive(Debug, Clone)]
+pub struct PlantIo {
+    u: [u32; NU],
+    z: [u32; NZ],
+    w: [u32; NW],
+    x: [u32; NX],
+    p_sl: u32,
+    /// Unit quantities the FMU publishes, by name.
+    quantities: Vec<(&'static str, u32)>,
+}
+
+impl PlantIo {
+    /// Resolves every plant variable by its name in `md`; a missing one is an error.
+    pub fn resolve(md: &ModelDescription) -> Result<Self, RunError> {
+        let real = |name: &str| md.value_reference(name, VarType::Real);
+        let reals = |specs: &[plant_model::VarSpec]| -> Result<Vec<u32>, fmi_import::Error> {
+            specs.iter().map(|s| real(s.name)).collect()
+        };
+        let to_array = |v: Vec<u32>| -> [u32; 32] {
+            let mut a = [0; 32];
+            a[..v.len()].copy_from_slice(&v);
+            a
+        };
+        let u = to_array(reals(&INPUTS)?);
+        let w = to_array(reals(&DISTURBANCES)?);
+        let x = to_array(reals(&STATES)?);
+        let z: Vec<u32> = INTEGER_INPUTS
+            .iter()
+            .map(|s| md.value_reference(s.name, VarType::Integer))
+            .collect::<Result<_, _>>()?;
+        let quantities = QUANTITIES
+            .iter()
+            .filter_map(|s| real(s.name).ok().map(|vr| (s.name, vr)))
+            .collect();
+        Ok(Self {
+            u: std::array::from_fn(|i| u[i]),
+            z: std::array::from_fn(|i| z[i]),
+            w: std::array::from_fn(|i| w[i]),
+            x: std::array::from_fn(|i| x[i]),
+            p_sl: real("P_sl")?,
+            quantities,
+        })
+    }
+
+    /// Names of the unit quantities recorded, in record order.
+    pub fn quantity_names(&self) -> Vec<&'static str> {
+        self.quantities.iter().map(|(n, _)| *n).collect()
+    }
+
+    fn measure(&self, fmu: &mut Instance) -> Result<([f64; NX], f64, Vec<f64>), RunError> {
+        let mut x = [0.0; NX];
+        fmu.get_real(&self.x, &mut x)?;
+        let mut p_sl = [0.0];
+        fmu.get_real(&[self.p_sl], &mut p_sl)?;
+        let vrs: Vec<u32> = self.quantities.iter().map(|(_, vr)| *vr).collect();
+        let mut q = vec![0.0; vrs.len()];
+        fmu.get_real(&vrs, &mut q)?;
+        Ok((x, p_sl[0], q))
+    }
+
+    fn apply(&self, fmu: &mut Instance, a: &Action, w: &[f64; NW]) -> Result<(), RunError> {
+        fmu.set_real(&self.u, &a.u)?;
+        fmu.set_integer(&self.z, &a.z)?;
+        fmu.set_real(&self.w, w)?;
+        Ok(())
+    }
+}
+
+/// Settings of one run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSettings {
+    /// Start time, s since 00:00.
+    pub t0: f64,
+    /// Duration, s.
+    pub duration: f64,
+    /// Communication step h, s.
+    pub step: f64,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        Self {
+            t0: 0.0,
+            duration: scenario::DAY_S,
+            step: 5.0,
+        }
+    }
+}
+
+/// One communication point of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Record {
+    /// Time, s.
+    pub time: f64,
+    /// Inputs applied from this point on.
+    pub u: [f64; NU],
+    /// Modes applied from this point on.
+    pub z: [i32; NZ],
+    /// Disturbances at this point.
+    pub w: [f64; NW],
+    /// Measured states.
+    pub x: [f64; NX],
+    /// Measured P_sl, kW.
+    pub p_sl: f64,
+    /// Unit quantities, in [`PlantIo::quantity_names`] order.
+    pub q: Vec<f64>,
+    /// Real-time regulation factor.
+    pub xi: f64,
+    /// Baseline y_e^b, kW.
+    pub baseline_kw: f64,
+    /// Instruction (1 + xi) y_e^b, kW.
+    pub instruction_kw: f64,
+    /// C_soc and C_sot references of the day-ahead plan.
+    pub storage_ref: [f64; 2],
+    /// Running sums of the indices up to this point.
+    pub kpis: Kpis,
+    /// What the controller reported at this point.
+    pub decision: Decision,
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunOutput {
+    /// Controller name.
+    pub controller: String,
+    /// The records, one per communication point (the last one has no action).
+    pub records: Vec<Record>,
+    /// The final indices of eq. (14).
+    pub kpis: FinalKpis,
+    /// Unit quantity names of [`Record::q`].
+    pub quantity_names: Vec<&'static str>,
+}
+
+/// End-of-day value of the energy left in the storages, CAD (the Delta C_es of eq. 14c):
+/// the change of stored electricity (battery) and of stored cooling turned into the electricity
+/// the electric chiller would need for it at its nominal COP, valued at the day's mean
+/// wholesale price.
+pub fn storage_correction(
+    params: &Params,
+    scenario: &Scenario,
+    soc: (f64, f64),
+    sot: (f64, f64),
+) -> f64 {
+    let ba = &params.ba;
+    let battery_kwh =
+        ba.n_sb * ba.n_pb * ba.q_cell * plant_model::units::battery::e_m(0.5) / 1000.0;
+    let n = &params.nominal;
+    let cooling_kwh = params.st.m_st * plant_model::params::C_W * (n.t_sth - n.t_stc) / 3600.0;
+    let cop_nominal = 50.0 / 12.6;
+    let mean_p_se = (0..24)
+        .map(|h| scenario.prices.p_se(h as f64 * 3600.0 + 1800.0))
+        .sum::<f64>()
+        / 24.0;
+    let kwh_e = (soc.1 - soc.0) * battery_kwh + (sot.1 - sot.0) * cooling_kwh / cop_nominal;
+    kwh_e * mean_p_se / 1000.0
+}
+
+/// Runs `controller` on `fmu` over one realization of `scenario`.
+pub fn run(
+    fmu: &Fmu,
+    scenario: &Scenario,
+    realization: &Realization,
+    schedule: &Schedule,
+    controller: &mut dyn Controller,
+    settings: &RunSettings,
+    mut progress: impl FnMut(u64, u64, &Kpis),
+) -> Result<RunOutput, RunError> {
+    if !(settings.step > 0.0 && settings.duration > 0.0) {
+        return Err(RunError::Settings(format!(
+            "step {} s and duration {} s must be positive",
+            settings.step, settings.duration
+        )));
+    }
+    let io = PlantIo::resolve(fmu.model_description())?;
+    let grid = CommunicationGrid::new(settings.t0, settings.step)?;
+    let t_end = settings.t0 + settings.duration;
+    let steps = grid.steps_until(t_end);
+    let mut inst = fmu.instantiate(controller.name(), false)?;
+    inst.setup_experiment(None, settings.t0, Some(t_end))?;
+    inst.enter_initialization_mode()?;
+    inst.exit_initialization_mode()?;
+
+    let norm = Normalization::default();
+    let mut kpis = Kpis::default();
+    let mut records = Vec::with_capacity(steps as usize + 1);
+    let (x0, _, _) = io.measure(&mut inst)?;
+    for k in 0..=steps {
+        let t = grid.time(k);
+        let (x, p_sl, q) = io.measure(&mut inst)?;
+        let w = realization.disturbance(t);
+        let xi = realization.xi(t);
+        let baseline = schedule.baseline_at(t);
+        let m = Measurement {
+            t,
+            x,
+            y: [p_sl, x[22]],
+            w,
+            xi,
+        };
+        if k > 0 {
+            let prev_u = records.last().map_or([0.0; NU], |r: &Record| r.u);
+            kpis.add(&Sample {
+                dt_s: settings.step,
+                p_sl_kw: p_sl,
+                t_br_degc: x[22],
+                xi,
+                baseline_kw: baseline,
+                comfort_degc: {
+                    let [lo, hi] = scenario.comfort.band(t);
+                    (lo, hi)
+                },
+                p_d_kw: w[2],
+                fuel_kg_s: prev_u[0] + prev_u[1],
+                p_mg: scenario.prices.p_mg,
+                p_se: scenario.prices.p_se(t),
+                p_cm: scenario.prices.p_cm(t),
+                p_pn: scenario.prices.p_pn(t),
+                p_f: scenario.prices.p_f,
+            });
+        }
+        let (action, decision) = if k < steps {
+            let (a, d) = controller.act(&m)?;
+            io.apply(&mut inst, &a, &w)?;
+            (a, d)
+        } else {
+            let last = records.last().map_or(
+                Action {
+                    u: [0.0; NU],
+                    z: [0; NZ],
+                },
+                |r: &Record| Action { u: r.u, z: r.z },
+            );
+            (last, Decision::default())
+        };
+        records.push(Record {
+            time: t,
+            u: action.u,
+            z: action.z,
+            w,
+            x,
+            p_sl,
+            q,
+            xi,
+            baseline_kw: baseline,
+            instruction_kw: (1.0 + xi) * baseline,
+            storage_ref: [schedule.soc_ref_at(t), schedule.sot_ref_at(t)],
+            kpis,
+            decision,
+        });
+        if k < steps {
+            inst.do_grid_step(&grid, k)?;
+        }
+        progress(k, steps, &kpis);
+    }
+    inst.terminate()?;
+    let last = records.last().map_or(x0, |r| r.x);
+    let params = Params::default();
+    let delta = storage_correction(&params, scenario, (x0[16], last[16]), (x0[18], last[18]));
+    Ok(RunOutput {
+        controller: controller.name().to_string(),
+        quantity_names: io.quantity_names(),
+        records,
+        kpis: kpis.finish(delta, &norm),
+    })
+}

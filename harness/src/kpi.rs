@@ -1,0 +1,257 @@
+//! Performance indices of the paper's eq. (14), accumulated over a closed-loop run.
+//!
+//! Sampling and units (stated in every report):
+//! - `E_p = sum_k |y1(k) - (1 + xi(k)) y_e^b(k)|`, kW, one term per control sample
+//!   (the fast sample, 5 s: 17,280 terms in 24 h). This is `sum_k J_1(k)^(1/2)`, eq. (5a).
+//! - `E_t = sum_k dist(y2(k), [y_sp,t^min(k), y_sp,t^max(k)])`, K, per control sample.
+//! - `E_e = sum_k -J_3(k) dt + Delta C_es`, CAD: the profit of eq. (5c) integrated over time,
+//!   with prices in CAD/MWh turned into CAD by the sample's energy (kW x dt / 3.6e6 MWh) and the
+//!   fuel cost p_f (CAD/kg) times the fuel burnt (kg/s x dt), plus the end-of-day value of the
+//!   energy left in the storages. The fine p_pn applies to the energy not delivered as
+//!   instructed, |y1 - (1 + xi) y_e^b| dt: the paper's squared norm in eq. (5c) is a smooth
+//!   penalty for the optimizer, not an amount of money.
+//! - `E_glb = beta_1 E_p + beta_2 E_t - beta_3 E_e` with the paper's normalization factors
+//!   beta = (0.05, 3.5, 10).
+
+use serde::Serialize;
+
+/// Seconds per hour over kW per MW: kW x s x this = MWh.
+const MWH_PER_KW_S: f64 = 1.0 / 3.6e6;
+
+/// The paper's normalization factors of E_glb (section 5.3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Normalization {
+    /// Weight of E_p.
+    pub beta_1: f64,
+    /// Weight of E_t.
+    pub beta_2: f64,
+    /// Weight of E_e.
+    pub beta_3: f64,
+}
+
+impl Default for Normalization {
+    fn default() -> Self {
+        Self {
+            beta_1: 0.05,
+            beta_2: 3.5,
+            beta_3: 10.0,
+        }
+    }
+}
+
+impl Normalization {
+    /// E_glb = beta_1 E_p + beta_2 E_t - beta_3 E_e (paper eq. 14d).
+    pub fn e_glb(&self, e_p: f64, e_t: f64, e_e: f64) -> f64 {
+        self.beta_1 * e_p + self.beta_2 * e_t - self.beta_3 * e_e
+    }
+}
+
+/// What the indices need from one control sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Length of the sample, s.
+    pub dt_s: f64,
+    /// Power delivered to the grid y1 = P_sl, kW.
+    pub p_sl_kw: f64,
+    /// Building temperature y2 = t_br, degC.
+    pub t_br_degc: f64,
+    /// Real-time regulation factor xi.
+    pub xi: f64,
+    /// Planned baseline y_e^b, kW.
+    pub baseline_kw: f64,
+    /// Comfort band [y_sp,t^min, y_sp,t^max], degC.
+    pub comfort_degc: (f64, f64),
+    /// Microgrid load w3 = P_d, kW.
+    pub p_d_kw: f64,
+    /// Natural gas burnt u1 + u2, kg/s.
+    pub fuel_kg_s: f64,
+    /// Microgrid price p_mg, CAD/MWh.
+    pub p_mg: f64,
+    /// Wholesale price p_se, CAD/MWh.
+    pub p_se: f64,
+    /// Compensation for grid response p_cm, CAD/MWh.
+    pub p_cm: f64,
+    /// Fine for failing the instruction p_pn, CAD/MWh.
+    pub p_pn: f64,
+    /// Natural gas price p_f, CAD/kg.
+    pub p_f: f64,
+}
+
+impl Sample {
+    /// The instruction (1 + xi) y_e^b, kW.
+    pub fn instruction_kw(&self) -> f64 {
+        (1.0 + self.xi) * self.baseline_kw
+    }
+
+    /// |y1 - (1 + xi) y_e^b|, kW.
+    pub fn power_deviation_kw(&self) -> f64 {
+        (self.p_sl_kw - self.instruction_kw()).abs()
+    }
+
+    /// Distance of y2 to the comfort band, K (zero inside).
+    pub fn comfort_violation_k(&self) -> f64 {
+        let (lo, hi) = self.comfort_degc;
+        (lo - self.t_br_degc).max(self.t_br_degc - hi).max(0.0)
+    }
+
+    /// Profit over the sample, -J_3 dt, CAD.
+    pub fn profit_cad(&self) -> f64 {
+        let energy = |kw: f64| kw * self.dt_s * MWH_PER_KW_S;
+        self.p_mg * energy(self.p_d_kw)
+            + self.p_se * energy(self.p_sl_kw)
+            + self.p_cm * energy(self.xi.abs() * self.baseline_kw)
+            - self.p_f * self.fuel_kg_s * self.dt_s
+            - self.p_pn * energy(self.power_deviation_kw())
+    }
+}
+
+/// Running sums of the indices.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Kpis {
+    /// E_p, kW summed over control samples.
+    #[serde(rename = "E_p")]
+    pub e_p: f64,
+    /// E_t, K summed over control samples.
+    #[serde(rename = "E_t")]
+    pub e_t: f64,
+    /// Profit so far, CAD, without the end-of-day storage correction.
+    pub profit_cad: f64,
+    /// Number of samples added.
+    pub samples: u64,
+}
+
+impl Kpis {
+    /// Adds one control sample.
+    pub fn add(&mut self, s: &Sample) {
+        self.e_p += s.power_deviation_kw();
+        self.e_t += s.comfort_violation_k();
+        self.profit_cad += s.profit_cad();
+        self.samples += 1;
+    }
+
+    /// The final indices with the end-of-day storage correction `delta_c_es` (CAD).
+    pub fn finish(&self, delta_c_es: f64, norm: &Normalization) -> FinalKpis {
+        let e_e = self.profit_cad + delta_c_es;
+        FinalKpis {
+            e_p: self.e_p,
+            e_t: self.e_t,
+            e_e,
+            e_glb: norm.e_glb(self.e_p, self.e_t, e_e),
+            delta_c_es,
+        }
+    }
+}
+
+/// The indices of eq. (14) at the end of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FinalKpis {
+    /// E_p, kW summed over control samples.
+    #[serde(rename = "E_p")]
+    pub e_p: f64,
+    /// E_t, K summed over control samples.
+    #[serde(rename = "E_t")]
+    pub e_t: f64,
+    /// E_e, CAD.
+    #[serde(rename = "E_e")]
+    pub e_e: f64,
+    /// E_glb.
+    #[serde(rename = "E_glb")]
+    pub e_glb: f64,
+    /// The end-of-day storage correction inside E_e, CAD.
+    pub delta_c_es: f64,
+}
+
+/// Share of a reference run's E_glb, percent (the paper's Tables 5 and 6 give each problem as
+/// a percentage of P4).
+pub fn percent_of(e_glb: f64, reference: f64) -> f64 {
+    100.0 * e_glb / reference
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's Tables 5 and 6 satisfy E_glb = 0.05 E_p + 3.5 E_t - 10 E_e (to the rounding
+    /// of the printed E_e), and their percentages are shares of P4.
+    #[test]
+    fn paper_tables_satisfy_the_identity() {
+        let norm = Normalization::default();
+        // (E_p, E_t, E_e, E_glb, percent)
+        let table_5 = [
+            (10247.0, 380.0, 74.9, 1093.7, 38.5),
+            (28908.1, 381.6, 72.4, 2056.9, 72.4),
+            (41689.1, 384.0, 71.3, 2715.7, 95.5),
+            (41250.6, 427.2, 71.5, 2842.2, 100.0),
+        ];
+        let table_6 = [
+            (6786.1, 346.0, 65.9, 891.4, 44.1),
+            (22151.1, 330.3, 64.5, 1618.8, 80.1),
+            (27413.4, 395.2, 63.9, 2114.5, 104.6),
+            (27121.5, 373.9, 64.3, 2021.4, 100.0),
+        ];
+        for table in [table_5, table_6] {
+            let p4 = table[3].3;
+            for (e_p, e_t, e_e, e_glb, pct) in table {
+                // E_e is printed with one decimal: 10 x 0.05 of rounding.
+                assert!((norm.e_glb(e_p, e_t, e_e) - e_glb).abs() <= 0.5 + 1e-9);
+                assert!((percent_of(e_glb, p4) - pct).abs() <= 0.05 + 1e-9);
+            }
+        }
+    }
+
+    fn sample() -> Sample {
+        Sample {
+            dt_s: 5.0,
+            p_sl_kw: 90.0,
+            t_br_degc: 26.5,
+            xi: 0.1,
+            baseline_kw: 80.0,
+            comfort_degc: (22.0, 26.0),
+            p_d_kw: 57.5,
+            fuel_kg_s: 7.2e-3,
+            p_mg: 80.0,
+            p_se: 20.0,
+            p_cm: 30.0,
+            p_pn: 30.0,
+            p_f: 0.2,
+        }
+    }
+
+    #[test]
+    fn one_sample_by_hand() {
+        let s = sample();
+        assert!((s.instruction_kw() - 88.0).abs() < 1e-12);
+        assert!((s.power_deviation_kw() - 2.0).abs() < 1e-12);
+        assert!((s.comfort_violation_k() - 0.5).abs() < 1e-12);
+        let mwh = 5.0 / 3.6e6;
+        let expected = 80.0 * 57.5 * mwh + 20.0 * 90.0 * mwh + 30.0 * 8.0 * mwh
+            - 0.2 * 7.2e-3 * 5.0
+            - 30.0 * 2.0 * mwh;
+        assert!((s.profit_cad() - expected).abs() < 1e-15);
+        let below = Sample {
+            t_br_degc: 21.0,
+            ..s
+        };
+        assert!((below.comfort_violation_k() - 1.0).abs() < 1e-12);
+        let inside = Sample {
+            t_br_degc: 24.0,
+            ..s
+        };
+        assert_eq!(inside.comfort_violation_k(), 0.0);
+    }
+
+    #[test]
+    fn sums_over_a_day_and_the_storage_correction() {
+        let mut k = Kpis::default();
+        let s = sample();
+        for _ in 0..17_280 {
+            k.add(&s);
+        }
+        assert_eq!(k.samples, 17_280);
+        assert!((k.e_p - 2.0 * 17_280.0).abs() < 1e-6);
+        assert!((k.e_t - 0.5 * 17_280.0).abs() < 1e-6);
+        let f = k.finish(-3.0, &Normalization::default());
+        assert!((f.e_e - (17_280.0 * s.profit_cad() - 3.0)).abs() < 1e-9);
+        assert!((f.e_glb - (0.05 * f.e_p + 3.5 * f.e_t - 10.0 * f.e_e)).abs() < 1e-9);
+    }
+}
