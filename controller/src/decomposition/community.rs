@@ -99,10 +99,9 @@ impl CommunityResult {
                 labels[i] = c;
             }
         }
-        let mut next = self.communities.len();
-        for l in labels.iter_mut().filter(|l| **l == usize::MAX) {
+        let unassigned = labels.iter_mut().filter(|l| **l == usize::MAX);
+        for (next, l) in (self.communities.len()..).zip(unassigned) {
             *l = next;
-            next += 1;
         }
         labels
     }

@@ -130,9 +130,9 @@ pub fn vertical_first_subsystems(
     let n = graph.node_count();
     let mut owner: Vec<Option<usize>> = vec![None; n];
     let mut names = vec![("slow".to_string(), TimeScale::Slow)];
-    for i in 0..n {
+    for (i, o) in owner.iter_mut().enumerate() {
         if vertical.is_slow(i) {
-            owner[i] = Some(0);
+            *o = Some(0);
         }
     }
     for members in &fast_communities.communities {

@@ -450,6 +450,7 @@ fn plant_reproduces_the_papers_decomposition_for_every_seed() {
         .any(|x| ["x17", "x19", "x20", "x21", "x23"].contains(&x.as_str())));
     // Every seed gives Table 3.
     let af = d.fast_graph.clone();
+    let start = std::time::Instant::now();
     for seed in 0..200 {
         let params = Algorithm1Params {
             max_communities: Some(3),
@@ -463,4 +464,44 @@ fn plant_reproduces_the_papers_decomposition_for_every_seed() {
         assert_eq!(r.isolated, d.horizontal.isolated);
         assert!((r.modularity - d.horizontal.modularity).abs() < 1e-12);
     }
+    eprintln!(
+        "Algorithm 1 on the plant's A_f: {:.3} ms per full run (mean of 200 seeds)",
+        start.elapsed().as_secs_f64() * 1e3 / 200.0
+    );
+}
+
+#[test]
+fn eigen_time_constants_give_the_same_split() {
+    // Spec section 5 (b): the eigen values differ (x9 198.8 s, x23 9671 s) but the gap and
+    // hence the split and the classification stay those of the paper.
+    let sys = plant_system(&plant_model::Plant::default(), None).unwrap();
+    let g = &sys.graph;
+    let v = vertical_split(g, &sys.tau_eigen, &VerticalParams::default()).unwrap();
+    assert_eq!(ids(g, &v.slow_states), ["x17", "x19", "x20", "x21", "x23"]);
+    assert_eq!(ids(g, &v.slow_inputs), ["u3", "u5", "u6"]);
+    assert_eq!(ids(g, &v.fast_outputs), ["y1"]);
+    let (lo, hi) = v.gap.unwrap();
+    assert!(
+        (lo - 198.8).abs() < 0.5 && (hi - 9671.0).abs() < 5.0,
+        "gap {lo} .. {hi}"
+    );
+}
+
+#[test]
+fn horizontal_first_matches_the_papers_figure_6_discussion() {
+    // Fig. 6, lower: five subsystems, one holding a single slow state, one without slow
+    // states; vertical first gives four, with all slow states in one.
+    let sys = plant_system(&plant_model::Plant::default(), None).unwrap();
+    let d = check_paper_decomposition(sys.graph.clone(), &sys.tau_diagonal);
+    let (a, b) = (&d.comparison.vertical_first, &d.comparison.horizontal_first);
+    assert_eq!((a.subsystems, a.slow_subsystems), (4, 1));
+    assert_eq!(b.subsystems, 5);
+    assert_eq!(b.single_state_subsystems, 1);
+    let communities_without_slow = d
+        .horizontal_first
+        .communities
+        .iter()
+        .filter(|c| c.iter().all(|&i| !d.vertical.is_slow(i)))
+        .count();
+    assert_eq!(communities_without_slow, 1);
 }
