@@ -7,7 +7,7 @@
 //! (JSON, CSV, DOT, SVG adjacency pictures) with `--out DIR`.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use controller::decomposition::export::{report_json, write_adjacency_svg, write_all};
@@ -80,7 +80,7 @@ pub enum Error {
 }
 
 /// Reads a graph file and the states' time constants it may carry.
-fn read_graph(path: &PathBuf) -> Result<(Graph, Vec<Option<f64>>), Error> {
+fn read_graph(path: &Path) -> Result<(Graph, Vec<Option<f64>>), Error> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.display().to_string(),
         source,
