@@ -37,5 +37,7 @@ cargo xtask fmu
 export IES_FMU="${CARGO_TARGET_DIR:-$root/target}/fmu/ies.fmu"
 echo "== cargo test"
 cargo test --workspace --quiet 2>&1 | tee /tmp/ies-cargo-test.log
+echo "== cargo test: fmi-import against the fmi crate (second, independent importer)"
+cargo test -p fmi-import --features fmi-crate --quiet --test fmi_crate
 echo "== cross-tool tests (pytest)"
 "$venv/bin/python" -m pytest -q tests
