@@ -189,11 +189,17 @@ mod tests {
             (27413.4, 395.2, 63.9, 2114.5, 104.6),
             (27121.5, 373.9, 64.3, 2021.4, 100.0),
         ];
+        // Every value is printed to one decimal (or fewer): the identity holds within the
+        // rounding of its terms, half a unit of the last digit each, times its weight.
+        let rounding = 0.05 * (norm.beta_1 + norm.beta_2 + norm.beta_3 + 1.0);
         for table in [table_5, table_6] {
             let p4 = table[3].3;
             for (e_p, e_t, e_e, e_glb, pct) in table {
-                // E_e is printed with one decimal: 10 x 0.05 of rounding.
-                assert!((norm.e_glb(e_p, e_t, e_e) - e_glb).abs() <= 0.5 + 1e-9);
+                let residual = (norm.e_glb(e_p, e_t, e_e) - e_glb).abs();
+                assert!(
+                    residual <= rounding + 1e-9,
+                    "E_glb {e_glb}: residual {residual}"
+                );
                 assert!((percent_of(e_glb, p4) - pct).abs() <= 0.05 + 1e-9);
             }
         }
