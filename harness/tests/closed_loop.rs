@@ -6,9 +6,10 @@
 use std::path::PathBuf;
 
 use controller::closed_loop::SchedulePlayback;
+use controller::schedule::Schedule;
 use controller::schedule::{plan_day, ScheduleSettings};
 use fmi_import::Fmu;
-use harness::closed_loop::{run, RunSettings};
+use harness::closed_loop::{run, RunOutput, RunSettings};
 use plant_model::{Integrator, Plant};
 use scenario::Scenario;
 
@@ -28,17 +29,22 @@ fn fmu_path() -> PathBuf {
     path
 }
 
-#[test]
-fn schedule_playback_for_an_hour_through_the_fmu() {
+/// The open-loop day-ahead plan for capacity `capacity`, played through `ies.fmu` from `t0`
+/// for `duration` s at 5 s steps, counting the progress callbacks.
+fn play_plan(capacity: f64, t0: f64, duration: f64) -> (Fmu, Schedule, RunOutput, usize) {
     let fmu = Fmu::open(fmu_path()).expect("open ies.fmu");
     let day = Scenario::default_day().unwrap();
-    let realization = day.realize(0.25).unwrap();
-    let plant = Plant::default();
-    let plan = plan_day(&plant, &day, &ScheduleSettings::for_capacity(0.25)).unwrap();
+    let realization = day.realize(capacity).unwrap();
+    let plan = plan_day(
+        &Plant::default(),
+        &day,
+        &ScheduleSettings::for_capacity(capacity),
+    )
+    .unwrap();
     let mut controller = SchedulePlayback::new(plan.clone());
     let settings = RunSettings {
-        t0: 0.0,
-        duration: 3600.0,
+        t0,
+        duration,
         step: 5.0,
     };
     let mut calls = 0;
@@ -52,6 +58,13 @@ fn schedule_playback_for_an_hour_through_the_fmu() {
         |_, _, _| calls += 1,
     )
     .expect("closed-loop run");
+    (fmu, plan, out, calls)
+}
+
+#[test]
+fn schedule_playback_for_an_hour_through_the_fmu() {
+    let plant = Plant::default();
+    let (_fmu, plan, out, calls) = play_plan(0.25, 0.0, 3600.0);
     assert_eq!(out.records.len(), 721);
     assert_eq!(calls, 721);
     for (k, r) in out.records.iter().enumerate() {
@@ -96,31 +109,7 @@ fn schedule_playback_for_an_hour_through_the_fmu() {
 
 #[test]
 fn time_series_csv_names_columns_as_the_fmu() {
-    let fmu = Fmu::open(fmu_path()).expect("open ies.fmu");
-    let day = Scenario::default_day().unwrap();
-    let realization = day.realize(0.0).unwrap();
-    let plan = plan_day(
-        &Plant::default(),
-        &day,
-        &ScheduleSettings::for_capacity(0.0),
-    )
-    .unwrap();
-    let mut controller = SchedulePlayback::new(plan.clone());
-    let settings = RunSettings {
-        t0: 43_200.0,
-        duration: 60.0,
-        step: 5.0,
-    };
-    let out = run(
-        &fmu,
-        &day,
-        &realization,
-        &plan,
-        &mut controller,
-        &settings,
-        |_, _, _| {},
-    )
-    .unwrap();
+    let (fmu, _plan, out, _) = play_plan(0.0, 43_200.0, 60.0);
     let mut bytes = Vec::new();
     harness::report::write_csv(&out, &mut bytes).unwrap();
     let text = String::from_utf8(bytes).unwrap();
