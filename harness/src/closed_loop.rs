@@ -47,30 +47,25 @@ impl PlantIo {
     /// Resolves every plant variable by its name in `md`; a missing one is an error.
     pub fn resolve(md: &ModelDescription) -> Result<Self, RunError> {
         let real = |name: &str| md.value_reference(name, VarType::Real);
-        let reals = |specs: &[plant_model::VarSpec]| -> Result<Vec<u32>, fmi_import::Error> {
-            specs.iter().map(|s| real(s.name)).collect()
-        };
-        let to_array = |v: Vec<u32>| -> [u32; 32] {
-            let mut a = [0; 32];
-            a[..v.len()].copy_from_slice(&v);
-            a
-        };
-        let u = to_array(reals(&INPUTS)?);
-        let w = to_array(reals(&DISTURBANCES)?);
-        let x = to_array(reals(&STATES)?);
-        let z: Vec<u32> = INTEGER_INPUTS
-            .iter()
-            .map(|s| md.value_reference(s.name, VarType::Integer))
-            .collect::<Result<_, _>>()?;
+        fn resolve_all<const N: usize>(
+            specs: &[plant_model::VarSpec; N],
+            lookup: impl Fn(&str) -> Result<u32, fmi_import::Error>,
+        ) -> Result<[u32; N], fmi_import::Error> {
+            let mut vrs = [0; N];
+            for (vr, spec) in vrs.iter_mut().zip(specs) {
+                *vr = lookup(spec.name)?;
+            }
+            Ok(vrs)
+        }
         let quantities = QUANTITIES
             .iter()
             .filter_map(|s| real(s.name).ok().map(|vr| (s.name, vr)))
             .collect();
         Ok(Self {
-            u: std::array::from_fn(|i| u[i]),
-            z: std::array::from_fn(|i| z[i]),
-            w: std::array::from_fn(|i| w[i]),
-            x: std::array::from_fn(|i| x[i]),
+            u: resolve_all(&INPUTS, real)?,
+            z: resolve_all(&INTEGER_INPUTS, |n| md.value_reference(n, VarType::Integer))?,
+            w: resolve_all(&DISTURBANCES, real)?,
+            x: resolve_all(&STATES, real)?,
             p_sl: real("P_sl")?,
             quantities,
         })
@@ -217,7 +212,6 @@ pub fn run(
     let norm = Normalization::default();
     let mut kpis = Kpis::default();
     let mut records = Vec::with_capacity(steps as usize + 1);
-    let (x0, _, _) = io.measure(&mut inst)?;
     for k in 0..=steps {
         let t = grid.time(k);
         let (x, p_sl, q) = io.measure(&mut inst)?;
@@ -287,9 +281,15 @@ pub fn run(
         progress(k, steps, &kpis);
     }
     inst.terminate()?;
-    let last = records.last().map_or(x0, |r| r.x);
+    // The loop runs for k = 0..=steps, so there is always a record: x(t0) first, x(t_end) last.
+    let (first, last) = (records[0].x, records[records.len() - 1].x);
     let params = Params::default();
-    let delta = storage_correction(&params, scenario, (x0[16], last[16]), (x0[18], last[18]));
+    let delta = storage_correction(
+        &params,
+        scenario,
+        (first[16], last[16]),
+        (first[18], last[18]),
+    );
     Ok(RunOutput {
         controller: controller.name().to_string(),
         quantity_names: io.quantity_names(),
