@@ -5,7 +5,8 @@
 //! publishes, the measured disturbances and the grid's instruction at the current time, and the
 //! forecasts it was built with. It never reaches into the plant.
 
-use plant_model::{NU, NW, NX, NY, NZ};
+use plant_model::{Integrator, ModelError, Plant, NU, NW, NX, NY, NZ};
+use scenario::Realization;
 use serde::Serialize;
 
 use crate::schedule::Schedule;
@@ -44,6 +45,9 @@ pub struct Decision {
     pub solve_times: Vec<(String, f64)>,
     /// Agents that fell back to their shifted previous plan at this call.
     pub fallbacks: u32,
+    /// Named scalar facts of this call, stable per controller: agents' costs, the upper
+    /// layer's planned P_sl, lower layers' tracking errors, ... (units in the name).
+    pub metrics: Vec<(String, f64)>,
 }
 
 /// Errors a controller may return; the master records them and stops the run.
@@ -56,6 +60,14 @@ pub enum ControlError {
         controller: String,
         /// What went wrong.
         message: String,
+    },
+    /// The in-process plant could not be stepped ([`run_on_plant`]).
+    #[error("plant model at t = {t} s: {source}")]
+    Plant {
+        /// Time of the failed step, s.
+        t: f64,
+        /// The model's error.
+        source: ModelError,
     },
 }
 
@@ -97,4 +109,69 @@ impl Controller for SchedulePlayback {
             Decision::default(),
         ))
     }
+}
+
+/// One communication point of [`run_on_plant`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoopRecord {
+    /// Time, s.
+    pub t: f64,
+    /// States at `t`.
+    pub x: [f64; NX],
+    /// Outputs at `t` (with the action applied over the previous interval).
+    pub y: [f64; NY],
+    /// The action applied from `t` on.
+    pub action: Action,
+    /// What the controller reported.
+    pub decision: Decision,
+}
+
+/// Closes the loop around the in-process plant model (no FMU): at `t0 + k step` the
+/// controller measures the states, outputs, disturbances and instruction of `realization`,
+/// and its action is held while the plant is integrated to the next point (Dormand-Prince at
+/// `rtol` 1e-8). `before` is the action assumed applied up to `t0` (it sets the first output
+/// reading). The controllers' own tests use it; the harness closes the loop through the FMU.
+#[allow(clippy::too_many_arguments)]
+pub fn run_on_plant(
+    plant: &Plant,
+    realization: &Realization,
+    x0: [f64; NX],
+    before: Action,
+    controller: &mut dyn Controller,
+    t0: f64,
+    steps: usize,
+    step: f64,
+) -> Result<Vec<LoopRecord>, ControlError> {
+    let mut integrator = Integrator::for_plant(plant, 1e-8)
+        .map_err(|source| ControlError::Plant { t: t0, source })?;
+    let mut x = x0;
+    let mut prev = before;
+    let mut records = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let t = t0 + k as f64 * step;
+        let w = realization.disturbance(t);
+        let y = plant
+            .outputs(&x, &prev.u, &prev.z, &w)
+            .map_err(|source| ControlError::Plant { t, source })?;
+        let m = Measurement {
+            t,
+            x,
+            y,
+            w,
+            xi: realization.xi(t),
+        };
+        let (action, decision) = controller.act(&m)?;
+        integrator
+            .integrate(plant, &mut x, &action.u, &action.z, &w, t, t + step)
+            .map_err(|source| ControlError::Plant { t, source })?;
+        prev = action;
+        records.push(LoopRecord {
+            t,
+            x: m.x,
+            y,
+            action,
+            decision,
+        });
+    }
+    Ok(records)
 }

@@ -3,4 +3,5 @@
 pub mod closed_loop;
 pub mod decomposition;
 pub mod mpc;
+pub mod problems;
 pub mod schedule;
