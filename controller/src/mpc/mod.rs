@@ -19,6 +19,7 @@
 //!   always carries a plan to apply (the shifted previous one when a solve fails).
 
 pub mod derivatives;
+pub mod export;
 pub mod plant;
 pub mod problem;
 pub mod qp;
