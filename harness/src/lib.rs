@@ -3,4 +3,7 @@
 
 pub mod closed_loop;
 pub mod kpi;
+pub mod plots;
 pub mod report;
+pub mod run;
+pub mod tables;

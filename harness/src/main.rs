@@ -28,6 +28,9 @@ enum Command {
     Decompose(decompose::Args),
     /// Simulate any FMI 2.0 Co-Simulation FMU like `fmpy simulate` (outputs as CSV).
     Simulate(simulate::Args),
+    /// The paper's closed-loop study through the FMU: P1..P4 (or the plan open loop) on one
+    /// case, with KPIs, tables and figures.
+    Run(harness::run::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +39,7 @@ fn main() -> ExitCode {
         Command::Model(args) => model::run(&args).map_err(Into::into),
         Command::Simulate(args) => simulate::run(&args).map_err(Into::into),
         Command::Decompose(args) => decompose::run(&args).map_err(Into::into),
+        Command::Run(args) => harness::run::main(&args).map_err(Into::into),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

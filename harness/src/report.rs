@@ -2,7 +2,10 @@
 //!
 //! Columns are named as the FMU's variables (`G_ff` ... `P_bar`, `z_fc` ... `z_st`, `t_a` ...
 //! `Q_o`, the 23 states, `P_sl`, the unit quantities), followed by the grid instruction, the
-//! storage references and the running sums of the indices (units in [`crate::kpi`]).
+//! storage references and the running sums of the indices (units in [`crate::kpi`]), the
+//! controller's iterations and fallbacks, its named metrics (`Decision::metrics`, units in the
+//! names) and each agent's solve time (`solve_time_s:<agent>`, s). A metric or agent that did
+//! not report at a point leaves its cell empty.
 
 use std::io::Write;
 
@@ -37,13 +40,43 @@ pub fn csv_header(out: &RunOutput) -> Vec<String> {
         ]
         .map(str::to_string),
     );
+    let (metrics, agents) = decision_columns(out);
+    h.extend(metrics);
+    h.extend(agents.iter().map(|a| format!("solve_time_s:{a}")));
     h
+}
+
+/// Names of the controller's metrics and of its agents, in the order they first appear.
+fn decision_columns(out: &RunOutput) -> (Vec<String>, Vec<String>) {
+    let (mut metrics, mut agents): (Vec<String>, Vec<String>) = (Vec::new(), Vec::new());
+    for d in out.records.iter().map(|r| &r.decision) {
+        for (name, _) in &d.metrics {
+            if !metrics.contains(name) {
+                metrics.push(name.clone());
+            }
+        }
+        for (name, _) in &d.solve_times {
+            if !agents.contains(name) {
+                agents.push(name.clone());
+            }
+        }
+    }
+    (metrics, agents)
+}
+
+/// The value named `name` in `pairs` as a CSV cell (empty when absent).
+fn cell(pairs: &[(String, f64)], name: &str) -> String {
+    pairs
+        .iter()
+        .find(|(n, _)| n == name)
+        .map_or_else(String::new, |(_, v)| v.to_string())
 }
 
 /// Writes the time series of `out` as CSV.
 pub fn write_csv(out: &RunOutput, w: impl Write) -> Result<(), csv::Error> {
     let mut wr = csv::Writer::from_writer(w);
     wr.write_record(csv_header(out))?;
+    let (metrics, agents) = decision_columns(out);
     for r in &out.records {
         let mut row: Vec<String> = vec![r.time.to_string()];
         row.extend(r.u.iter().map(f64::to_string));
@@ -68,6 +101,8 @@ pub fn write_csv(out: &RunOutput, w: impl Write) -> Result<(), csv::Error> {
         );
         row.push(r.decision.iterations.to_string());
         row.push(r.decision.fallbacks.to_string());
+        row.extend(metrics.iter().map(|m| cell(&r.decision.metrics, m)));
+        row.extend(agents.iter().map(|a| cell(&r.decision.solve_times, a)));
         wr.write_record(&row)?;
     }
     wr.flush()?;
