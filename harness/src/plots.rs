@@ -127,8 +127,12 @@ fn panel(
     Ok(())
 }
 
+/// `f` of every record against the time in hours, from the first step on: the record at t0 is
+/// read before any input was set, so its algebraic outputs (P_sl, unit powers) are the FMU's
+/// start values, not the plant under control.
 fn hours(run: &RunOutput, f: impl Fn(&crate::closed_loop::Record) -> f64) -> Vec<(f64, f64)> {
-    run.records
+    let skip = usize::from(run.records.len() > 1);
+    run.records[skip..]
         .iter()
         .map(|r| (r.time / 3600.0, f(r)))
         .collect()

@@ -167,10 +167,21 @@ pub struct SolveTimeStats {
     pub mean_s: f64,
     /// Longest solve time, s.
     pub max_s: f64,
-    /// Solves longer than the fast sample (5 s).
-    pub over_5s: u64,
-    /// Solves longer than the slow sample (60 s).
-    pub over_60s: u64,
+    /// The agent's budget, s: its sample time ([`budget_s`]).
+    pub budget_s: f64,
+    /// Solves longer than the budget.
+    pub over_budget: u64,
+}
+
+/// The solve-time budget of an agent, s: its sample time. The agents that plan at the slow
+/// sample (P1's slow EMPC `slow`, the supervisory upper layer `upper` of P2 to P4) have 60 s;
+/// every other agent (P1's fast agents, the supervisory lower layers) acts every 5 s.
+pub fn budget_s(agent: &str) -> f64 {
+    if matches!(agent, "slow" | "upper") {
+        60.0
+    } else {
+        STEP_S
+    }
 }
 
 /// Iteration statistics of the cooperating agents (the paper's Table 7), over the calls that
@@ -228,12 +239,16 @@ impl ProblemSummary {
         };
         let mut solve_times: BTreeMap<String, SolveTimeStats> = BTreeMap::new();
         for (agent, s) in calls.iter().flat_map(|r| &r.decision.solve_times) {
-            let e = solve_times.entry(agent.clone()).or_default();
+            let e = solve_times
+                .entry(agent.clone())
+                .or_insert_with(|| SolveTimeStats {
+                    budget_s: budget_s(agent),
+                    ..SolveTimeStats::default()
+                });
             e.solves += 1;
             e.mean_s += s;
             e.max_s = e.max_s.max(*s);
-            e.over_5s += u64::from(*s > 5.0);
-            e.over_60s += u64::from(*s > 60.0);
+            e.over_budget += u64::from(*s > e.budget_s);
         }
         for e in solve_times.values_mut() {
             e.mean_s /= e.solves as f64;

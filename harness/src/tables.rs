@@ -109,8 +109,13 @@ pub fn capacity_tables(s: &Summary) -> String {
             it.mean, it.min, it.max, it.calls, p.fallbacks
         );
     }
-    md.push_str("\n## Solve times per agent (budgets: 5 s fast sample, 60 s slow sample)\n\n");
-    md.push_str("| Problem | agent | solves | mean (s) | max (s) | > 5 s | > 60 s |\n");
+    md.push_str("\n## Solve times per agent against their budgets\n\n");
+    md.push_str(
+        "The budget is the agent's sample: 60 s for the slow EMPC (`slow`) and the upper \
+        layer (`upper`), 5 s for every other agent. Runs share the machine's cores, so solve \
+        times of parallel runs include waiting for a core.\n\n",
+    );
+    md.push_str("| Problem | agent | solves | mean (s) | max (s) | budget (s) | over budget |\n");
     md.push_str("|---|---|---:|---:|---:|---:|---:|\n");
     for (name, p) in &s.problems {
         if p.solve_times.is_empty() {
@@ -119,8 +124,8 @@ pub fn capacity_tables(s: &Summary) -> String {
         for (agent, t) in &p.solve_times {
             let _ = writeln!(
                 md,
-                "| {name} | {agent} | {} | {:.4} | {:.4} | {} | {} |",
-                t.solves, t.mean_s, t.max_s, t.over_5s, t.over_60s
+                "| {name} | {agent} | {} | {:.4} | {:.4} | {:.0} | {} |",
+                t.solves, t.mean_s, t.max_s, t.budget_s, t.over_budget
             );
         }
     }
