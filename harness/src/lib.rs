@@ -1,6 +1,7 @@
 //! The harness library behind the `ies` command: closed-loop building blocks that the
 //! subcommands share (performance indices, records, reports).
 
+pub mod bench;
 pub mod closed_loop;
 pub mod kpi;
 pub mod plots;

@@ -31,6 +31,9 @@ enum Command {
     /// The paper's closed-loop study through the FMU: P1..P4 (or the plan open loop) on one
     /// case, with KPIs, tables and figures.
     Run(harness::run::Args),
+    /// Benchmarks: our MPC solves against CasADi + IPOPT on the same NLPs, FMU throughput,
+    /// closed-loop wall times, peak memory.
+    Bench(harness::bench::Args),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(&args).map_err(Into::into),
         Command::Decompose(args) => decompose::run(&args).map_err(Into::into),
         Command::Run(args) => harness::run::main(&args).map_err(Into::into),
+        Command::Bench(args) => harness::bench::run(&args).map_err(Into::into),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

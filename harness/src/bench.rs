@@ -1,0 +1,736 @@
+//! `ies bench`: our MPC engine against the paper's solver stack (CasADi + IPOPT) on the same
+//! NLPs, and the figures of a whole run (issue 10).
+//!
+//! For each instance kind the command builds one solve call of that EMPC, exports it
+//! ([`controller::mpc::export`]), solves it repeatedly with our SQP from the cold initial guess
+//! (median and 95th percentile wall time) and hands the exported file to
+//! `tests/bench/casadi_ipopt.py`, which rebuilds the NLP in CasADi on `ies.fmu` and solves it
+//! with IPOPT from the same guess. The optimal costs must agree to [`COST_TOL`] (relative) for
+//! the comparison to count. Then: FMU `doStep` throughput through `fmi-import`, the wall time of
+//! a 24 h P1 run and of Case 1 (P1 to P4) through [`crate::closed_loop::run`], and peak memory.
+//!
+//! Instance kinds so far: the three fast agents of the DEMPC (`fast1`..`fast3`: Table 3
+//! partitions from the decomposition, 5 s, N = 10/12/10, the objective of eq. 12), each at the
+//! plant's nominal operating point with the scenario's forecasts, prices and instruction of
+//! the chosen time of day.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use controller::decomposition::{
+    decompose, plant_system, Algorithm1Params, Decomposition, DecompositionError,
+    DecompositionParams, TimeConstantMethod,
+};
+use controller::mpc::export::{export, ExportError, Instance};
+use controller::mpc::{
+    power_agent, Ocp, PlantSubsystem, PowerAgentSpec, PowerObjective, PowerStage, ProblemError,
+    Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
+};
+use controller::problems::{build, Problem, Setup};
+use controller::schedule::{plan_day, ScheduleError, ScheduleSettings};
+use fmi_import::{CommunicationGrid, Fmu, VarType};
+use plant_model::variables::DISTURBANCES;
+use plant_model::{OperatingPoint, Plant};
+use scenario::{Case, Realization, Scenario, ScenarioError};
+use serde::Serialize;
+use serde_json::Value;
+use thiserror::Error;
+
+use crate::closed_loop::{run as run_closed_loop, RunError, RunSettings};
+
+/// Relative difference of the optimal costs below which a timing comparison counts.
+pub const COST_TOL: f64 = 1e-4;
+
+/// Arguments of `ies bench`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Few repeats, 1 h of FMU steps, no closed-loop runs.
+    #[arg(long)]
+    pub quick: bool,
+    /// Only write the instances (one `<kind>.json` each) into this directory and stop.
+    #[arg(long, value_name = "DIR")]
+    pub export: Option<PathBuf>,
+    /// Instance kinds to run (default: all).
+    #[arg(long, value_delimiter = ',')]
+    pub kinds: Vec<String>,
+    /// Time of day of the instances, s (default: the scenario's design hour).
+    #[arg(long)]
+    pub time: Option<f64>,
+    /// Override every instance's horizon N (small instances for quick cross-checks).
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// Solves per instance and solver (default 30, 5 with --quick).
+    #[arg(long)]
+    pub repeats: Option<usize>,
+    /// ies.fmu (default: $IES_FMU, else <target>/fmu/ies.fmu).
+    #[arg(long)]
+    pub fmu: Option<PathBuf>,
+    /// Python with casadi (default: $IES_PYTHON, else <workspace>/.venv/bin/python).
+    #[arg(long)]
+    pub python: Option<PathBuf>,
+}
+
+/// Why the benchmark could not run.
+#[derive(Debug, Error)]
+pub enum BenchError {
+    /// The scenario could not be loaded or realized.
+    #[error("scenario: {0}")]
+    Scenario(#[from] ScenarioError),
+    /// The plant has no nominal point.
+    #[error("plant: {0}")]
+    Model(#[from] plant_model::ModelError),
+    /// A problem could not be described.
+    #[error("problem: {0}")]
+    Problem(#[from] ProblemError),
+    /// The decomposition failed.
+    #[error("decomposition: {0}")]
+    Decomposition(#[from] DecompositionError),
+    /// An instance could not be exported.
+    #[error("export of {kind}: {source}")]
+    Export {
+        /// Instance kind.
+        kind: String,
+        /// Cause.
+        source: ExportError,
+    },
+    /// An unknown instance kind was asked for.
+    #[error("unknown instance kind {0:?} (known: {KINDS:?})")]
+    UnknownKind(String),
+    /// File input or output failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// JSON encoding or decoding failed.
+    #[error("json: {0}")]
+    Json(#[from] serde_json::Error),
+    /// The settings are out of range.
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// Instance kinds `ies bench` knows.
+pub const KINDS: [&str; 3] = ["fast1", "fast2", "fast3"];
+
+/// Horizons of the fast agents (paper Table 4).
+const FAST_HORIZONS: [usize; 3] = [10, 12, 10];
+/// Sample time of the fast agents, s (Table 4).
+const FAST_DT: f64 = 5.0;
+/// Regulation capacity of Case 1 (the instruction's scale).
+const CASE1_CAPACITY: f64 = 0.25;
+
+/// Our solver's figures on one instance.
+#[derive(Debug, Clone, Serialize)]
+pub struct OursFigures {
+    /// Solve times, ms.
+    pub solve_ms: Vec<f64>,
+    /// Median, ms.
+    pub median_ms: f64,
+    /// 95th percentile, ms.
+    pub p95_ms: f64,
+    /// SQP iterations of one solve.
+    pub sqp_iterations: usize,
+    /// Interior-point iterations of one solve, summed over its QPs.
+    pub qp_iterations: u32,
+    /// Share of the solve time in the QP backend (its own timer), over all repeats.
+    pub qp_share: f64,
+    /// Share in linearization and assembly (AD through RK4, Hessian blocks).
+    pub linearize_share: f64,
+    /// Share elsewhere (line search merit evaluations, QP data hand-over, warm start, plan).
+    pub other_share: f64,
+    /// Optimal cost.
+    pub cost: f64,
+}
+
+/// One instance kind's row.
+#[derive(Debug, Clone, Serialize)]
+pub struct InstanceRow {
+    /// Decision variables `(N+1) nx + N nu + N ns`.
+    pub variables: usize,
+    /// Our median, ms.
+    pub ours_median_ms: f64,
+    /// Our 95th percentile, ms.
+    pub ours_p95_ms: f64,
+    /// IPOPT's median, ms (`None` when the script did not run).
+    pub ipopt_median_ms: Option<f64>,
+    /// IPOPT's 95th percentile, ms.
+    pub ipopt_p95_ms: Option<f64>,
+    /// `ipopt_median_ms / ours_median_ms`.
+    pub speedup_vs_ipopt: Option<f64>,
+    /// `|J_ipopt - J_ours| / |J_ours|`.
+    pub cost_rel_diff: Option<f64>,
+    /// Whether the costs agree within [`COST_TOL`] (only then do the times compare).
+    pub comparable: bool,
+    /// IPOPT's iterations and return status.
+    pub ipopt_iterations: Option<u64>,
+    /// IPOPT's return status.
+    pub ipopt_status: Option<String>,
+    /// Our figures in detail.
+    pub ours: OursFigures,
+}
+
+/// The whole report (`--json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Per instance kind.
+    pub instances: std::collections::BTreeMap<String, InstanceRow>,
+    /// Wall time of a 24 h P1 run through the FMU, s.
+    pub p1_day_wall_s: Option<f64>,
+    /// Wall time of Case 1 with P1 to P4, s.
+    pub case1_wall_s: Option<f64>,
+    /// `fmi2DoStep` calls per second at 5 s steps through `fmi-import`.
+    pub fmu_steps_per_s: Option<f64>,
+    /// Peak resident set size of this process, MB (`VmHWM`; the Python solver runs apart).
+    pub peak_rss_mb: Option<f64>,
+    /// Why a figure is missing, and other remarks.
+    pub notes: Vec<String>,
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+/// Nearest-rank percentile `q` in (0, 1].
+fn percentile(v: &[f64], q: f64) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let rank = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len());
+    s[rank - 1]
+}
+
+/// The workspace root (the harness crate's parent directory).
+fn workspace_root() -> PathBuf {
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    manifest.parent().unwrap_or(manifest).to_path_buf()
+}
+
+fn default_fmu() -> PathBuf {
+    if let Some(p) = std::env::var_os("IES_FMU") {
+        return PathBuf::from(p);
+    }
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target"));
+    target.join("fmu").join("ies.fmu")
+}
+
+fn default_python() -> PathBuf {
+    std::env::var_os("IES_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join(".venv").join("bin").join("python"))
+}
+
+/// One fast agent's problem and solve call at time `t`.
+struct FastInstance {
+    kind: String,
+    description: String,
+    ocp: Ocp<Rk4<PlantSubsystem>, PowerObjective>,
+    input: StageInput,
+}
+
+/// The decomposition of Table 3: Algorithm 1 with at most three fast communities on the nominal
+/// graph with diagonal time constants (as the decomposition's own Table 3 test; with no cap
+/// Algorithm 1 finds five fast communities).
+fn table3_decomposition(plant: &Plant) -> Result<Decomposition, BenchError> {
+    let sys = plant_system(plant, None)?;
+    let tau = sys.tau(TimeConstantMethod::Diagonal).to_vec();
+    let params = DecompositionParams {
+        community: Algorithm1Params {
+            max_communities: Some(FAST_HORIZONS.len()),
+            ..Algorithm1Params::default()
+        },
+        ..DecompositionParams::default()
+    };
+    Ok(decompose(sys.graph, &tau, &params)?)
+}
+
+fn fast_instances(
+    plant: &Plant,
+    op: &OperatingPoint,
+    scenario: &Scenario,
+    realization: &Realization,
+    t: f64,
+    horizon: Option<usize>,
+) -> Result<Vec<FastInstance>, BenchError> {
+    let d = table3_decomposition(plant)?;
+    let y_b = plant.outputs(&op.x, &op.u, &op.z, &op.w)?[0];
+    let prices = &scenario.prices;
+    let mut out = Vec::new();
+    for (j, sub) in d.fast_subsystems().iter().enumerate() {
+        let states = controller::problems::plant_indices(&d, &sub.states, 'x');
+        let inputs = controller::problems::plant_indices(&d, &sub.inputs, 'u');
+        let n = horizon.unwrap_or(FAST_HORIZONS[j.min(FAST_HORIZONS.len() - 1)]);
+        // The lead's DEMPC defaults for the fast agents (eq. 12 weights, 13e rate limits).
+        let spec = PowerAgentSpec {
+            states,
+            inputs,
+            dt: FAST_DT,
+            horizon: n,
+            alpha_1: 1.0,
+            alpha_2: 1.0,
+            r_x: 1e-4,
+            r_u: 1e-3,
+            rate_fraction: 0.1,
+            substep_factor: 1,
+        };
+        let ocp = power_agent(plant, op, &spec)?;
+        let m = &ocp.objective.model;
+        let (x_ref, u_ref) = (m.own_states(&op.x), m.own_inputs(&op.u));
+        let params = (0..=n)
+            .map(|k| {
+                let tk = t + k as f64 * FAST_DT;
+                let xi = realization.xi(t);
+                let stage = PowerStage {
+                    p_target: (1.0 + xi) * y_b,
+                    p_se: prices.p_se(tk),
+                    p_mg: prices.p_mg,
+                    p_pn: prices.p_pn(tk),
+                    p_f: prices.p_f,
+                    c_cm: prices.p_cm(tk) * xi.abs() * y_b,
+                };
+                let extra = PowerObjective::stage_data(&stage, &x_ref, &u_ref);
+                m.stage_params(&op.x, &op.u, &op.z, &realization.disturbance(tk), &extra)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let input = StageInput::new(x_ref.clone(), u_ref.clone(), params);
+        out.push(FastInstance {
+            kind: format!("fast{}", j + 1),
+            description: format!(
+                "fast EMPC {} of the DEMPC ({}: {} states, {} inputs), eq. (12)-(13e), \
+                 dt {FAST_DT} s, N {n}; nominal operating point, forecasts, prices and \
+                 instruction (xi {:.4}, baseline {y_b:.3} kW) of the default day at t = {t} s",
+                j + 1,
+                sub.name,
+                m.states().len(),
+                m.inputs().len(),
+                realization.xi(t),
+            ),
+            ocp,
+            input,
+        });
+    }
+    Ok(out)
+}
+
+fn time_ours(
+    ocp: &Ocp<Rk4<PlantSubsystem>, PowerObjective>,
+    input: &StageInput,
+    repeats: usize,
+) -> Result<OursFigures, BenchError> {
+    let mut sqp = Sqp::new(ocp.clone(), SqpSettings::default());
+    // One warm-up solve sets up the QP structure (as IPOPT's first call does its own).
+    sqp.solve(input)?;
+    let mut times = Vec::with_capacity(repeats);
+    let mut stats: Vec<SolveStats> = Vec::with_capacity(repeats);
+    let mut cost = f64::NAN;
+    for _ in 0..repeats {
+        sqp.reset();
+        let start = Instant::now();
+        let rep = sqp.solve(input)?;
+        times.push(1e3 * start.elapsed().as_secs_f64());
+        if rep.status != SolveStatus::Converged {
+            return Err(BenchError::Settings(format!(
+                "our solve ended with {:?}",
+                rep.status
+            )));
+        }
+        cost = rep.plan.cost;
+        stats.push(rep.stats);
+    }
+    let total: f64 = stats.iter().map(|s| s.total_time).sum();
+    let share = |f: &dyn Fn(&SolveStats) -> f64| stats.iter().map(f).sum::<f64>() / total;
+    Ok(OursFigures {
+        median_ms: median(&times),
+        p95_ms: percentile(&times, 0.95),
+        solve_ms: times,
+        sqp_iterations: stats[0].sqp_iterations,
+        qp_iterations: stats[0].qp_iterations,
+        qp_share: share(&|s| s.qp_time),
+        linearize_share: share(&|s| s.linearize_time),
+        other_share: share(&|s| s.total_time - s.qp_time - s.linearize_time),
+        cost,
+    })
+}
+
+fn write_json(path: &Path, value: &impl Serialize) -> Result<(), BenchError> {
+    let text = serde_json::to_string(value)?;
+    std::fs::write(path, text).map_err(|source| BenchError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Runs `tests/bench/casadi_ipopt.py` on the instance files; `Err` is a readable reason.
+fn run_ipopt(
+    python: &Path,
+    fmu: &Path,
+    files: &[PathBuf],
+    repeats: usize,
+) -> Result<Vec<Value>, String> {
+    let script = workspace_root()
+        .join("tests")
+        .join("bench")
+        .join("casadi_ipopt.py");
+    if !fmu.is_file() {
+        return Err(format!(
+            "no FMU at {} (build it with `cargo xtask fmu`)",
+            fmu.display()
+        ));
+    }
+    let out = Command::new(python)
+        .arg(&script)
+        .args(files)
+        .arg("--fmu")
+        .arg(fmu)
+        .arg("--repeats")
+        .arg(repeats.to_string())
+        .output()
+        .map_err(|e| format!("could not start {}: {e}", python.display()))?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let tail: Vec<&str> = err.lines().rev().take(5).collect();
+        return Err(format!(
+            "{} failed ({}): {}",
+            script.display(),
+            out.status,
+            tail.into_iter().rev().collect::<Vec<_>>().join(" | ")
+        ));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let last = text
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("");
+    serde_json::from_str(last).map_err(|e| format!("unreadable output of the script: {e}"))
+}
+
+/// `fmi2DoStep` calls per second over `steps` steps of 5 s from the FMU's start values (the
+/// nominal inputs), the disturbances set from `realization` at every step as in a closed loop.
+fn fmu_throughput(fmu_path: &Path, realization: &Realization, steps: u64) -> Result<f64, String> {
+    let fmu = Fmu::open(fmu_path).map_err(|e| e.to_string())?;
+    let md = fmu.model_description();
+    let mut w_vr = [0u32; plant_model::NW];
+    for (vr, spec) in w_vr.iter_mut().zip(&DISTURBANCES) {
+        *vr = md
+            .value_reference(spec.name, VarType::Real)
+            .map_err(|e| e.to_string())?;
+    }
+    let mut inst = fmu.instantiate("bench", false).map_err(|e| e.to_string())?;
+    let t_end = steps as f64 * 5.0;
+    inst.setup_experiment(None, 0.0, Some(t_end))
+        .and_then(|_| inst.enter_initialization_mode())
+        .and_then(|_| inst.exit_initialization_mode())
+        .map_err(|e| e.to_string())?;
+    let grid = CommunicationGrid::new(0.0, 5.0).map_err(|e| e.to_string())?;
+    let start = Instant::now();
+    for k in 0..steps {
+        inst.set_real(&w_vr, &realization.disturbance(grid.time(k)))
+            .and_then(|_| inst.do_grid_step(&grid, k))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(steps as f64 / start.elapsed().as_secs_f64())
+}
+
+/// Wall time of closed-loop runs of `problems` over 24 h of Case 1; `Err` is a readable reason.
+fn closed_loop_wall(
+    fmu_path: &Path,
+    plant: &Plant,
+    scenario: &Scenario,
+    problems: &[Problem],
+) -> Result<f64, String> {
+    let fmu = Fmu::open(fmu_path).map_err(|e| format!("FMU: {e}"))?;
+    let mut total = 0.0;
+    for realization in Case::One
+        .realize(scenario)
+        .map_err(|e: ScenarioError| e.to_string())?
+    {
+        let schedule = plan_day(
+            plant,
+            scenario,
+            &ScheduleSettings::for_capacity(realization.capacity),
+        )
+        .map_err(|e: ScheduleError| format!("day-ahead plan: {e}"))?;
+        let setup = Setup::new(
+            plant.clone(),
+            scenario.clone(),
+            realization.clone(),
+            schedule.clone(),
+        )
+        .map_err(|e| e.to_string())?;
+        for &problem in problems {
+            let mut controller = build(problem, &setup).map_err(|e| format!("{problem}: {e}"))?;
+            let start = Instant::now();
+            run_closed_loop(
+                &fmu,
+                scenario,
+                &realization,
+                &schedule,
+                controller.as_mut(),
+                &RunSettings::default(),
+                |_, _, _| {},
+            )
+            .map_err(|e: RunError| format!("{problem} run: {e}"))?;
+            total += start.elapsed().as_secs_f64();
+        }
+    }
+    Ok(total)
+}
+
+/// Peak resident set size of this process, MB (Linux `VmHWM`).
+pub fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+fn exported(inst: &FastInstance, t: f64) -> Result<Instance, BenchError> {
+    export(
+        &inst.kind,
+        &inst.description,
+        t,
+        &inst.ocp,
+        &inst.input,
+        SqpSettings::default(),
+    )
+    .map_err(|source| BenchError::Export {
+        kind: inst.kind.clone(),
+        source,
+    })
+}
+
+/// Runs the benchmark and prints its report.
+pub fn run(args: &Args) -> Result<(), BenchError> {
+    if let Some(kind) = args.kinds.iter().find(|k| !KINDS.contains(&k.as_str())) {
+        return Err(BenchError::UnknownKind(kind.clone()));
+    }
+    if args.horizon == Some(0) || args.repeats == Some(0) {
+        return Err(BenchError::Settings(
+            "--horizon and --repeats must be at least 1".into(),
+        ));
+    }
+    let plant = Plant::default();
+    let op = plant.nominal()?;
+    let scenario = Scenario::default_day()?;
+    let realization = scenario.realize(CASE1_CAPACITY)?;
+    let t = args
+        .time
+        .unwrap_or(scenario.design_hour as f64 * 3600.0 + 1800.0);
+    let wanted = |k: &str| args.kinds.is_empty() || args.kinds.iter().any(|w| w == k);
+    let instances: Vec<FastInstance> =
+        fast_instances(&plant, &op, &scenario, &realization, t, args.horizon)?
+            .into_iter()
+            .filter(|i| wanted(&i.kind))
+            .collect();
+
+    let tmp;
+    let dir = match &args.export {
+        Some(d) => d.clone(),
+        None => {
+            tmp = std::env::temp_dir().join(format!("ies-bench-{}", std::process::id()));
+            tmp.clone()
+        }
+    };
+    std::fs::create_dir_all(&dir).map_err(|source| BenchError::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    let mut files = Vec::new();
+    for inst in &instances {
+        let doc = exported(inst, t)?;
+        let path = dir.join(format!("{}.json", inst.kind));
+        write_json(&path, &doc)?;
+        files.push(path);
+    }
+    if args.export.is_some() {
+        for f in &files {
+            println!("{}", f.display());
+        }
+        return Ok(());
+    }
+
+    let repeats = args.repeats.unwrap_or(if args.quick { 5 } else { 30 });
+    let mut notes = Vec::new();
+    let fmu = args.fmu.clone().unwrap_or_else(default_fmu);
+    let python = args.python.clone().unwrap_or_else(default_python);
+    let ipopt = match run_ipopt(&python, &fmu, &files, repeats.min(10)) {
+        Ok(v) => v,
+        Err(reason) => {
+            notes.push(format!("IPOPT figures missing: {reason}"));
+            Vec::new()
+        }
+    };
+    let mut rows = std::collections::BTreeMap::new();
+    for inst in &instances {
+        let ours = time_ours(&inst.ocp, &inst.input, repeats)?;
+        let ip = ipopt
+            .iter()
+            .find(|v| v["kind"].as_str() == Some(inst.kind.as_str()));
+        let ipopt_median_ms = ip.and_then(|v| v["median_ms"].as_f64());
+        let ipopt_cost = ip.and_then(|v| v["cost"].as_f64());
+        let cost_rel_diff = ipopt_cost.map(|c| (c - ours.cost).abs() / ours.cost.abs().max(1e-12));
+        let comparable = cost_rel_diff.is_some_and(|d| d < COST_TOL);
+        let n = inst.ocp.horizon;
+        let ns = inst.ocp.constraints.state_bounds.len();
+        rows.insert(
+            inst.kind.clone(),
+            InstanceRow {
+                variables: (n + 1) * inst.ocp.nx() + n * (inst.ocp.nu() + ns),
+                ours_median_ms: ours.median_ms,
+                ours_p95_ms: ours.p95_ms,
+                ipopt_median_ms,
+                ipopt_p95_ms: ip.and_then(|v| v["p95_ms"].as_f64()),
+                speedup_vs_ipopt: ipopt_median_ms.map(|m| m / ours.median_ms),
+                cost_rel_diff,
+                comparable,
+                ipopt_iterations: ip.and_then(|v| v["iterations"].as_u64()),
+                ipopt_status: ip.and_then(|v| v["status"].as_str().map(String::from)),
+                ours,
+            },
+        );
+    }
+    if args.export.is_none() {
+        // Best effort: the files are scratch.
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    let steps: u64 = if args.quick { 720 } else { 17_280 };
+    let fmu_steps_per_s = match fmu_throughput(&fmu, &realization, steps) {
+        Ok(v) => Some(v),
+        Err(reason) => {
+            notes.push(format!("FMU throughput missing: {reason}"));
+            None
+        }
+    };
+    let (p1_day_wall_s, case1_wall_s) = if args.quick {
+        notes.push("closed-loop runs skipped (--quick)".into());
+        (None, None)
+    } else {
+        let p1 = closed_loop_wall(&fmu, &plant, &scenario, &[Problem::P1]);
+        let case1 = match &p1 {
+            Ok(_) => closed_loop_wall(&fmu, &plant, &scenario, &Problem::ALL),
+            Err(reason) => Err(format!("needs P1 first ({reason})")),
+        };
+        let keep = |r: Result<f64, String>, what: &str, notes: &mut Vec<String>| match r {
+            Ok(v) => Some(v),
+            Err(reason) => {
+                notes.push(format!("{what} missing: {reason}"));
+                None
+            }
+        };
+        (
+            keep(p1, "p1_day_wall_s", &mut notes),
+            keep(case1, "case1_wall_s", &mut notes),
+        )
+    };
+    let report = Report {
+        instances: rows,
+        p1_day_wall_s,
+        case1_wall_s,
+        fmu_steps_per_s,
+        peak_rss_mb: peak_rss_mb(),
+        notes,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_table(&report);
+    }
+    Ok(())
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".into(), |x| format!("{x:.digits$}"))
+}
+
+fn print_table(r: &Report) {
+    println!(
+        "{:<7} {:>5} {:>10} {:>10} {:>11} {:>8} {:>10} {:>5}  {:>17}",
+        "kind",
+        "vars",
+        "ours med",
+        "ours p95",
+        "IPOPT med",
+        "speedup",
+        "cost diff",
+        "ok",
+        "ours QP/lin/other"
+    );
+    for (kind, row) in &r.instances {
+        println!(
+            "{:<7} {:>5} {:>8.2}ms {:>8.2}ms {:>9}ms {:>7}x {:>10} {:>5}  {:>5.0}%/{:.0}%/{:.0}%",
+            kind,
+            row.variables,
+            row.ours_median_ms,
+            row.ours_p95_ms,
+            opt(row.ipopt_median_ms, 1),
+            opt(row.speedup_vs_ipopt, 1),
+            row.cost_rel_diff
+                .map_or_else(|| "-".into(), |d| format!("{d:.1e}")),
+            if row.comparable { "yes" } else { "no" },
+            100.0 * row.ours.qp_share,
+            100.0 * row.ours.linearize_share,
+            100.0 * row.ours.other_share,
+        );
+    }
+    println!(
+        "FMU doStep (5 s steps): {} steps/s",
+        opt(r.fmu_steps_per_s, 0)
+    );
+    println!("24 h P1 run: {} s", opt(r.p1_day_wall_s, 1));
+    println!("Case 1, P1-P4: {} s", opt(r.case1_wall_s, 1));
+    println!("peak RSS: {} MB", opt(r.peak_rss_mb, 1));
+    for n in &r.notes {
+        println!("note: {n}");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_are_nearest_rank() {
+        let v: Vec<f64> = (1..=20).map(f64::from).rev().collect();
+        assert_eq!(median(&v), 10.5);
+        assert_eq!(percentile(&v, 0.95), 19.0);
+        assert_eq!(percentile(&v, 1.0), 20.0);
+        assert_eq!(percentile(&[3.0], 0.95), 3.0);
+    }
+
+    #[test]
+    fn fast_instances_follow_the_decomposition() {
+        let plant = Plant::default();
+        let op = plant.nominal().unwrap();
+        let scenario = Scenario::default_day().unwrap();
+        let real = scenario.realize(CASE1_CAPACITY).unwrap();
+        let inst = fast_instances(&plant, &op, &scenario, &real, 43_200.0, None).unwrap();
+        let n: Vec<usize> = inst.iter().map(|i| i.ocp.horizon).collect();
+        assert_eq!(n, FAST_HORIZONS);
+        // Table 3: fast subsystem 1 is the fuel cell and the battery (x1..x5, x16, x18; u1, u7).
+        assert_eq!(
+            inst[0].ocp.objective.model.states(),
+            &[0, 1, 2, 3, 4, 15, 17]
+        );
+        assert_eq!(inst[0].ocp.objective.model.inputs(), &[0, 6]);
+        for i in &inst {
+            i.input.validate(&i.ocp).unwrap();
+        }
+        assert!(peak_rss_mb().is_some_and(|m| m > 1.0));
+    }
+}

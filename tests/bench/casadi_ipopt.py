@@ -1,0 +1,298 @@
+"""The paper's solver stack on our exported EMPC instances: CasADi builds the identical NLP,
+IPOPT solves it from the same initial guess.
+
+Usage:
+    python casadi_ipopt.py INSTANCE.json --fmu ies.fmu [--repeats R] [--hessian limited-memory|exact]
+    (INSTANCE.json may be "-" for stdin; several instances may be given)
+
+The prediction model is not a Python copy of the physics: the plant's right-hand side and
+outputs come from ies.fmu through CasADi's FMU import (DaeBuilder, Model Exchange; first
+derivatives from fmi2GetDirectionalDerivative, second ones by CasADi's finite differences of
+them). The instance document (`controller::mpc::export`, format ies-empc-instance/1) gives the
+rest:
+
+    min  sum_{k<N} c_k(x_k, u_k) + c_N(x_N) + rho sum_{k=1..N} sum_j s_kj
+    s.t. x_0 = x0
+         x_{k+1} = RK4(f_k, x_k, u_k; dt, substeps)       (subsystem states only)
+         u_min_k <= u_k <= u_max_k
+         r.min <= u_k[i] - u_{k-1}[i] <= r.max          (u_{-1} = u_prev; not where bypassed)
+         lower_kj - s_kj <= x_k[j] <= upper_kj + s_kj, s_kj >= 0
+
+where f_k is the plant's derivative of the subsystem's states with every other variable held
+at stage k's vectors (x, u, z, w), and c_k sums weighted squares and linear terms of named
+plant signals (states, inputs, outputs of the FMU). Prints one JSON object per instance (the
+last line of stdout is a JSON list): status, cost, iterations, the repeated solve times (ms),
+median and p95, and the relative cost difference to the engine's optimum in the instance.
+"""
+import argparse
+import json
+import pathlib
+import statistics
+import sys
+import tempfile
+import time
+import zipfile
+
+import casadi as ca
+import numpy as np
+
+FORMAT = "ies-empc-instance/1"
+
+
+class Plant:
+    """ies.fmu imported once; one CasADi function per combination of integer inputs."""
+
+    def __init__(self, fmu: pathlib.Path):
+        self._dir = tempfile.TemporaryDirectory(prefix="ies_casadi_")
+        with zipfile.ZipFile(fmu) as z:
+            z.extractall(self._dir.name)
+        self.dae = ca.DaeBuilder("ies", self._dir.name)
+        self.x_names = list(self.dae.x())
+        # DaeBuilder's inputs are the continuous inputs followed by the disturbances.
+        self.u_names = list(self.dae.u())
+        self.y_names = list(self.dae.y())
+        self._by_z = {}
+
+    def check(self, variables):
+        if self.x_names != variables["x"]:
+            raise ValueError(f"FMU states {self.x_names} differ from the instance's {variables['x']}")
+        if self.u_names != variables["u"] + variables["w"]:
+            raise ValueError(f"FMU inputs {self.u_names} differ from the instance's u and w")
+        self.z_names = variables["z"]
+
+    def f(self, z):
+        """(x, [u; w]) -> (dx/dt, outputs) with the integer inputs fixed to z."""
+        key = tuple(int(v) for v in z)
+        if key not in self._by_z:
+            for name, value in zip(self.z_names, key):
+                self.dae.set(name, value)
+            tag = "".join(str(v) for v in key)
+            self._by_z[key] = self.dae.create(f"ies_z{tag}", ["x", "u"], ["ode", "y"])
+        return self._by_z[key]
+
+
+def substitute(held, own, values):
+    """The full vector: held entries, the subsystem's own ones replaced by `values`."""
+    parts = [held[i] for i in range(held.shape[0])]
+    for j, i in enumerate(own):
+        parts[i] = values[j]
+    return ca.vertcat(*parts)
+
+
+class Nlp:
+    def __init__(self, inst, plant: Plant):
+        if inst.get("format") != FORMAT:
+            raise ValueError(f"not an instance of {FORMAT}: {inst.get('format')!r}")
+        model = inst["model"]
+        if model["type"] != "subsystem_rk4":
+            raise ValueError(f"unsupported model type {model['type']!r}")
+        plant.check(inst["variables"])
+        self.inst = inst
+        self.plant = plant
+        self.states, self.inputs = model["states"], model["inputs"]
+        self.dt, self.substeps = model["dt"], model["substeps"]
+        self.n = inst["horizon"]
+        self.nx, self.nu = len(self.states), len(self.inputs)
+        self.ns = len(inst["soft_bounds"])
+        self._build()
+
+    def _signal_fn(self, z):
+        """(x_sub, u_sub, x_held, u_held, w) -> (full x, full u, outputs, subsystem dx/dt)."""
+        xs = ca.MX.sym("xs", self.nx)
+        us = ca.MX.sym("us", self.nu)
+        xh = ca.MX.sym("xh", len(self.plant.x_names))
+        uh = ca.MX.sym("uh", len(self.inst["variables"]["u"]))
+        w = ca.MX.sym("w", len(self.inst["variables"]["w"]))
+        xf = substitute(xh, self.states, xs)
+        uf = substitute(uh, self.inputs, us)
+        ode, y = self.plant.f(z)(xf, ca.vertcat(uf, w))
+        dx = ca.vertcat(*[ode[i] for i in self.states])
+        return ca.Function("signals", [xs, us, xh, uh, w], [xf, uf, y, dx])
+
+    def _step_fn(self, signals):
+        """Classical RK4 with `substeps` equal steps over dt (inputs and held vectors fixed)."""
+        xs = ca.MX.sym("xs", self.nx)
+        us = ca.MX.sym("us", self.nu)
+        xh = ca.MX.sym("xh", len(self.plant.x_names))
+        uh = ca.MX.sym("uh", len(self.inst["variables"]["u"]))
+        w = ca.MX.sym("w", len(self.inst["variables"]["w"]))
+
+        def f(x):
+            return signals(x, us, xh, uh, w)[3]
+
+        h = self.dt / self.substeps
+        x = xs
+        for _ in range(self.substeps):
+            k1 = f(x)
+            k2 = f(x + 0.5 * h * k1)
+            k3 = f(x + 0.5 * h * k2)
+            k4 = f(x + h * k3)
+            x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        return ca.Function("rk4", [xs, us, xh, uh, w], [x])
+
+    def _cost(self, cost, xf, uf, y):
+        def at(sig):
+            kind, name = sig["kind"], sig["name"]
+            if kind == "x":
+                return xf[sig["index"]]
+            if kind == "u":
+                return uf[sig["index"]]
+            return y[self.plant.y_names.index(name)]
+
+        total = cost["constant"]
+        for t in cost["squares"]:
+            total = total + t["weight"] * (at(t["signal"]) - t["target"]) ** 2
+        for t in cost["linear"]:
+            total = total + t["coef"] * at(t["signal"])
+        return total
+
+    def _build(self):
+        inst, n, nx, nu, ns = self.inst, self.n, self.nx, self.nu, self.ns
+        funcs = {}
+        for st in inst["stages"]:
+            key = tuple(st["z"])
+            if key not in funcs:
+                sig = self._signal_fn(key)
+                funcs[key] = (sig, self._step_fn(sig))
+        X = [ca.MX.sym(f"x{k}", nx) for k in range(n + 1)]
+        U = [ca.MX.sym(f"u{k}", nu) for k in range(n)]
+        S = [ca.MX.sym(f"s{k}", ns) for k in range(1, n + 1)]
+        cost = 0
+        g, lbg, ubg = [], [], []
+        inf = ca.inf
+        for k in range(n + 1):
+            st = inst["stages"][k]
+            sig, step = funcs[tuple(st["z"])]
+            xh, uh, w = ca.DM(st["x"]), ca.DM(st["u"]), ca.DM(st["w"])
+            held_u = ca.DM([st["u"][i] for i in self.inputs])
+            uk = U[k] if k < n else held_u
+            xf, uf, y, _ = sig(X[k], uk, xh, uh, w)
+            cost = cost + self._cost(inst["costs"][k], xf, uf, y)
+            if k == n:
+                break
+            g.append(step(X[k], U[k], xh, uh, w) - X[k + 1])
+            lbg += [0.0] * nx
+            ubg += [0.0] * nx
+            if not inst["bypass_rate"][k]:
+                for r in inst["rate_limits"]:
+                    i = r["input"]
+                    prev = inst["u_prev"][i] if k == 0 else U[k - 1][i]
+                    g.append(U[k][i] - prev)
+                    lbg.append(r["min"])
+                    ubg.append(r["max"])
+        for k in range(1, n + 1):
+            for j, b in enumerate(inst["soft_bounds"]):
+                xkj, skj = X[k][b["state"]], S[k - 1][j]
+                if b["upper"][k - 1] is not None:
+                    g.append(xkj - skj)
+                    lbg.append(-inf)
+                    ubg.append(b["upper"][k - 1])
+                if b["lower"][k - 1] is not None:
+                    g.append(xkj + skj)
+                    lbg.append(b["lower"][k - 1])
+                    ubg.append(inf)
+        cost = cost + inst["slack_weight"] * sum(ca.sum1(s) for s in S) if ns else cost
+        self.w = ca.vertcat(*X, *U, *S)
+        self.f = cost
+        self.g = ca.vertcat(*g)
+        self.lbg, self.ubg = lbg, ubg
+        # x_0 = x0 as fixed bounds; inputs within their stage bounds; slacks non-negative.
+        self.lbx = list(inst["x0"]) + [-inf] * (nx * n)
+        self.ubx = list(inst["x0"]) + [inf] * (nx * n)
+        for k in range(n):
+            self.lbx += inst["u_min"][k]
+            self.ubx += inst["u_max"][k]
+        self.lbx += [0.0] * (ns * n)
+        self.ubx += [inf] * (ns * n)
+        guess = inst["guess"]
+        self.w0 = [v for x in guess["x"] for v in x] + [v for u in guess["u"] for v in u]
+        self.w0 += [v for s in guess["slack"] for v in s]
+
+    def solver(self, hessian, tol):
+        opts = {
+            "ipopt.tol": tol,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            # IPOPT relaxes bounds by 1e-8 by default; the engine's bounds are exact.
+            "ipopt.bound_relax_factor": 0.0,
+            "ipopt.max_iter": 1000,
+            "ipopt.hessian_approximation": hessian,
+            "print_time": False,
+        }
+        nlp = {"x": self.w, "f": self.f, "g": self.g}
+        return ca.nlpsol(f"ies_{self.inst['kind']}", "ipopt", nlp, opts)
+
+    def unpack(self, w):
+        nx, nu, n = self.nx, self.nu, self.n
+        xs = [list(w[k * nx:(k + 1) * nx]) for k in range(n + 1)]
+        off = nx * (n + 1)
+        us = [list(w[off + k * nu: off + (k + 1) * nu]) for k in range(n)]
+        return xs, us
+
+
+def percentile(values, q):
+    v = sorted(values)
+    return v[min(len(v) - 1, int(np.ceil(q * len(v))) - 1)]
+
+
+def solve(inst, plant, repeats=5, hessian="limited-memory", tol=1e-8):
+    t0 = time.perf_counter()
+    nlp = Nlp(inst, plant)
+    solver = nlp.solver(hessian, tol)
+    build_ms = 1e3 * (time.perf_counter() - t0)
+    args = dict(x0=nlp.w0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+    times, sol = [], None
+    for _ in range(max(1, repeats)):
+        t = time.perf_counter()
+        sol = solver(**args)
+        times.append(1e3 * (time.perf_counter() - t))
+    stats = solver.stats()
+    wopt = sol["x"].full().ravel()
+    xs, us = nlp.unpack(wopt)
+    cost = float(sol["f"])
+    ours = inst["solution"]["plan"]
+    u_diff = max(abs(a - b) for ua, ub in zip(us, ours["u"]) for a, b in zip(ua, ub))
+    return {
+        "kind": inst["kind"],
+        "status": stats["return_status"],
+        "success": bool(stats["success"]),
+        "hessian": hessian,
+        "iterations": stats["iter_count"],
+        "cost": cost,
+        "ours_cost": ours["cost"],
+        "cost_rel_diff": abs(cost - ours["cost"]) / max(abs(ours["cost"]), 1e-12),
+        "guess_cost": inst["guess"]["cost"],
+        "max_abs_u_diff": u_diff,
+        "build_ms": build_ms,
+        "solve_ms": times,
+        "median_ms": statistics.median(times),
+        "p95_ms": percentile(times, 0.95),
+        "u": us,
+        "x": xs,
+    }
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("instances", nargs="+", help="instance JSON files ('-' for stdin)")
+    ap.add_argument("--fmu", required=True, type=pathlib.Path, help="ies.fmu")
+    ap.add_argument("--repeats", type=int, default=5)
+    # Exact second derivatives of the FMU come from finite differences of its directional
+    # derivatives and cost about 8x the whole limited-memory solve; L-BFGS is IPOPT's faster
+    # setting here and reaches the same optimum.
+    ap.add_argument("--hessian", default="limited-memory", choices=["exact", "limited-memory"])
+    ap.add_argument("--tol", type=float, default=1e-8)
+    args = ap.parse_args(argv)
+    plant = Plant(args.fmu)
+    results = []
+    for path in args.instances:
+        text = sys.stdin.read() if path == "-" else pathlib.Path(path).read_text()
+        docs = json.loads(text)
+        for inst in docs if isinstance(docs, list) else [docs]:
+            results.append(solve(inst, plant, args.repeats, args.hessian, args.tol))
+    # IPOPT may write to stdout; the result is the last line.
+    sys.stdout.write("\n" + json.dumps(results) + "\n")
+
+
+if __name__ == "__main__":
+    main()
