@@ -2,6 +2,8 @@
 
 pub mod closed_loop;
 pub mod decomposition;
+pub mod dempc;
 pub mod mpc;
 pub mod problems;
 pub mod schedule;
+pub mod supervisory;

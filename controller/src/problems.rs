@@ -22,7 +22,8 @@ use serde::Serialize;
 
 use crate::closed_loop::{ControlError, Controller};
 use crate::decomposition::{
-    decompose, plant_system, Decomposition, DecompositionParams, TimeConstantMethod,
+    decompose, plant_system, Algorithm1Params, Decomposition, DecompositionParams,
+    TimeConstantMethod,
 };
 use crate::schedule::Schedule;
 
@@ -114,8 +115,9 @@ impl Setup {
     }
 }
 
-/// The decomposition of section 3 on the plant's nominal graph with the default parameters
-/// (diagonal time constants, Algorithm 1 with its default seed): the partition of Table 3.
+/// The decomposition of section 3 on the plant's nominal graph as the paper runs it: diagonal
+/// time constants, Algorithm 1 with the upper limit of three communities (`N_c^u = 3`,
+/// section 3.3.2) and its default seed, which gives the partition of Table 3.
 pub fn paper_decomposition(plant: &Plant) -> Result<Decomposition, ControlError> {
     let fail = |message: String| ControlError::Failed {
         controller: "decomposition".into(),
@@ -123,7 +125,14 @@ pub fn paper_decomposition(plant: &Plant) -> Result<Decomposition, ControlError>
     };
     let sys = plant_system(plant, None).map_err(|e| fail(e.to_string()))?;
     let tau = sys.tau(TimeConstantMethod::Diagonal).to_vec();
-    decompose(sys.graph, &tau, &DecompositionParams::default()).map_err(|e| fail(e.to_string()))
+    let params = DecompositionParams {
+        community: Algorithm1Params {
+            max_communities: Some(3),
+            ..Algorithm1Params::default()
+        },
+        ..DecompositionParams::default()
+    };
+    decompose(sys.graph, &tau, &params).map_err(|e| fail(e.to_string()))
 }
 
 /// Plant indices (0-based) of a subsystem's nodes of one kind: `'x'` states, `'u'` inputs,
@@ -144,12 +153,7 @@ pub fn plant_indices(d: &Decomposition, nodes: &[usize], kind: char) -> Vec<usiz
 /// Builds the controller of `problem`.
 pub fn build(problem: Problem, setup: &Setup) -> Result<Box<dyn Controller>, ControlError> {
     match problem {
-        _ => Err(ControlError::Failed {
-            controller: problem.name().into(),
-            message: format!(
-                "{problem} is not built yet (setup for {} h of plan)",
-                setup.schedule.baseline_kw.len()
-            ),
-        }),
+        Problem::P2 | Problem::P3 | Problem::P4 => crate::supervisory::build(problem, setup),
+        Problem::P1 => Ok(Box::new(crate::dempc::Dempc::new(setup)?)),
     }
 }

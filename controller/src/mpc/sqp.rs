@@ -272,6 +272,8 @@ pub struct Sqp<D, O, S = ClarabelQp> {
     w: Option<Vec<f64>>,
     lam: Vec<f64>,
     guess: Option<Vec<Vec<f64>>>,
+    /// The next call solves the same sample again: warm start from the last plan unshifted.
+    same_sample: bool,
     calls: usize,
     fallbacks: usize,
 }
@@ -324,6 +326,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             w: None,
             lam: vec![0.0; n * nx],
             guess: None,
+            same_sample: false,
             calls: 0,
             fallbacks: 0,
         }
@@ -368,6 +371,34 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         Ok(())
     }
 
+    /// The objective of the input sequence `u` (`N` inputs, clamped into this input's bounds)
+    /// with its states simulated from `input.x0`: the cost a plan found elsewhere (e.g. by
+    /// cooperating agents) has in this problem.
+    pub fn cost_of(&self, input: &StageInput, u: &[Vec<f64>]) -> Result<f64, ProblemError> {
+        input.validate(&self.ocp)?;
+        let l = self.layout;
+        if u.len() != self.ocp.horizon || u.iter().any(|v| v.len() != l.nu) {
+            return Err(ProblemError::Dimension {
+                what: "input sequence (N inputs)",
+                expected: self.ocp.horizon * l.nu,
+                got: u.iter().map(Vec::len).sum(),
+            });
+        }
+        let mut w = vec![0.0; l.n];
+        for (k, uk) in u.iter().enumerate() {
+            w[l.iu(k)..l.iu(k) + l.nu].copy_from_slice(uk);
+        }
+        let w = self.simulate_from(&w, input);
+        Ok(self.objective(&w, input))
+    }
+
+    /// Marks the next call as a re-solve of the same sample (another iteration of cooperating
+    /// agents with updated neighbour trajectories): it warm starts from the last plan and
+    /// multipliers as they are, not shifted by one stage. Applies to one call.
+    pub fn repeat_sample(&mut self) {
+        self.same_sample = true;
+    }
+
     /// Forgets the previous plan (the next call starts from the input held constant).
     pub fn reset(&mut self) {
         self.w = None;
@@ -381,8 +412,13 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let start = Instant::now();
         self.calls += 1;
         let mut stats = SolveStats::default();
-        let mut w = self.initial_point(input);
-        let mut lam = self.shifted_multipliers();
+        let mut w = self.initial_point(input, self.same_sample);
+        let same_sample = std::mem::take(&mut self.same_sample);
+        let mut lam = if same_sample {
+            self.lam.clone()
+        } else {
+            self.shifted_multipliers()
+        };
         let fallback_w = w.clone();
         let mut mu = 1.0;
         let mut merit = self.merit(&w, input, mu);
@@ -528,7 +564,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// The warm start: the previous plan shifted by one stage (last input held, last state
     /// predicted), the measured initial state, inputs clamped into this call's bounds; or, on the
     /// first call, the held input and its simulated trajectory.
-    fn initial_point(&mut self, input: &StageInput) -> Vec<f64> {
+    fn initial_point(&mut self, input: &StageInput, same_sample: bool) -> Vec<f64> {
         let l = self.layout;
         let n = self.ocp.horizon;
         let mut w = vec![0.0; l.n];
@@ -539,6 +575,13 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             return self.simulate_from(&w, input);
         }
         match &self.w {
+            Some(prev) if same_sample => {
+                let mut w = prev.clone();
+                w[..l.nx].copy_from_slice(&input.x0);
+                self.clamp_inputs(&mut w, input);
+                self.fit_slacks(&mut w, input);
+                w
+            }
             Some(prev) => {
                 for k in 0..n {
                     let src = (k + 1).min(n - 1);

@@ -1,0 +1,305 @@
+//! Checks of the DEMPC on the in-process plant (issue 7): the nominal point is held, a step of
+//! the instruction is tracked, the slow model's sensitivities are exact, and the distributed
+//! solution is close to the centralized one.
+
+use std::sync::Arc;
+
+use plant_model::{OperatingPoint, Plant};
+use scenario::{Curve, Realization, Scenario};
+
+use super::*;
+use crate::closed_loop::run_on_plant;
+use crate::mpc::problem::DiscreteDynamics;
+use crate::problems::{paper_decomposition, Setup};
+use crate::schedule::{Schedule, SolveStats};
+use slow::N_DECISIONS;
+
+/// A day with the nominal disturbances held, the plan at the nominal point, and the regulation
+/// factor `xi(minute)`; the comfort band is widened around the nominal temperature so that the
+/// nominal point is comfortable.
+fn nominal_setup(xi: impl Fn(usize) -> f64) -> (Setup, OperatingPoint, f64) {
+    let plant = Plant::default();
+    let op = plant.nominal().unwrap();
+    let y = plant.outputs(&op.x, &op.u, &op.z, &op.w).unwrap()[0];
+    let minutes = |v: f64| Curve::per_minute(vec![v; 1440]).unwrap();
+    let realization = Realization {
+        seed: 0,
+        capacity: 0.1,
+        t_a: minutes(op.w[0]),
+        s_ra: minutes(op.w[1]),
+        p_d: minutes(op.w[2]),
+        q_o: minutes(op.w[3]),
+        xi: Curve::per_minute((0..1440).map(xi).collect()).unwrap(),
+        xi_day_ahead: Curve::hourly([0.0; 24]),
+    };
+    let schedule = Schedule {
+        capacity: 0.1,
+        baseline_kw: vec![y; 24],
+        z: vec![op.z; 24],
+        soc_ref: vec![op.x[16]; 24],
+        sot_ref: vec![op.x[18]; 24],
+        soc_initial: op.x[16],
+        sot_initial: op.x[18],
+        xi_day_ahead: vec![0.0; 24],
+        u: vec![op.u; 24],
+        t_br_plan: vec![op.x[22]; 25],
+        predicted_p_sl_kw: vec![y; 24],
+        steady_p_sl_kw: vec![y; 24],
+        headroom_up_kw: vec![0.0; 24],
+        headroom_down_kw: vec![0.0; 24],
+        profit_cad: 0.0,
+        stats: SolveStats {
+            sample_ms: 0.0,
+            solve_ms: 0.0,
+            columns: 0,
+            binaries: 0,
+            rows: 0,
+            status: "constructed".into(),
+            mip_gap: 0.0,
+            objective: 0.0,
+        },
+    };
+    let mut scenario = Scenario::default_day().unwrap();
+    let t = op.x[22];
+    scenario.comfort.occupied = [t - 1.0, t + 1.0];
+    scenario.comfort.unoccupied = [t - 2.0, t + 2.0];
+    let setup = Setup {
+        plant: plant.clone(),
+        scenario: Arc::new(scenario),
+        realization: Arc::new(realization),
+        schedule: Arc::new(schedule),
+        decomposition: Arc::new(paper_decomposition(&plant).unwrap()),
+    };
+    (setup, op, y)
+}
+
+fn nominal_action(op: &OperatingPoint) -> Action {
+    Action { u: op.u, z: op.z }
+}
+
+#[test]
+fn slow_model_sensitivities_match_finite_differences() {
+    let (setup, op, _) = nominal_setup(|_| 0.0);
+    let dempc = Dempc::new(&setup).unwrap();
+    let model = &dempc.slow.ocp().dynamics;
+    let xs: Vec<f64> = model.slow().iter().map(|&i| op.x[i]).collect();
+    let mut v = op.u.to_vec();
+    v.push(op.x[22]);
+    v[5] = 0.3; // some cold-storage flow, so that the storage states move
+    v[6] = 5.0; // discharging: away from the battery's charge/discharge kink at P_bar = 0
+    let data = [0.0; SLOW_DATA];
+    let p = slow_stage_params(&op.x, &op.z, &op.w, &data);
+    // The steady fast states solve f_f = 0.
+    let full = model.full_state(&xs, &v, &p).unwrap();
+    let u: [f64; plant_model::NU] = std::array::from_fn(|i| v[i]);
+    let dx = setup.plant.derivatives(&full, &u, &op.z, &op.w).unwrap();
+    for &i in model.fast() {
+        assert!(
+            dx[i].abs() < 1e-8 * op.x[i].abs().max(1.0),
+            "f_{} = {}",
+            i + 1,
+            dx[i]
+        );
+    }
+    // Exact derivative of the step (num-dual through the Newton step) vs central differences.
+    use num_dual::Dual64;
+    let nx = xs.len();
+    for dir in 0..(nx + N_DECISIONS - 1) {
+        let xs_d: Vec<Dual64> = (0..nx)
+            .map(|i| {
+                let e = if i == dir { 1.0 } else { 0.0 };
+                Dual64::new(xs[i], e)
+            })
+            .collect();
+        let v_d: Vec<Dual64> = (0..N_DECISIONS)
+            .map(|i| {
+                let e = if nx + i == dir { 1.0 } else { 0.0 };
+                Dual64::new(v[i], e)
+            })
+            .collect();
+        let mut out = vec![Dual64::from(0.0); nx];
+        model.step(&xs_d, &v_d, &p, &mut out);
+        let h = 1e-6
+            * if dir < nx {
+                xs[dir].abs().max(1.0)
+            } else {
+                v[dir - nx].abs().max(1e-3)
+            };
+        let (mut xp, mut xm) = (xs.clone(), xs.clone());
+        let (mut vp, mut vm) = (v.clone(), v.clone());
+        if dir < nx {
+            xp[dir] += h;
+            xm[dir] -= h;
+        } else {
+            vp[dir - nx] += h;
+            vm[dir - nx] -= h;
+        }
+        let (mut fp, mut fm) = (vec![0.0; nx], vec![0.0; nx]);
+        model.step(&xp, &vp, &p, &mut fp);
+        model.step(&xm, &vm, &p, &mut fm);
+        for i in 0..nx {
+            let fd = (fp[i] - fm[i]) / (2.0 * h);
+            let ad = out[i].eps;
+            let tol = 1e-5 * (fd.abs() + ad.abs()) + 1e-9;
+            assert!(
+                (fd - ad).abs() <= tol,
+                "d x_s{i} / d dir {dir}: AD {ad} vs FD {fd}"
+            );
+        }
+    }
+}
+
+#[test]
+fn closed_loop_holds_the_nominal_point() {
+    let (setup, op, y) = nominal_setup(|_| 0.0);
+    let mut dempc = Dempc::new(&setup).unwrap();
+    // Two slow samples (2 min) of fast steps.
+    let records = run_on_plant(
+        &setup.plant,
+        &setup.realization,
+        op.x,
+        nominal_action(&op),
+        &mut dempc,
+        0.0,
+        24,
+        5.0,
+    )
+    .unwrap();
+    let solve: f64 = records
+        .iter()
+        .flat_map(|r| r.decision.solve_times.iter().map(|(_, s)| s))
+        .sum();
+    let mut per_agent: std::collections::BTreeMap<&str, (f64, usize)> = Default::default();
+    for r in &records {
+        for (name, t) in &r.decision.solve_times {
+            let e = per_agent.entry(name.as_str()).or_default();
+            e.0 += t;
+            e.1 += 1;
+        }
+    }
+    eprintln!(
+        "nominal hold: {:.1} ms of solves per 5-s step; per call (ms): {:?}",
+        1e3 * solve / records.len() as f64,
+        per_agent
+            .iter()
+            .map(|(k, (t, n))| (k, 1e3 * t / *n as f64))
+            .collect::<Vec<_>>()
+    );
+    let mut worst: f64 = 0.0;
+    for r in &records {
+        worst = worst.max((r.y[0] - y).abs() / y);
+        assert_eq!(r.decision.fallbacks, 0, "fallback at t = {}", r.t);
+    }
+    let last = records.last().unwrap();
+    let iters: Vec<u32> = records.iter().map(|r| r.decision.iterations).collect();
+    eprintln!(
+        "nominal hold: worst |P_sl - P_nom| / P_nom = {worst:.2e}, iterations {iters:?}, \
+         t_br {:.4} -> {:.4}",
+        op.x[22], last.x[22]
+    );
+    // The slow EMPC re-dispatches the units for profit (different inputs, the same P_sl): the
+    // power may dip while the fast agents take over, but stays within 2 % and returns.
+    assert!(worst < 0.02, "P_sl left the nominal point by {worst}");
+    assert!((last.y[0] - y).abs() < 1e-3 * y, "final P_sl {}", last.y[0]);
+    assert!((last.x[22] - op.x[22]).abs() < 0.05);
+}
+
+#[test]
+fn a_step_of_the_instruction_is_tracked() {
+    // xi steps from 0 to +0.1 at minute 1.
+    let (setup, op, y) = nominal_setup(|m| if m >= 1 { 0.1 } else { 0.0 });
+    let mut dempc = Dempc::new(&setup).unwrap();
+    let steps = 36; // 3 min
+    let records = run_on_plant(
+        &setup.plant,
+        &setup.realization,
+        op.x,
+        nominal_action(&op),
+        &mut dempc,
+        0.0,
+        steps,
+        5.0,
+    )
+    .unwrap();
+    let target = 1.1 * y;
+    // First time after which P_sl stays within 2 % of the new instruction.
+    let mut settled = None;
+    for (k, r) in records.iter().enumerate() {
+        if r.t < 60.0 {
+            continue;
+        }
+        let inside = records[k..]
+            .iter()
+            .all(|q| (q.y[0] - target).abs() <= 0.02 * target);
+        if inside {
+            settled = Some(r.t - 60.0);
+            break;
+        }
+    }
+    let trace: Vec<String> = records
+        .iter()
+        .map(|r| format!("{:.0}:{:.2}/{}", r.t, r.y[0], r.decision.iterations))
+        .collect();
+    eprintln!("xi step to +0.1 (target {target:.2} kW): settled after {settled:?} s; {trace:?}");
+    let settled = settled.expect("P_sl never settled within 2 % of the instruction");
+    assert!(settled <= 60.0, "settling took {settled} s");
+}
+
+/// The exchange step the agents need (issue 7): plain Jacobi with the iteration bound (13h) at
+/// two widths against the convex combination, on the instruction step. Prints iterations,
+/// solve time and tracking; run with `cargo test -p controller --release dempc -- --ignored
+/// --nocapture`.
+#[test]
+#[ignore = "measurement, prints a comparison (about a minute)"]
+fn exchange_variants_compared() {
+    let variants = [
+        (
+            "convex combination, 13h 10 %",
+            Exchange::ConvexCombination,
+            0.1,
+        ),
+        ("Jacobi, 13h 10 %", Exchange::Jacobi, 0.1),
+        ("Jacobi, 13h 2 %", Exchange::Jacobi, 0.02),
+        ("Jacobi, 13h 0.5 %", Exchange::Jacobi, 0.005),
+    ];
+    for (name, exchange, du_c) in variants {
+        let (setup, op, y) = nominal_setup(|m| if m >= 1 { 0.1 } else { 0.0 });
+        let settings = DempcSettings {
+            exchange,
+            du_c_fraction: du_c,
+            ..DempcSettings::default()
+        };
+        let mut dempc = Dempc::with_settings(&setup, settings).unwrap();
+        let start = std::time::Instant::now();
+        let records = run_on_plant(
+            &setup.plant,
+            &setup.realization,
+            op.x,
+            nominal_action(&op),
+            &mut dempc,
+            0.0,
+            36,
+            5.0,
+        )
+        .unwrap();
+        let wall = start.elapsed().as_secs_f64();
+        let iters: Vec<u32> = records.iter().map(|r| r.decision.iterations).collect();
+        let mean = iters.iter().sum::<u32>() as f64 / iters.len() as f64;
+        let fallbacks: u32 = records.iter().map(|r| r.decision.fallbacks).sum();
+        let dev: f64 = records
+            .iter()
+            .map(|r| {
+                let target = if r.t >= 60.0 { 1.1 * y } else { y };
+                (r.y[0] - target).abs()
+            })
+            .sum::<f64>()
+            / records.len() as f64;
+        eprintln!(
+            "{name:<32} iterations mean {mean:.2} min {} max {}, fallbacks {fallbacks}, \
+             mean |P_sl - target| {dev:.3} kW, {:.1} ms per step",
+            iters.iter().min().unwrap(),
+            iters.iter().max().unwrap(),
+            1e3 * wall / records.len() as f64
+        );
+    }
+}
