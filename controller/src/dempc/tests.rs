@@ -303,3 +303,185 @@ fn exchange_variants_compared() {
         );
     }
 }
+
+#[test]
+fn distributed_cost_is_close_to_the_centralized_optimum() {
+    // Right after a +10 % instruction step (t = 65 s) the prediction bound (13i) holds the
+    // agents near the plans they made before the step, which the centralized problem has no
+    // counterpart of; two minutes later (t = 185 s) the two problems are the same.
+    let at_step = distributed_vs_centralized(13, DempcSettings::default());
+    let settled = distributed_vs_centralized(37, DempcSettings::default());
+
+    eprintln!(
+        "gap right after the step {:.2} %, two minutes later {:.2} %",
+        100.0 * at_step,
+        100.0 * settled
+    );
+    // What is left is the slow direction of trading battery energy for gas between agents
+    // (one agent alone cannot move along it without missing the instruction), which the
+    // iterations stop short of at psi = 5 %.
+    assert!(
+        at_step < 0.08 && settled < 0.08,
+        "distributed cost above the centralized optimum"
+    );
+}
+
+/// Relative gap of the distributed plan's cost to the centralized optimum after `steps` steps.
+fn distributed_vs_centralized(steps: usize, settings: DempcSettings) -> f64 {
+    // A fixed instance of a +10 % instruction step, equal horizons so that the centralized
+    // problem over all fast states and inputs is the same problem.
+    let (setup, op, _) = nominal_setup(|m| if m >= 1 { 0.1 } else { 0.0 });
+    let settings = DempcSettings {
+        fast_horizons: vec![10, 10, 10],
+        ..settings
+    };
+    let mut dempc = Dempc::with_settings(&setup, settings.clone()).unwrap();
+    let records = run_on_plant(
+        &setup.plant,
+        &setup.realization,
+        op.x,
+        nominal_action(&op),
+        &mut dempc,
+        0.0,
+        steps,
+        5.0,
+    )
+    .unwrap();
+    let last = records.last().unwrap();
+    let mut x = last.x;
+    let mut integ = plant_model::Integrator::for_plant(&setup.plant, 1e-8).unwrap();
+    let w = setup.realization.disturbance(last.t);
+    integ
+        .integrate(
+            &setup.plant,
+            &mut x,
+            &last.action.u,
+            &last.action.z,
+            &w,
+            last.t,
+            last.t + 5.0,
+        )
+        .unwrap();
+    let t = last.t + 5.0;
+    let w = setup.realization.disturbance(t);
+    let m = Measurement {
+        t,
+        x,
+        y: setup
+            .plant
+            .outputs(&x, &last.action.u, &last.action.z, &w)
+            .unwrap(),
+        w,
+        xi: setup.realization.xi(t),
+    };
+    let u_before = dempc.last_u.unwrap();
+    let (_, decision) = dempc.act(&m).unwrap();
+    let slow = dempc.slow_last.clone().unwrap().1;
+
+    // The centralized problem: every fast state and input in one agent, the same objective
+    // terms (J_1, J_2 once; J_3, J_4 of every input), no iteration or prediction bounds.
+    let mut states: Vec<usize> = dempc.agents.iter().flat_map(|a| a.states.clone()).collect();
+    let mut inputs: Vec<usize> = dempc.agents.iter().flat_map(|a| a.inputs.clone()).collect();
+    states.sort_unstable();
+    inputs.sort_unstable();
+    let n = 10;
+    let spec = PowerAgentSpec {
+        states: states.clone(),
+        inputs: inputs.clone(),
+        dt: settings.fast_dt,
+        horizon: n,
+        alpha_1: settings.fast_alpha_1,
+        alpha_2: settings.fast_alpha_2,
+        r_x: settings.fast_r_1.0,
+        r_u: settings.fast_r_1.1,
+        rate_fraction: settings.fast_rate_fraction,
+        substep_factor: 1,
+    };
+    let Ocp {
+        dynamics,
+        objective,
+        horizon,
+        constraints,
+    } = power_agent(&setup.plant, &op, &spec).unwrap();
+    let objective = FastObjective {
+        power: objective,
+        r_2: inputs
+            .iter()
+            .map(|&i| settings.fast_r_2 / (range(i) * range(i)))
+            .collect(),
+        du_s: inputs
+            .iter()
+            .map(|&i| {
+                let w = settings.du_s_fraction * range(i);
+                (-w, w)
+            })
+            .collect(),
+    };
+    let ocp = Ocp::new(dynamics, objective, horizon, constraints).unwrap();
+    let model = ocp.objective.power.model.clone();
+    let mut central = Sqp::with_backend(
+        ocp,
+        SqpSettings {
+            max_iter: 200,
+            ..SqpSettings::default()
+        },
+        backend(),
+    );
+    let x_ref = model.own_states(&slow.x);
+    let u_ref = model.own_inputs(&slow.u);
+    let mut params = Vec::new();
+    let (mut lo, mut hi) = (Vec::new(), Vec::new());
+    for k in 0..=n {
+        let tk = t + 5.0 * k as f64;
+        let z = setup.schedule.z_at(tk);
+        let wk = if k == 0 {
+            m.w
+        } else {
+            setup.realization.disturbance(tk)
+        };
+        let extra = PowerObjective::stage_data(&dempc.power_stage(tk, m.xi), &x_ref, &u_ref);
+        params.push(
+            model
+                .stage_params(&slow.x, &slow.u, &z, &wk, &extra)
+                .unwrap(),
+        );
+        if k < n {
+            let (gl, gh) = gated_bounds(&z);
+            lo.push(inputs.iter().map(|&i| gl[i]).collect());
+            hi.push(inputs.iter().map(|&i| gh[i]).collect());
+        }
+    }
+    let mut input = StageInput::new(model.own_states(&m.x), model.own_inputs(&u_before), params);
+    input.u_min = Some(lo);
+    input.u_max = Some(hi);
+    let optimum = central.solve(&input).unwrap();
+    assert_eq!(optimum.status, crate::mpc::SolveStatus::Converged);
+
+    // The distributed plan in the centralized problem's input order.
+    let u_dist: Vec<Vec<f64>> = (0..n)
+        .map(|k| {
+            inputs
+                .iter()
+                .map(|&i| {
+                    let (a, s) = dempc
+                        .agents
+                        .iter()
+                        .find_map(|a| a.inputs.iter().position(|&q| q == i).map(|s| (a, s)))
+                        .unwrap();
+                    a.last_plan.as_ref().unwrap()[k][s]
+                })
+                .collect()
+        })
+        .collect();
+    let distributed = central.cost_of(&input, &u_dist).unwrap();
+    let gap = (distributed - optimum.plan.cost) / optimum.plan.cost.abs();
+    eprintln!(
+        "distributed vs centralized on a fixed instance: {distributed:.4} vs {:.4} (gap {:.2} %, \
+         {} iterations)",
+        optimum.plan.cost,
+        100.0 * gap,
+        decision.iterations
+    );
+    assert!(gap >= -1e-6, "the centralized solve is not optimal: {gap}");
+    gap
+}
