@@ -176,19 +176,9 @@ mod tests {
     #[test]
     fn paper_tables_satisfy_the_identity() {
         let norm = Normalization::default();
-        // (E_p, E_t, E_e, E_glb, percent)
-        let table_5 = [
-            (10247.0, 380.0, 74.9, 1093.7, 38.5),
-            (28908.1, 381.6, 72.4, 2056.9, 72.4),
-            (41689.1, 384.0, 71.3, 2715.7, 95.5),
-            (41250.6, 427.2, 71.5, 2842.2, 100.0),
-        ];
-        let table_6 = [
-            (6786.1, 346.0, 65.9, 891.4, 44.1),
-            (22151.1, 330.3, 64.5, 1618.8, 80.1),
-            (27413.4, 395.2, 63.9, 2114.5, 104.6),
-            (27121.5, 373.9, 64.3, 2021.4, 100.0),
-        ];
+        // (E_p, E_t, E_e, E_glb, percent), as the study's tables print them.
+        let table_5 = crate::tables::paper_table(1).unwrap();
+        let table_6 = crate::tables::paper_table(2).unwrap();
         // Every value is printed to one decimal (or fewer): the identity holds within the
         // rounding of its terms, half a unit of the last digit each, times its weight.
         let rounding = 0.05 * (norm.beta_1 + norm.beta_2 + norm.beta_3 + 1.0);

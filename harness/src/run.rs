@@ -529,8 +529,7 @@ fn execute_in_pool(study: &Study) -> Result<StudyOutput, StudyError> {
         let mut runs = Vec::new();
         let mut problems = BTreeMap::new();
         let mut errors = BTreeMap::new();
-        for (j, kind, r) in results.iter().filter(|(j, ..)| *j == i) {
-            let _ = j;
+        for (_, kind, r) in results.iter().filter(|(j, ..)| *j == i) {
             match r {
                 Ok((o, wall)) => {
                     problems.insert(kind.name().to_string(), ProblemSummary::of(o, *wall));

@@ -1,0 +1,140 @@
+//! `ies run` end to end through the real `ies.fmu`: a short closed loop of every controller,
+//! its summary.json, its CSV columns against the FMU's variables, its tables and figures.
+//!
+//! Needs the packed FMU: `$IES_FMU`, else `<target dir>/fmu/ies.fmu` (`tests/run-all.sh`
+//! builds it first; [`harness::run::locate_fmu`] builds it if missing).
+
+use std::path::PathBuf;
+
+use harness::run::{execute, parse_kinds, Study};
+use scenario::{Case, Scenario};
+
+/// Simulated time of the test runs, s. Every problem runs its real controller through the FMU
+/// for this long (the full day is the main job, not a test).
+const DURATION_S: f64 = 600.0;
+
+/// `$IES_FMU`, else `<target>/fmu/ies.fmu` (built by `cargo xtask fmu` if missing).
+fn fmu_path() -> PathBuf {
+    harness::run::locate_fmu(None).expect("ies.fmu")
+}
+
+#[test]
+fn every_controller_for_ten_minutes_through_the_fmu() {
+    let out = tempfile::tempdir().unwrap();
+    let scenario = Scenario::default_day().unwrap();
+    let study = Study {
+        case: Case::One,
+        kinds: parse_kinds("schedule,P1,P2,P3,P4").unwrap(),
+        seed: scenario.generator.seed,
+        duration_s: DURATION_S,
+        fmu: fmu_path(),
+        out: out.path().to_path_buf(),
+        progress: false,
+        jobs: None,
+    };
+    let result = execute(&study).expect("every run succeeds");
+    assert_eq!(result.capacities.len(), 1);
+    let dir = &result.capacities[0].dir;
+    assert_eq!(dir, out.path());
+
+    // summary.json: the keys, values consistent with the runs.
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(s["case"], 1);
+    assert_eq!(s["capacity"], 0.25);
+    assert_eq!(s["seed"], scenario.generator.seed);
+    let fmu = fmi_import::Fmu::open(fmu_path()).unwrap();
+    let md = fmu.model_description();
+    assert_eq!(s["fmu_guid"], md.guid.as_str());
+    let steps = (DURATION_S / 5.0) as u64;
+    let p4_glb = s["problems"]["P4"]["E_glb"].as_f64().unwrap();
+    for name in ["schedule", "P1", "P2", "P3", "P4"] {
+        let p = &s["problems"][name];
+        let get = |k: &str| {
+            p[k].as_f64()
+                .unwrap_or_else(|| panic!("{name}: {k} missing"))
+        };
+        let (e_p, e_t, e_e, e_glb) = (get("E_p"), get("E_t"), get("E_e"), get("E_glb"));
+        assert!(e_p > 0.0 && e_t >= 0.0, "{name}: E_p {e_p}, E_t {e_t}");
+        assert!((e_glb - (0.05 * e_p + 3.5 * e_t - 10.0 * e_e)).abs() < 1e-9);
+        assert!((get("percent_of_p4") - 100.0 * e_glb / p4_glb).abs() < 1e-9);
+        assert_eq!(p["steps"], steps);
+        for k in ["mean", "min", "max", "calls"] {
+            assert!(p["iterations"][k].is_number(), "{name}: iterations.{k}");
+        }
+        assert!(p["fallbacks"].is_u64());
+        // The summary is the run's: its E_p is the sum over the CSV's samples.
+        let csv_text = std::fs::read_to_string(dir.join(format!("{name}.csv"))).unwrap();
+        let mut rd = csv::Reader::from_reader(csv_text.as_bytes());
+        let header: Vec<String> = rd.headers().unwrap().iter().map(str::to_string).collect();
+        let col = |c: &str| header.iter().position(|h| h == c).unwrap();
+        let (p_sl, instr) = (col("P_sl"), col("instruction"));
+        let rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len() as u64, steps + 1);
+        let sum: f64 = rows[1..]
+            .iter()
+            .map(|r| (r[p_sl].parse::<f64>().unwrap() - r[instr].parse::<f64>().unwrap()).abs())
+            .sum();
+        assert!(
+            (sum - e_p).abs() <= 1e-9 * e_p,
+            "{name}: CSV {sum} vs summary {e_p}"
+        );
+        // Columns: time, then every FMU input and output by its own name.
+        assert_eq!(header[0], "time");
+        for v in md.variables.iter().filter(|v| {
+            matches!(
+                v.causality,
+                fmi_import::Causality::Input | fmi_import::Causality::Output
+            )
+        }) {
+            assert!(header.contains(&v.name), "{name}.csv lacks {}", v.name);
+        }
+        let end = col("xi");
+        for h in &header[1..end] {
+            assert!(md.variable(h).is_ok(), "{h} is not an FMU variable");
+        }
+        for k in [
+            "E_p",
+            "E_t",
+            "profit_CAD",
+            "instruction",
+            "C_soc_ref",
+            "C_sot_ref",
+        ] {
+            col(k);
+        }
+    }
+    // P1 iterates its cooperating agents and reports solve times.
+    let p1 = &s["problems"]["P1"];
+    assert!(p1["iterations"]["calls"].as_u64().unwrap() > 0);
+    assert!(p1["iterations"]["min"].as_u64().unwrap() >= 1);
+    assert!(!p1["solve_times"].as_object().unwrap().is_empty());
+    assert_eq!(s["problems"]["schedule"]["iterations"]["calls"], 0);
+
+    // Tables and figures.
+    let tables = std::fs::read_to_string(dir.join("tables.md")).unwrap();
+    for name in ["schedule", "P1", "P2", "P3", "P4"] {
+        assert!(
+            tables.contains(&format!("| {name} |")),
+            "tables.md lacks {name}"
+        );
+        let png = dir.join(format!("units_{name}.png"));
+        assert!(std::fs::metadata(&png).unwrap().len() > 10_000, "{png:?}");
+    }
+    for f in ["power.png", "temperature.png", "storage.png"] {
+        let bytes = std::fs::read(dir.join(f)).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{f} is a PNG");
+    }
+    let settings: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("settings.json")).unwrap()).unwrap();
+    assert_eq!(settings["fmu"]["guid"], md.guid.as_str());
+    assert_eq!(settings["run"]["step"], 5.0);
+    assert!(settings["versions"]["ies"].is_string());
+}
+
+#[test]
+fn unknown_controller_names_are_rejected() {
+    assert!(parse_kinds("P1,P5").is_err());
+    assert!(parse_kinds(",").is_err());
+    assert_eq!(parse_kinds("p2, schedule,P2").unwrap().len(), 2);
+}
