@@ -157,3 +157,46 @@ pub fn build(problem: Problem, setup: &Setup) -> Result<Box<dyn Controller>, Con
         Problem::P1 => Ok(Box::new(crate::dempc::Dempc::new(setup)?)),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn problem_names_round_trip() {
+        for p in Problem::ALL {
+            assert_eq!(p.name().parse::<Problem>().unwrap(), p);
+        }
+        assert_eq!(" p3 ".parse::<Problem>().unwrap(), Problem::P3);
+        assert!("P5".parse::<Problem>().is_err());
+    }
+
+    #[test]
+    fn the_paper_decomposition_is_table_3() {
+        let d = paper_decomposition(&Plant::default()).unwrap();
+        let slow = d.slow_subsystem();
+        assert_eq!(
+            plant_indices(&d, &slow.states, 'x'),
+            vec![16, 18, 19, 20, 22]
+        );
+        assert_eq!(plant_indices(&d, &slow.inputs, 'u'), vec![2, 4, 5]);
+        let fast: Vec<(Vec<usize>, Vec<usize>)> = d
+            .fast_subsystems()
+            .iter()
+            .map(|s| {
+                (
+                    plant_indices(&d, &s.states, 'x'),
+                    plant_indices(&d, &s.inputs, 'u'),
+                )
+            })
+            .collect();
+        assert_eq!(
+            fast,
+            vec![
+                (vec![0, 1, 2, 3, 4, 15, 17], vec![0, 6]),
+                (vec![5, 6, 7, 8, 14, 21], vec![1]),
+                (vec![9, 10, 11, 12, 13], vec![3]),
+            ]
+        );
+    }
+}
