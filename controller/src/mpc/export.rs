@@ -399,14 +399,14 @@ fn described_cost(
 ) -> f64 {
     let n = traj.u.len();
     let mut total = 0.0;
-    for k in 0..=n {
+    for (k, cost) in costs.iter().enumerate() {
         let p = &input.params[k];
         let held_u = sub.own_inputs(&std::array::from_fn(|i| p[P_U + i]));
         let u = if k < n { &traj.u[k] } else { &held_u };
         let y = sub.evaluate(&traj.x[k], u, p).y;
         let xf = full(&p[P_X..P_X + NX], sub.states(), &traj.x[k]);
         let uf = full(&p[P_U..P_U + NU], sub.inputs(), u);
-        total += costs[k].value(&xf, &uf, &y);
+        total += cost.value(&xf, &uf, &y);
     }
     total + rho * traj.slack.iter().flatten().sum::<f64>()
 }
