@@ -201,7 +201,6 @@ pub struct Dempc {
     settings: DempcSettings,
     setup: Setup,
     slow: Sqp<SlowModel, SlowObjective>,
-    slow_inputs: Vec<usize>,
     slow_guess: Vec<[f64; NX]>,
     slow_last: Option<(f64, SlowDecision)>,
     last_y_sp: f64,
@@ -237,7 +236,6 @@ impl Dempc {
         let d = &setup.decomposition;
         let slow_sub = d.slow_subsystem();
         let slow_states = plant_indices(d, &slow_sub.states, 'x');
-        let slow_inputs = plant_indices(d, &slow_sub.inputs, 'u');
         let fast_subs = d.fast_subsystems();
         if fast_subs.len() != settings.fast_horizons.len() {
             return Err(failed(format!(
@@ -384,7 +382,6 @@ impl Dempc {
             settings,
             setup: setup.clone(),
             slow,
-            slow_inputs,
             slow_last: None,
             last_y_sp: 22.0,
             agents,
@@ -721,9 +718,11 @@ impl Controller for Dempc {
             a.last_plan = Some(plan.u.clone());
             a.last_z = Some(z);
         }
-        // Keep u_s inside this step's gated bounds (a unit switching inside the slow sample).
+        // Every input inside this step's gated bounds: u_s may come from a slow sample before a
+        // unit switched, and the QP's interior-point solution sits within rounding of a bound
+        // (a unit that is off must see exactly zero flow).
         let (gl, gh) = gated_bounds(&z);
-        for &i in &self.slow_inputs {
+        for i in 0..NU {
             u[i] = u[i].clamp(gl[i], gh[i]);
         }
         self.last_u = Some(u);

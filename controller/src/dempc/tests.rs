@@ -485,3 +485,65 @@ fn distributed_vs_centralized(steps: usize, settings: DempcSettings) -> f64 {
     assert!(gap >= -1e-6, "the centralized solve is not optimal: {gap}");
     gap
 }
+
+/// Ten minutes of the default day (Case 1) from `t0` on the in-process plant, started at the
+/// day-ahead plan's quasi-steady state for that hour.
+fn default_day_segment(t0: f64) -> (Vec<crate::closed_loop::LoopRecord>, f64) {
+    let plant = Plant::default();
+    let day = Scenario::default_day().unwrap();
+    let realization = day.realize(0.25).unwrap();
+    let schedule = crate::schedule::plan_day(
+        &plant,
+        &day,
+        &crate::schedule::ScheduleSettings::for_capacity(0.25),
+    )
+    .unwrap();
+    let setup = Setup::new(plant.clone(), day, realization, schedule).unwrap();
+    let u = setup.schedule.inputs_at(t0);
+    let z = setup.schedule.z_at(t0);
+    let w = setup.realization.disturbance(t0);
+    let mut x0 = plant.nominal().unwrap().x;
+    x0[16] = setup.schedule.soc_ref_at(t0);
+    x0[18] = setup.schedule.sot_ref_at(t0);
+    let op = plant.equilibrium(x0, u, z, w).unwrap();
+    let mut dempc = Dempc::new(&setup).unwrap();
+    let records = run_on_plant(
+        &plant,
+        &setup.realization,
+        op.x,
+        Action { u, z },
+        &mut dempc,
+        t0,
+        120,
+        5.0,
+    )
+    .unwrap();
+    let dev = records
+        .iter()
+        .skip(1)
+        .map(|r| {
+            let target = (1.0 + setup.realization.xi(r.t)) * setup.schedule.baseline_at(r.t);
+            (r.y[0] - target).abs()
+        })
+        .sum::<f64>()
+        / (records.len() - 1) as f64;
+    (records, dev)
+}
+
+#[test]
+#[ignore = "ten minutes of the default day at two times of day (about a minute)"]
+fn default_day_segments_run_without_fallbacks() {
+    for t0 in [2.0 * 3600.0, 14.0 * 3600.0] {
+        let (records, dev) = default_day_segment(t0);
+        let fallbacks: u32 = records.iter().map(|r| r.decision.fallbacks).sum();
+        let iters: Vec<u32> = records.iter().map(|r| r.decision.iterations).collect();
+        let mean = iters.iter().sum::<u32>() as f64 / iters.len() as f64;
+        eprintln!(
+            "default day from {:.0} h: mean |P_sl - instruction| {dev:.3} kW, fallbacks {fallbacks}, \
+             iterations mean {mean:.2} max {}",
+            t0 / 3600.0,
+            iters.iter().max().unwrap()
+        );
+        assert_eq!(fallbacks, 0);
+    }
+}
