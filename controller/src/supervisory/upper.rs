@@ -172,10 +172,12 @@ impl Default for UpperSettings {
         Self {
             dt: 60.0,
             horizon: 12,
+            // The weights of P1's slow EMPC (crate::dempc), so that both see the same global
+            // objective.
             alpha_1: 1.0,
-            alpha_2: 10.0,
+            alpha_2: 50.0,
             alpha_3: 1.0,
-            w_storage: 1e3,
+            w_storage: 2000.0,
             r_day_ahead: 1e-3,
             rate_fraction: 0.5,
             substep_factor: 1,
