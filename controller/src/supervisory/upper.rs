@@ -172,12 +172,13 @@ impl Default for UpperSettings {
         Self {
             dt: 60.0,
             horizon: 12,
-            // The weights of P1's slow EMPC (crate::dempc), so that both see the same global
-            // objective.
+            // Measured on Case 1 (issue 8 report): P1's slow-EMPC weights (alpha_2 = 50,
+            // storage 2000) cut the comfort distance little (0.27 vs 0.30 K mean) and doubled
+            // the power deviation in the afternoon window; these are the full-day run's weights.
             alpha_1: 1.0,
-            alpha_2: 50.0,
+            alpha_2: 10.0,
             alpha_3: 1.0,
-            w_storage: 2000.0,
+            w_storage: 1e3,
             r_day_ahead: 1e-3,
             rate_fraction: 0.5,
             substep_factor: 1,
