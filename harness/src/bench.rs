@@ -18,21 +18,19 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use controller::decomposition::{
-    decompose, plant_system, Algorithm1Params, Decomposition, DecompositionError,
-    DecompositionParams, TimeConstantMethod,
-};
+use controller::closed_loop::ControlError;
+use controller::dempc::DempcSettings;
 use controller::mpc::export::{export, ExportError, Instance};
 use controller::mpc::{
     power_agent, Ocp, PlantSubsystem, PowerAgentSpec, PowerObjective, PowerStage, ProblemError,
     Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
 };
-use controller::problems::{build, Problem, Setup};
-use controller::schedule::{plan_day, ScheduleError, ScheduleSettings};
+use controller::problems::{build, paper_decomposition, Problem, Setup};
+use controller::schedule::{plan_day, ScheduleSettings};
 use fmi_import::{CommunicationGrid, Fmu, VarType};
 use plant_model::variables::DISTURBANCES;
 use plant_model::{OperatingPoint, Plant};
-use scenario::{Case, Realization, Scenario, ScenarioError};
+use scenario::{Realization, Scenario, ScenarioError};
 use serde::Serialize;
 use serde_json::Value;
 use thiserror::Error;
@@ -88,7 +86,7 @@ pub enum BenchError {
     Problem(#[from] ProblemError),
     /// The decomposition failed.
     #[error("decomposition: {0}")]
-    Decomposition(#[from] DecompositionError),
+    Control(#[from] ControlError),
     /// An instance could not be exported.
     #[error("export of {kind}: {source}")]
     Export {
@@ -119,10 +117,6 @@ pub enum BenchError {
 /// Instance kinds `ies bench` knows.
 pub const KINDS: [&str; 3] = ["fast1", "fast2", "fast3"];
 
-/// Horizons of the fast agents (paper Table 4).
-const FAST_HORIZONS: [usize; 3] = [10, 12, 10];
-/// Sample time of the fast agents, s (Table 4).
-const FAST_DT: f64 = 5.0;
 /// Regulation capacity of Case 1 (the instruction's scale).
 const CASE1_CAPACITY: f64 = 0.25;
 
@@ -242,22 +236,6 @@ struct FastInstance {
     input: StageInput,
 }
 
-/// The decomposition of Table 3: Algorithm 1 with at most three fast communities on the nominal
-/// graph with diagonal time constants (as the decomposition's own Table 3 test; with no cap
-/// Algorithm 1 finds five fast communities).
-fn table3_decomposition(plant: &Plant) -> Result<Decomposition, BenchError> {
-    let sys = plant_system(plant, None)?;
-    let tau = sys.tau(TimeConstantMethod::Diagonal).to_vec();
-    let params = DecompositionParams {
-        community: Algorithm1Params {
-            max_communities: Some(FAST_HORIZONS.len()),
-            ..Algorithm1Params::default()
-        },
-        ..DecompositionParams::default()
-    };
-    Ok(decompose(sys.graph, &tau, &params)?)
-}
-
 fn fast_instances(
     plant: &Plant,
     op: &OperatingPoint,
@@ -266,25 +244,35 @@ fn fast_instances(
     t: f64,
     horizon: Option<usize>,
 ) -> Result<Vec<FastInstance>, BenchError> {
-    let d = table3_decomposition(plant)?;
+    let d = paper_decomposition(plant)?;
+    let settings = DempcSettings::default();
     let y_b = plant.outputs(&op.x, &op.u, &op.z, &op.w)?[0];
     let prices = &scenario.prices;
     let mut out = Vec::new();
     for (j, sub) in d.fast_subsystems().iter().enumerate() {
         let states = controller::problems::plant_indices(&d, &sub.states, 'x');
         let inputs = controller::problems::plant_indices(&d, &sub.inputs, 'u');
-        let n = horizon.unwrap_or(FAST_HORIZONS[j.min(FAST_HORIZONS.len() - 1)]);
-        // The lead's DEMPC defaults for the fast agents (eq. 12 weights, 13e rate limits).
+        let n = match (horizon, settings.fast_horizons.get(j)) {
+            (Some(n), _) | (None, Some(&n)) => n,
+            (None, None) => {
+                return Err(BenchError::Settings(format!(
+                    "{} has no horizon in the DEMPC settings",
+                    sub.name
+                )))
+            }
+        };
+        // The DEMPC's fast agents (eq. 12 weights, 13e rate limits) without the (13g) slack and
+        // the coordination bounds (13h, 13i), which need the other agents' iterates.
         let spec = PowerAgentSpec {
             states,
             inputs,
-            dt: FAST_DT,
+            dt: settings.fast_dt,
             horizon: n,
-            alpha_1: 1.0,
-            alpha_2: 1.0,
-            r_x: 1e-4,
-            r_u: 1e-3,
-            rate_fraction: 0.1,
+            alpha_1: settings.fast_alpha_1,
+            alpha_2: settings.fast_alpha_2,
+            r_x: settings.fast_r_1.0,
+            r_u: settings.fast_r_1.1,
+            rate_fraction: settings.fast_rate_fraction,
             substep_factor: 1,
         };
         let ocp = power_agent(plant, op, &spec)?;
@@ -292,7 +280,7 @@ fn fast_instances(
         let (x_ref, u_ref) = (m.own_states(&op.x), m.own_inputs(&op.u));
         let params = (0..=n)
             .map(|k| {
-                let tk = t + k as f64 * FAST_DT;
+                let tk = t + k as f64 * settings.fast_dt;
                 let xi = realization.xi(t);
                 let stage = PowerStage {
                     p_target: (1.0 + xi) * y_b,
@@ -311,10 +299,11 @@ fn fast_instances(
             kind: format!("fast{}", j + 1),
             description: format!(
                 "fast EMPC {} of the DEMPC ({}: {} states, {} inputs), eq. (12)-(13e), \
-                 dt {FAST_DT} s, N {n}; nominal operating point, forecasts, prices and \
+                 dt {} s, N {n}; nominal operating point, forecasts, prices and \
                  instruction (xi {:.4}, baseline {y_b:.3} kW) of the default day at t = {t} s",
                 j + 1,
                 sub.name,
+                settings.fast_dt,
                 m.states().len(),
                 m.inputs().len(),
                 realization.xi(t),
@@ -446,49 +435,55 @@ fn fmu_throughput(fmu_path: &Path, realization: &Realization, steps: u64) -> Res
     Ok(steps as f64 / start.elapsed().as_secs_f64())
 }
 
-/// Wall time of closed-loop runs of `problems` over 24 h of Case 1; `Err` is a readable reason.
-fn closed_loop_wall(
+/// Wall time of 24 h closed-loop runs of `problems` on Case 1, each on its own (the day-ahead
+/// plan and the controllers' construction not counted); an entry's `Err` is a readable reason.
+fn closed_loop_walls(
     fmu_path: &Path,
     plant: &Plant,
     scenario: &Scenario,
     problems: &[Problem],
-) -> Result<f64, String> {
-    let fmu = Fmu::open(fmu_path).map_err(|e| format!("FMU: {e}"))?;
-    let mut total = 0.0;
-    for realization in Case::One
-        .realize(scenario)
-        .map_err(|e: ScenarioError| e.to_string())?
-    {
-        let schedule = plan_day(
-            plant,
+) -> Vec<(Problem, Result<f64, String>)> {
+    let all_fail = |reason: String| problems.iter().map(|&p| (p, Err(reason.clone()))).collect();
+    let fmu = match Fmu::open(fmu_path) {
+        Ok(f) => f,
+        Err(e) => return all_fail(format!("FMU: {e}")),
+    };
+    let realization = match scenario.realize(CASE1_CAPACITY) {
+        Ok(r) => r,
+        Err(e) => return all_fail(e.to_string()),
+    };
+    let settings = ScheduleSettings::for_capacity(realization.capacity);
+    let schedule = match plan_day(plant, scenario, &settings) {
+        Ok(s) => s,
+        Err(e) => return all_fail(format!("day-ahead plan: {e}")),
+    };
+    let setup = match Setup::new(
+        plant.clone(),
+        scenario.clone(),
+        realization.clone(),
+        schedule.clone(),
+    ) {
+        Ok(s) => s,
+        Err(e) => return all_fail(e.to_string()),
+    };
+    let one = |problem: Problem| -> Result<f64, String> {
+        let mut controller = build(problem, &setup).map_err(|e| e.to_string())?;
+        let start = Instant::now();
+        run_closed_loop(
+            &fmu,
             scenario,
-            &ScheduleSettings::for_capacity(realization.capacity),
+            &realization,
+            &schedule,
+            controller.as_mut(),
+            &RunSettings::default(),
+            |_, _, _| {},
         )
-        .map_err(|e: ScheduleError| format!("day-ahead plan: {e}"))?;
-        let setup = Setup::new(
-            plant.clone(),
-            scenario.clone(),
-            realization.clone(),
-            schedule.clone(),
-        )
-        .map_err(|e| e.to_string())?;
-        for &problem in problems {
-            let mut controller = build(problem, &setup).map_err(|e| format!("{problem}: {e}"))?;
-            let start = Instant::now();
-            run_closed_loop(
-                &fmu,
-                scenario,
-                &realization,
-                &schedule,
-                controller.as_mut(),
-                &RunSettings::default(),
-                |_, _, _| {},
-            )
-            .map_err(|e: RunError| format!("{problem} run: {e}"))?;
-            total += start.elapsed().as_secs_f64();
-        }
-    }
-    Ok(total)
+        .map_err(|e: RunError| format!("{problem} run: {e}"))?;
+        let wall = start.elapsed().as_secs_f64();
+        eprintln!("{problem}: 24 h closed loop in {wall:.1} s");
+        Ok(wall)
+    };
+    problems.iter().map(|&p| (p, one(p))).collect()
 }
 
 /// Peak resident set size of this process, MB (Linux `VmHWM`).
@@ -621,22 +616,24 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
         notes.push("closed-loop runs skipped (--quick)".into());
         (None, None)
     } else {
-        let p1 = closed_loop_wall(&fmu, &plant, &scenario, &[Problem::P1]);
-        let case1 = match &p1 {
-            Ok(_) => closed_loop_wall(&fmu, &plant, &scenario, &Problem::ALL),
-            Err(reason) => Err(format!("needs P1 first ({reason})")),
-        };
-        let keep = |r: Result<f64, String>, what: &str, notes: &mut Vec<String>| match r {
-            Ok(v) => Some(v),
-            Err(reason) => {
-                notes.push(format!("{what} missing: {reason}"));
-                None
+        let walls = closed_loop_walls(&fmu, &plant, &scenario, &Problem::ALL);
+        let mut case1 = Some(0.0);
+        let mut p1 = None;
+        for (problem, wall) in walls {
+            match wall {
+                Ok(w) => {
+                    if problem == Problem::P1 {
+                        p1 = Some(w);
+                    }
+                    case1 = case1.map(|c| c + w);
+                }
+                Err(reason) => {
+                    notes.push(format!("{problem} missing: {reason}"));
+                    case1 = None;
+                }
             }
-        };
-        (
-            keep(p1, "p1_day_wall_s", &mut notes),
-            keep(case1, "case1_wall_s", &mut notes),
-        )
+        }
+        (p1, case1)
     };
     let report = Report {
         instances: rows,
@@ -721,7 +718,7 @@ mod tests {
         let real = scenario.realize(CASE1_CAPACITY).unwrap();
         let inst = fast_instances(&plant, &op, &scenario, &real, 43_200.0, None).unwrap();
         let n: Vec<usize> = inst.iter().map(|i| i.ocp.horizon).collect();
-        assert_eq!(n, FAST_HORIZONS);
+        assert_eq!(n, [10, 12, 10]);
         // Table 3: fast subsystem 1 is the fuel cell and the battery (x1..x5, x16, x18; u1, u7).
         assert_eq!(
             inst[0].ocp.objective.model.states(),
