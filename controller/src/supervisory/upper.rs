@@ -172,9 +172,10 @@ impl Default for UpperSettings {
         Self {
             dt: 60.0,
             horizon: 12,
-            // Measured on Case 1 (issue 8 report): P1's slow-EMPC weights (alpha_2 = 50,
-            // storage 2000) cut the comfort distance little (0.27 vs 0.30 K mean) and doubled
-            // the power deviation in the afternoon window; these are the full-day run's weights.
+            // Measured on Case 1, P2, 13-16 h (issue 8 report): P1's slow-EMPC weights
+            // (alpha_2 = 50, storage 2000) cut the mean comfort distance from 0.38 to 0.27 K
+            // and doubled the mean power deviation (10.9 to 21.6 kW); these are the weights of
+            // the full-day run.
             alpha_1: 1.0,
             alpha_2: 10.0,
             alpha_3: 1.0,
