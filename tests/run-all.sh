@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # The project's one test command: sets up everything on a fresh machine and runs every check.
 #   bash tests/run-all.sh
-# Steps: system packages (cmake, libclang-dev), a Python virtual environment with the independent FMI tools (tests/requirements.txt),
+# Steps: system packages (cmake, libclang-dev, fontconfig and a font), a Python virtual environment with the independent FMI tools (tests/requirements.txt),
 # formatting and lint gates, the FMU (target/fmu/ies.fmu), the Rust test suite, then the
 # cross-tool tests under tests/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
-# System packages: cmake and libclang build HiGHS (highs-sys) and the `fmi` crate's bindings.
+# System packages: cmake and libclang build HiGHS (highs-sys) and the `fmi` crate's bindings;
+# pkg-config, fontconfig and a font let plotters draw the text of the PNG figures of `ies run`.
 missing=()
-for pkg in cmake libclang-dev; do
+for pkg in cmake libclang-dev pkg-config libfontconfig1-dev fontconfig fonts-dejavu-core; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if (( ${#missing[@]} )); then
