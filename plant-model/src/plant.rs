@@ -65,6 +65,21 @@ impl Plant {
         evaluate(&self.params, x, u, z, w)
     }
 
+    /// [`Self::evaluate`] with the disturbances as plain data (not differentiated): the same
+    /// values, but the PV array's maximum power point, a function of t_a and S_ra only, is
+    /// found in `f64` instead of the caller's dual numbers. Prediction models, whose
+    /// disturbances are forecasts rather than decisions, evaluate through here.
+    pub fn evaluate_at<T: Scalar>(
+        &self,
+        x: &[T; NX],
+        u: &[T; NU],
+        z: &[i32; NZ],
+        w: &[f64; NW],
+    ) -> Evaluation<T> {
+        let p_pv = crate::units::pv::array_power(&self.params.pv, w[0], w[1]);
+        crate::model::evaluate_with_pv(&self.params, x, u, z, &w.map(T::from), T::from(p_pv))
+    }
+
     /// Checks that (x, u, z, w) is inside the model's domain.
     ///
     /// Rejects NaN and infinities, negative flows, speeds and irradiance, integer inputs other

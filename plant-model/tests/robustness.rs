@@ -247,3 +247,26 @@ fn integrator_error_against_a_tight_reference() {
     }
     assert!(worst < 1e-6, "worst state-wise relative error {worst:e}");
 }
+
+/// `evaluate_at` (disturbances as data) gives bit-identical values and state derivatives to
+/// `evaluate` with constant dual disturbances.
+#[test]
+fn evaluate_at_equals_evaluate_with_constant_disturbances() {
+    use num_dual::Dual64;
+    let plant = plant_model::Plant::default();
+    let op = plant.nominal().unwrap();
+    let mut x = op.x.map(Dual64::from);
+    x[0].eps = 1.0;
+    let u = op.u.map(Dual64::from);
+    let a = plant.evaluate(&x, &u, &op.z, &op.w.map(Dual64::from));
+    let b = plant.evaluate_at(&x, &u, &op.z, &op.w);
+    for i in 0..plant_model::NX {
+        assert_eq!(a.dx[i].re.to_bits(), b.dx[i].re.to_bits(), "dx{i}");
+        assert_eq!(
+            a.dx[i].eps.to_bits(),
+            b.dx[i].eps.to_bits(),
+            "d dx{i} / d x1"
+        );
+    }
+    assert_eq!(a.y[0].re.to_bits(), b.y[0].re.to_bits());
+}

@@ -99,8 +99,7 @@ impl SlowModel {
             |v: SVector<DualVec<f64, nalgebra::Const<NX>>, NX>| {
                 let xs: [_; NX] = std::array::from_fn(|i| v[i]);
                 let us = u.map(DualVec::from);
-                let ws = w.map(DualVec::from);
-                let ev = self.plant.evaluate(&xs, &us, z, &ws);
+                let ev = self.plant.evaluate_at(&xs, &us, z, w);
                 SVector::<_, NX>::from_fn(|i, _| ev.dx[i])
             },
             &x0,
@@ -126,7 +125,7 @@ impl SlowModel {
             x[i] = v;
         }
         let residual = |x: &[f64; NX]| -> Option<nalgebra::DVector<f64>> {
-            let ev = self.plant.evaluate(x, u, z, w);
+            let ev = self.plant.evaluate_at(x, u, z, w);
             let r = nalgebra::DVector::from_iterator(
                 self.fast.len(),
                 self.fast.iter().map(|&i| ev.dx[i]),
@@ -182,8 +181,7 @@ impl SlowModel {
             x[i] = val;
         }
         let u: [T; NU] = std::array::from_fn(|i| v[i]);
-        let wt = w.map(T::from);
-        let ev = self.plant.evaluate(&x, &u, &z, &wt);
+        let ev = self.plant.evaluate_at(&x, &u, &z, &w);
         // One Newton step in T: the real part stays (the residual is zero to rounding), the
         // derivative parts become -J_ff^{-1} (d f_f / d (x_s, u)).
         let nf = self.fast.len();
@@ -210,9 +208,7 @@ impl SlowModel {
     pub fn outputs<T: Scalar>(&self, xs: &[T], v: &[T], p: &[f64]) -> Option<[T; 2]> {
         let x = self.full_state(xs, v, p)?;
         let (z, w) = Self::modes(p);
-        let ev = self
-            .plant
-            .evaluate(&x, &Self::inputs(v), &z, &w.map(T::from));
+        let ev = self.plant.evaluate_at(&x, &Self::inputs(v), &z, &w);
         Some(ev.y)
     }
 }
@@ -235,10 +231,9 @@ impl DiscreteDynamics for SlowModel {
         };
         let (z, w) = Self::modes(p);
         let u = Self::inputs(v);
-        let wt = w.map(T::from);
         let h = self.dt;
         let f_s = |x: &[T; NX]| -> Vec<T> {
-            let ev = self.plant.evaluate(x, &u, &z, &wt);
+            let ev = self.plant.evaluate_at(x, &u, &z, &w);
             self.slow.iter().map(|&i| ev.dx[i]).collect()
         };
         // Classical RK4 on the slow states with the fast states held (eq. 11b).

@@ -135,8 +135,8 @@ impl PlantSubsystem {
             uf[i] = v;
         }
         let z: [i32; NZ] = std::array::from_fn(|i| i32::from(p[P_Z + i] >= 0.5));
-        let w: [T; NW] = std::array::from_fn(|i| T::from(p[P_W + i]));
-        self.plant.evaluate(&xf, &uf, &z, &w)
+        let w: [f64; NW] = std::array::from_fn(|i| p[P_W + i]);
+        self.plant.evaluate_at(&xf, &uf, &z, &w)
     }
 
     /// The objective data of a stage.
