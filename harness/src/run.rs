@@ -126,9 +126,13 @@ pub struct Args {
     /// Output folder (default: results/case<N>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Simulated hours from 00:00 (the paper runs 24).
+    /// Simulated hours from the start (the paper runs 24).
     #[arg(long, default_value_t = 24.0)]
     pub hours: f64,
+    /// Start of the run, hours since 00:00 (the plant starts from the FMU's initial state
+    /// whatever the hour: windows of the day compare controllers from the same state).
+    #[arg(long, default_value_t = 0.0)]
+    pub start_hour: f64,
     /// The plant FMU (default: $IES_FMU, else <target>/fmu/ies.fmu, built if missing).
     #[arg(long)]
     pub fmu: Option<PathBuf>,
@@ -146,7 +150,9 @@ pub struct Study {
     pub kinds: Vec<Kind>,
     /// Seed of the real-time curves.
     pub seed: u64,
-    /// Simulated duration from 00:00, s.
+    /// Start of the runs, s since 00:00.
+    pub start_s: f64,
+    /// Simulated duration from the start, s.
     pub duration_s: f64,
     /// The FMU.
     pub fmu: PathBuf,
@@ -276,6 +282,8 @@ pub struct Summary {
     pub seed: u64,
     /// GUID of the FMU that ran.
     pub fmu_guid: String,
+    /// Start, hours since 00:00.
+    pub start_h: f64,
     /// Simulated hours.
     pub hours: f64,
     /// Communication step, s.
@@ -397,11 +405,18 @@ pub fn main(args: &Args) -> Result<(), StudyError> {
             args.hours
         )));
     }
+    if !(args.start_hour >= 0.0 && args.start_hour + args.hours <= 24.0) {
+        return Err(StudyError::Usage(format!(
+            "--start-hour {} with --hours {} must stay within the day",
+            args.start_hour, args.hours
+        )));
+    }
     let scenario = Scenario::default_day()?;
     let study = Study {
         case,
         kinds,
         seed: args.seed.unwrap_or(scenario.generator.seed),
+        start_s: args.start_hour * 3600.0,
         duration_s: args.hours * 3600.0,
         fmu: locate_fmu(args.fmu.as_deref())?,
         out: args
@@ -499,7 +514,7 @@ fn execute_in_pool(study: &Study) -> Result<StudyOutput, StudyError> {
         })
         .collect();
     let settings = RunSettings {
-        t0: 0.0,
+        t0: study.start_s,
         duration: study.duration_s,
         step: STEP_S,
     };
@@ -551,6 +566,7 @@ fn execute_in_pool(study: &Study) -> Result<StudyOutput, StudyError> {
             capacity: cs.capacity,
             seed: study.seed,
             fmu_guid: guid.clone(),
+            start_h: study.start_s / 3600.0,
             hours: study.duration_s / 3600.0,
             step_s: STEP_S,
             problems,

@@ -26,6 +26,7 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
         case: Case::One,
         kinds: parse_kinds("schedule,P1,P2,P3,P4").unwrap(),
         seed: scenario.generator.seed,
+        start_s: 0.0,
         duration_s: DURATION_S,
         fmu: fmu_path(),
         out: out.path().to_path_buf(),
