@@ -153,6 +153,72 @@ fn backend() -> ClarabelQp {
     ClarabelQp::with_settings(settings)
 }
 
+/// SQP settings of the DEMPC's agents: `iterations` SQP steps per call (one: real-time
+/// iteration), step tolerance 1e-6, no curvature from the economic terms (they are nearly
+/// linear in the decisions, and the slow model's implicit steady state has no exact second
+/// derivatives).
+fn agent_sqp_settings(iterations: usize) -> SqpSettings {
+    SqpSettings {
+        mode: if iterations <= 1 {
+            Mode::RealTime
+        } else {
+            Mode::Converged
+        },
+        max_iter: iterations.max(1),
+        tol_step: 1e-6,
+        hessian: HessianOptions {
+            economic_exact: false,
+            ..HessianOptions::default()
+        },
+        ..SqpSettings::default()
+    }
+}
+
+/// The problem of a fast agent over plant `states` and `inputs` (eqs. 12 and 13b to 13g): the
+/// power agent of [`power_agent`] with the (13g) slack term of [`FastObjective`].
+fn fast_ocp(
+    plant: &Plant,
+    op: &plant_model::OperatingPoint,
+    settings: &DempcSettings,
+    states: &[usize],
+    inputs: &[usize],
+    horizon: usize,
+) -> Result<Ocp<Rk4<PlantSubsystem>, FastObjective>, ProblemError> {
+    let spec = PowerAgentSpec {
+        states: states.to_vec(),
+        inputs: inputs.to_vec(),
+        dt: settings.fast_dt,
+        horizon,
+        alpha_1: settings.fast_alpha_1,
+        alpha_2: settings.fast_alpha_2,
+        r_x: settings.fast_r_1.0,
+        r_u: settings.fast_r_1.1,
+        rate_fraction: settings.fast_rate_fraction,
+        substep_factor: 1,
+    };
+    let Ocp {
+        dynamics,
+        objective,
+        horizon,
+        constraints,
+    } = power_agent(plant, op, &spec)?;
+    let objective = FastObjective {
+        power: objective,
+        r_2: inputs
+            .iter()
+            .map(|&i| settings.fast_r_2 / (range(i) * range(i)))
+            .collect(),
+        du_s: inputs
+            .iter()
+            .map(|&i| {
+                let w = settings.du_s_fraction * range(i);
+                (-w, w)
+            })
+            .collect(),
+    };
+    Ocp::new(dynamics, objective, horizon, constraints)
+}
+
 fn range(i: usize) -> f64 {
     INPUTS[i].max - INPUTS[i].min
 }
@@ -288,16 +354,7 @@ impl Dempc {
             .map_err(problem_error("slow EMPC"))?;
         let slow = Sqp::with_backend(
             ocp,
-            SqpSettings {
-                mode: Mode::Converged,
-                max_iter: settings.slow_sqp_iterations.max(1),
-                tol_step: 1e-6,
-                hessian: HessianOptions {
-                    economic_exact: false,
-                    ..HessianOptions::default()
-                },
-                ..SqpSettings::default()
-            },
+            agent_sqp_settings(settings.slow_sqp_iterations),
             backend(),
         );
 
@@ -306,57 +363,18 @@ impl Dempc {
         for (j, sub) in fast_subs.iter().enumerate() {
             let states = plant_indices(d, &sub.states, 'x');
             let inputs = plant_indices(d, &sub.inputs, 'u');
-            let spec = PowerAgentSpec {
-                states: states.clone(),
-                inputs: inputs.clone(),
-                dt: settings.fast_dt,
-                horizon: settings.fast_horizons[j],
-                alpha_1: settings.fast_alpha_1,
-                alpha_2: settings.fast_alpha_2,
-                r_x: settings.fast_r_1.0,
-                r_u: settings.fast_r_1.1,
-                rate_fraction: settings.fast_rate_fraction,
-                substep_factor: 1,
-            };
-            let power = power_agent(plant, &op, &spec).map_err(problem_error(&sub.name))?;
-            let Ocp {
-                dynamics,
-                objective,
-                horizon,
-                constraints,
-            } = power;
-            let fast_objective = FastObjective {
-                power: objective,
-                r_2: inputs
-                    .iter()
-                    .map(|&i| settings.fast_r_2 / (range(i) * range(i)))
-                    .collect(),
-                du_s: inputs
-                    .iter()
-                    .map(|&i| {
-                        let w = settings.du_s_fraction * range(i);
-                        (-w, w)
-                    })
-                    .collect(),
-            };
-            let ocp = Ocp::new(dynamics, fast_objective, horizon, constraints)
-                .map_err(problem_error(&sub.name))?;
+            let ocp = fast_ocp(
+                plant,
+                &op,
+                &settings,
+                &states,
+                &inputs,
+                settings.fast_horizons[j],
+            )
+            .map_err(problem_error(&sub.name))?;
             let sqp = Sqp::with_backend(
                 ocp,
-                SqpSettings {
-                    mode: if settings.fast_sqp_iterations <= 1 {
-                        Mode::RealTime
-                    } else {
-                        Mode::Converged
-                    },
-                    max_iter: settings.fast_sqp_iterations.max(1),
-                    tol_step: 1e-6,
-                    hessian: HessianOptions {
-                        economic_exact: false,
-                        ..HessianOptions::default()
-                    },
-                    ..SqpSettings::default()
-                },
+                agent_sqp_settings(settings.fast_sqp_iterations),
                 backend(),
             );
             agents.push(FastAgent {
@@ -492,9 +510,7 @@ impl Dempc {
         let model = &self.slow.ocp().dynamics;
         // Steady states along the plan: references now, guesses for the next solve.
         for (k, (p, guess)) in input.params.iter().zip(&guesses).take(n).enumerate() {
-            let z: [i32; NZ] =
-                std::array::from_fn(|i| i32::from(p[crate::mpc::plant::P_Z + i] >= 0.5));
-            let w: [f64; NW] = std::array::from_fn(|i| p[crate::mpc::plant::P_W + i]);
+            let (z, w) = SlowModel::modes(p);
             let u: [f64; NU] = std::array::from_fn(|i| report.plan.u[k][i]);
             if let Some((x, _)) = model.steady_state(&report.plan.x[k], &u, &z, &w, guess) {
                 self.slow_guess[k] = x;

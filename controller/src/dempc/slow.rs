@@ -79,7 +79,7 @@ impl SlowModel {
     }
 
     /// The integer inputs and disturbances of a stage.
-    fn modes(p: &[f64]) -> ([i32; NZ], [f64; NW]) {
+    pub(crate) fn modes(p: &[f64]) -> ([i32; NZ], [f64; NW]) {
         (
             std::array::from_fn(|i| i32::from(p[P_Z + i] >= 0.5)),
             std::array::from_fn(|i| p[P_W + i]),

@@ -385,39 +385,7 @@ fn distributed_vs_centralized(steps: usize, settings: DempcSettings) -> f64 {
     states.sort_unstable();
     inputs.sort_unstable();
     let n = 10;
-    let spec = PowerAgentSpec {
-        states: states.clone(),
-        inputs: inputs.clone(),
-        dt: settings.fast_dt,
-        horizon: n,
-        alpha_1: settings.fast_alpha_1,
-        alpha_2: settings.fast_alpha_2,
-        r_x: settings.fast_r_1.0,
-        r_u: settings.fast_r_1.1,
-        rate_fraction: settings.fast_rate_fraction,
-        substep_factor: 1,
-    };
-    let Ocp {
-        dynamics,
-        objective,
-        horizon,
-        constraints,
-    } = power_agent(&setup.plant, &op, &spec).unwrap();
-    let objective = FastObjective {
-        power: objective,
-        r_2: inputs
-            .iter()
-            .map(|&i| settings.fast_r_2 / (range(i) * range(i)))
-            .collect(),
-        du_s: inputs
-            .iter()
-            .map(|&i| {
-                let w = settings.du_s_fraction * range(i);
-                (-w, w)
-            })
-            .collect(),
-    };
-    let ocp = Ocp::new(dynamics, objective, horizon, constraints).unwrap();
+    let ocp = fast_ocp(&setup.plant, &op, &settings, &states, &inputs, n).unwrap();
     let model = ocp.objective.power.model.clone();
     let mut central = Sqp::with_backend(
         ocp,
