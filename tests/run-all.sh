@@ -8,18 +8,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
-# System packages: cmake and libclang build HiGHS (highs-sys) and the `fmi` crate's bindings;
-# pkg-config, fontconfig and a font let plotters draw the text of the PNG figures of `ies run`.
-missing=()
-for pkg in cmake libclang-dev pkg-config libfontconfig1-dev fontconfig fonts-dejavu-core; do
-    dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
-done
-if (( ${#missing[@]} )); then
-    sudo_cmd=()
-    [[ $(id -u) -eq 0 ]] || sudo_cmd=(sudo)
-    "${sudo_cmd[@]}" apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq "${missing[@]}"
-fi
+bash "$root/tests/setup-system.sh"
 
 venv="$root/.venv"
 if [[ ! -x "$venv/bin/python" ]]; then
