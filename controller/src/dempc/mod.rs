@@ -119,21 +119,11 @@ impl Default for DempcSettings {
     }
 }
 
-/// z-gated input bounds of eq. (11f)/(13d): a unit that is off has its inputs at zero.
+/// z-gated input bounds of eq. (11f)/(13d) as lower and upper vectors: a unit that is off has
+/// its inputs at zero ([`crate::supervisory::upper::input_bounds`], the one gating table).
 pub fn gated_bounds(z: &[i32; NZ]) -> ([f64; NU], [f64; NU]) {
-    // Which integer input gates each continuous input (None: always available).
-    const GATE: [Option<usize>; NU] = [Some(0), Some(1), Some(1), Some(2), Some(2), None, None];
-    let mut lo = INPUTS.map(|v| v.min);
-    let mut hi = INPUTS.map(|v| v.max);
-    for i in 0..NU {
-        if let Some(g) = GATE[i] {
-            if z[g] == 0 {
-                lo[i] = 0.0;
-                hi[i] = 0.0;
-            }
-        }
-    }
-    (lo, hi)
+    let b = crate::supervisory::upper::input_bounds(z);
+    (b.map(|r| r[0]), b.map(|r| r[1]))
 }
 
 /// The QP backend of the DEMPC's agents: clarabel at tolerances 1e-7. The engine's default
