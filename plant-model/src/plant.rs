@@ -76,7 +76,26 @@ impl Plant {
         z: &[i32; NZ],
         w: &[f64; NW],
     ) -> Evaluation<T> {
-        let p_pv = crate::units::pv::array_power(&self.params.pv, w[0], w[1]);
+        self.evaluate_with_pv(x, u, z, w, self.pv_power(w))
+    }
+
+    /// The PV array's power at its maximum power point under disturbances `w`, kW (paper
+    /// eq. 1): a function of t_a and S_ra only, so a caller that evaluates the plant many times
+    /// under the same `w` finds it once.
+    pub fn pv_power(&self, w: &[f64; NW]) -> f64 {
+        crate::units::pv::array_power(&self.params.pv, w[0], w[1])
+    }
+
+    /// [`Self::evaluate_at`] with the PV power given: `p_pv` must be [`Self::pv_power`]`(w)`
+    /// for the values to be the plant's (bit-identical to [`Self::evaluate_at`] then).
+    pub fn evaluate_with_pv<T: Scalar>(
+        &self,
+        x: &[T; NX],
+        u: &[T; NU],
+        z: &[i32; NZ],
+        w: &[f64; NW],
+        p_pv: f64,
+    ) -> Evaluation<T> {
         crate::model::evaluate_with_pv(&self.params, x, u, z, &w.map(T::from), T::from(p_pv))
     }
 

@@ -15,7 +15,11 @@
 //! | `p[P_U..P_U + NU]` | full continuous input vector |
 //! | `p[P_Z..P_Z + NZ]` | integer inputs as `0.0` / `1.0` |
 //! | `p[P_W..P_W + NW]` | disturbances `t_a, S_ra, P_d, Q_o` |
+//! | `p[P_PV]` | PV power at the maximum power point under those disturbances, kW (eq. 1) |
 //! | `p[P_EXTRA..]` | objective data (see [`PowerObjective`]) |
+//!
+//! `p[P_PV]` is [`Plant::pv_power`] of the stage's disturbances, found once when the stage is
+//! built rather than at every evaluation of the integrator and its sensitivities.
 
 use nalgebra::DMatrix;
 use plant_model::{Evaluation, OperatingPoint, Plant, NU, NW, NX, NZ};
@@ -35,8 +39,10 @@ pub const P_U: usize = NX;
 pub const P_Z: usize = NX + NU;
 /// Offset of the disturbances.
 pub const P_W: usize = NX + NU + NZ;
+/// Offset of the PV power (a function of the disturbances).
+pub const P_PV: usize = NX + NU + NZ + NW;
 /// Offset of the objective data.
-pub const P_EXTRA: usize = NX + NU + NZ + NW;
+pub const P_EXTRA: usize = P_PV + 1;
 
 /// The dynamics of a subset of the plant's states under a subset of its inputs.
 #[derive(Debug, Clone)]
@@ -110,6 +116,7 @@ impl PlantSubsystem {
         p.extend_from_slice(u);
         p.extend(z.iter().map(|&v| f64::from(v)));
         p.extend_from_slice(w);
+        p.push(self.plant.pv_power(w));
         p.extend_from_slice(extra);
         Ok(p)
     }
@@ -136,7 +143,7 @@ impl PlantSubsystem {
         }
         let z: [i32; NZ] = std::array::from_fn(|i| i32::from(p[P_Z + i] >= 0.5));
         let w: [f64; NW] = std::array::from_fn(|i| p[P_W + i]);
-        self.plant.evaluate_at(&xf, &uf, &z, &w)
+        self.plant.evaluate_with_pv(&xf, &uf, &z, &w, p[P_PV])
     }
 
     /// The objective data of a stage.
