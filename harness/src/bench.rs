@@ -9,27 +9,40 @@
 //! the comparison to count. Then: FMU `doStep` throughput through `fmi-import`, the wall time of
 //! a 24 h P1 run and of Case 1 (P1 to P4) through [`crate::closed_loop::run`], and peak memory.
 //!
-//! Instance kinds so far: the three fast agents of the DEMPC (`fast1`..`fast3`: Table 3
-//! partitions from the decomposition, 5 s, N = 10/12/10, the objective of eq. 12), each at the
-//! plant's nominal operating point with the scenario's forecasts, prices and instruction of
-//! the chosen time of day.
+//! Instance kinds:
+//!
+//! - `fast1`..`fast3`: the three fast agents of the DEMPC (Table 3 partitions from the
+//!   decomposition, 5 s, N = 10/12/10, the objective of eq. 12), each at the plant's nominal
+//!   operating point with the scenario's forecasts, prices and instruction of the chosen time;
+//! - `upper`: the supervisory real-time MPC of P2 to P4 (section 5.1: the whole plant, 23 states,
+//!   7 inputs and the set-point `y_sp,t`, 60 s, N = 12, eq. 5 with the day-ahead storage
+//!   references), built as `Supervisory::solve_upper` builds it at the chosen time of Case 1:
+//!   the day-ahead plan's modes, inputs and references, the measured state being the
+//!   equilibrium of the plan's inputs under the forecast with the storage at its references
+//!   (as the closed loops start), the plan's input as the one applied before.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
 use controller::closed_loop::ControlError;
-use controller::dempc::DempcSettings;
-use controller::mpc::export::{export, ExportError, Instance};
+use controller::dempc::slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA};
+use controller::dempc::{gated_bounds, DempcSettings};
+use controller::mpc::export::{export_with, DescribeObjective, ExportError, ExportModel, Instance};
 use controller::mpc::{
-    power_agent, Ocp, PlantSubsystem, PowerAgentSpec, PowerObjective, PowerStage, ProblemError,
-    Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
+    power_agent, Constraints, HessianOptions, Ocp, PlantSubsystem, PowerAgentSpec, PowerObjective,
+    PowerStage, ProblemError, RateLimit, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings,
+    StageInput,
 };
 use controller::problems::{build, paper_decomposition, Problem, Setup};
-use controller::schedule::{plan_day, ScheduleSettings};
+use controller::schedule::{plan_day, Schedule, ScheduleError, ScheduleSettings};
+use controller::supervisory::upper::{
+    self, upper_input, upper_ocp, UpperOcp, UpperSettings, UpperStage,
+};
 use fmi_import::{CommunicationGrid, Fmu, VarType};
 use plant_model::variables::DISTURBANCES;
-use plant_model::{OperatingPoint, Plant};
+use plant_model::variables::INPUTS;
+use plant_model::{OperatingPoint, Plant, NU, NX, NZ};
 use scenario::{Realization, Scenario, ScenarioError};
 use serde::Serialize;
 use serde_json::Value;
@@ -112,10 +125,18 @@ pub enum BenchError {
     /// The settings are out of range.
     #[error("{0}")]
     Settings(String),
+    /// The day-ahead plan (for the upper layer's instance) failed.
+    #[error("day-ahead plan: {0}")]
+    Schedule(#[from] ScheduleError),
 }
 
 /// Instance kinds `ies bench` knows.
-pub const KINDS: [&str; 3] = ["fast1", "fast2", "fast3"];
+pub const KINDS: [&str; 5] = ["fast1", "fast2", "fast3", "upper", "slow"];
+
+/// SQP iteration limit of our converged solves of the upper layer: from the cold guess the
+/// engine's line search takes short steps on the whole-plant problem (see the closing note of
+/// the report).
+const UPPER_MAX_ITER: usize = 500;
 
 /// Regulation capacity of Case 1 (the instruction's scale).
 const CASE1_CAPACITY: f64 = 0.25;
@@ -123,6 +144,9 @@ const CASE1_CAPACITY: f64 = 0.25;
 /// Our solver's figures on one instance.
 #[derive(Debug, Clone, Serialize)]
 pub struct OursFigures {
+    /// How our solves ended (`Converged`, or why not: then the times are those of the
+    /// iteration limit or the failure and the costs do not compare).
+    pub status: String,
     /// Solve times, ms.
     pub solve_ms: Vec<f64>,
     /// Median, ms.
@@ -160,7 +184,8 @@ pub struct InstanceRow {
     pub speedup_vs_ipopt: Option<f64>,
     /// `|J_ipopt - J_ours| / |J_ours|`.
     pub cost_rel_diff: Option<f64>,
-    /// Whether the costs agree within [`COST_TOL`] (only then do the times compare).
+    /// Whether the costs agree within [`COST_TOL`] (only then do the times compare; also when
+    /// our solve stopped at its iteration limit, see [`OursFigures::status`]).
     pub comparable: bool,
     /// IPOPT's iterations and return status.
     pub ipopt_iterations: Option<u64>,
@@ -228,12 +253,71 @@ fn default_python() -> PathBuf {
         .unwrap_or_else(|| workspace_root().join(".venv").join("bin").join("python"))
 }
 
-/// One fast agent's problem and solve call at time `t`.
-struct FastInstance {
+/// The problem of an instance kind.
+enum Nlp {
+    /// A fast agent of the DEMPC.
+    Fast(Ocp<Rk4<PlantSubsystem>, PowerObjective>),
+    /// The supervisory upper layer.
+    Upper(UpperOcp),
+    /// The DEMPC's slow EMPC.
+    Slow(Box<Ocp<SlowModel, SlowObjective>>),
+}
+
+/// `$body` with `$o` bound to the [`Ocp`] of any [`Nlp`] (each arm its own concrete type).
+macro_rules! on_ocp {
+    ($nlp:expr, $o:ident => $body:expr) => {
+        match $nlp {
+            Nlp::Fast($o) => $body,
+            Nlp::Upper($o) => $body,
+            Nlp::Slow(boxed) => {
+                let $o = &**boxed;
+                $body
+            }
+        }
+    };
+}
+
+/// One EMPC's problem and solve call at time `t`, with the SQP settings of our solves.
+struct BenchInstance {
     kind: String,
     description: String,
-    ocp: Ocp<Rk4<PlantSubsystem>, PowerObjective>,
+    nlp: Nlp,
     input: StageInput,
+    settings: SqpSettings,
+}
+
+impl BenchInstance {
+    fn export(&self, t: f64) -> Result<Instance, BenchError> {
+        on_ocp!(&self.nlp, o => export_with(
+            &self.kind,
+            &self.description,
+            t,
+            o,
+            &self.input,
+            self.settings,
+            false,
+        ))
+        .map_err(|source| BenchError::Export {
+            kind: self.kind.clone(),
+            source,
+        })
+    }
+
+    fn time(&self, repeats: usize) -> Result<OursFigures, BenchError> {
+        on_ocp!(&self.nlp, o => time_ours(o, &self.input, self.settings, repeats))
+    }
+
+    /// Decision variables `(N+1) nx + N nu + N ns`.
+    fn variables(&self) -> usize {
+        on_ocp!(&self.nlp, o => {
+            let n = o.horizon;
+            (n + 1) * o.nx() + n * (o.nu() + o.constraints.state_bounds.len())
+        })
+    }
+
+    fn horizon(&self) -> usize {
+        on_ocp!(&self.nlp, o => o.horizon)
+    }
 }
 
 fn fast_instances(
@@ -243,7 +327,7 @@ fn fast_instances(
     realization: &Realization,
     t: f64,
     horizon: Option<usize>,
-) -> Result<Vec<FastInstance>, BenchError> {
+) -> Result<Vec<BenchInstance>, BenchError> {
     let d = paper_decomposition(plant)?;
     let settings = DempcSettings::default();
     let y_b = plant.outputs(&op.x, &op.u, &op.z, &op.w)?[0];
@@ -288,14 +372,15 @@ fn fast_instances(
                     p_mg: prices.p_mg,
                     p_pn: prices.p_pn(tk),
                     p_f: prices.p_f,
-                    c_cm: prices.p_cm(tk) * xi.abs() * y_b,
+                    // CAD/MWh * kW / 1000 = CAD/h, as the DEMPC's.
+                    c_cm: prices.p_cm(tk) * xi.abs() * y_b / 1000.0,
                 };
                 let extra = PowerObjective::stage_data(&stage, &x_ref, &u_ref);
                 m.stage_params(&op.x, &op.u, &op.z, &realization.disturbance(tk), &extra)
             })
             .collect::<Result<Vec<_>, _>>()?;
         let input = StageInput::new(x_ref.clone(), u_ref.clone(), params);
-        out.push(FastInstance {
+        out.push(BenchInstance {
             kind: format!("fast{}", j + 1),
             description: format!(
                 "fast EMPC {} of the DEMPC ({}: {} states, {} inputs), eq. (12)-(13e), \
@@ -308,34 +393,286 @@ fn fast_instances(
                 m.inputs().len(),
                 realization.xi(t),
             ),
-            ocp,
+            nlp: Nlp::Fast(ocp),
             input,
+            settings: SqpSettings::default(),
         });
     }
     Ok(out)
 }
 
-fn time_ours(
-    ocp: &Ocp<Rk4<PlantSubsystem>, PowerObjective>,
+/// What the instances of the upper layer and the slow EMPC are built from: Case 1 with its
+/// day-ahead plan at time `t` (s), the horizon overridden or not.
+#[derive(Clone, Copy)]
+struct Layers<'a> {
+    plant: &'a Plant,
+    op: &'a OperatingPoint,
+    scenario: &'a Scenario,
+    realization: &'a Realization,
+    schedule: &'a Schedule,
+    t: f64,
+    horizon: Option<usize>,
+}
+
+/// Where a closed loop stands at the time of an instance.
+struct Start {
+    /// Measured state.
+    x: [f64; NX],
+    /// Input applied before.
+    u_prev: [f64; NU],
+    /// Its modes.
+    z: [i32; NZ],
+}
+
+/// The measured state at `t` as the closed loops start (the equilibrium of the day-ahead plan's
+/// inputs and modes under the forecast at `t`, the storage at its references), and the applied
+/// input before (the plan's, within the bounds of its modes) with its modes.
+fn start_state(
+    plant: &Plant,
+    op: &OperatingPoint,
+    realization: &Realization,
+    schedule: &Schedule,
+    t: f64,
+) -> Result<Start, BenchError> {
+    let z = schedule.z_at(t);
+    let bounds = upper::input_bounds(&z);
+    let plan_u = schedule.inputs_at(t);
+    let u_prev: [f64; NU] = std::array::from_fn(|i| plan_u[i].clamp(bounds[i][0], bounds[i][1]));
+    let mut x = op.x;
+    x[upper::C_SOC] = schedule.soc_ref_at(t);
+    x[upper::C_SOT] = schedule.sot_ref_at(t);
+    let x0 = plant
+        .equilibrium(x, u_prev, z, realization.disturbance(t))?
+        .x;
+    Ok(Start { x: x0, u_prev, z })
+}
+
+/// `P_target`, the prices and `c_cm` (CAD/h) of a stage at `tk`, instruction `xi` (eq. 5).
+fn money_data(scenario: &Scenario, schedule: &Schedule, tk: f64, xi: f64) -> [f64; 6] {
+    let prices = &scenario.prices;
+    let y_eb = schedule.baseline_at(tk);
+    [
+        (1.0 + xi) * y_eb,
+        prices.p_se(tk),
+        prices.p_mg,
+        prices.p_pn(tk),
+        prices.p_f,
+        // p_cm xi_as y_e^b: CAD/MWh * kW / 1000 = CAD/h.
+        prices.p_cm(tk) * xi.abs() * y_eb / 1000.0,
+    ]
+}
+
+/// The DEMPC's slow EMPC (eqs. 10, 11) and its first solve call at `t` of Case 1, as
+/// `Dempc::with_settings` and `Dempc::solve_slow` build them (default settings; fast-state
+/// guesses: the measurement at stage 0, the nominal point after, as on the first call).
+fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
+    let Layers {
+        plant,
+        op,
+        scenario,
+        realization,
+        schedule,
+        t,
+        horizon,
+    } = *at;
+    let settings = DempcSettings::default();
+    let d = paper_decomposition(plant)?;
+    let slow_states = controller::problems::plant_indices(&d, &d.slow_subsystem().states, 'x');
+    let mag = plant.typical_magnitudes(op);
+    let model = SlowModel::new(
+        plant.clone(),
+        slow_states.clone(),
+        std::array::from_fn(|i| mag[i]),
+        settings.slow_dt,
+    );
+    let pos = |i: usize| {
+        slow_states
+            .iter()
+            .position(|&s| s == i)
+            .ok_or_else(|| BenchError::Settings(format!("state x{} is not slow", i + 1)))
+    };
+    let range = |i: usize| INPUTS[i].max - INPUTS[i].min;
+    let objective = SlowObjective {
+        model: model.clone(),
+        alpha_1: settings.slow_alpha[0],
+        alpha_2: settings.slow_alpha[1],
+        alpha_3: settings.slow_alpha[2],
+        r_storage: settings.slow_r_storage,
+        r_u: std::array::from_fn(|i| settings.slow_r_u / (range(i) * range(i))),
+        storage_index: [pos(upper::C_SOC)?, pos(upper::C_SOT)?],
+        t_br_index: pos(upper::T_BR)?,
+    };
+    // Nominal bounds as the DEMPC's (the set-point's are the comfort band per stage).
+    let mut u_min: Vec<f64> = INPUTS.iter().map(|v| v.min.min(0.0)).collect();
+    let mut u_max: Vec<f64> = INPUTS.iter().map(|v| v.max).collect();
+    u_min.push(10.0);
+    u_max.push(35.0);
+    let constraints = Constraints {
+        u_min,
+        u_max,
+        rate_limits: (0..NU)
+            .map(|i| RateLimit {
+                index: i,
+                min: -settings.slow_rate_fraction * range(i),
+                max: settings.slow_rate_fraction * range(i),
+            })
+            .collect(),
+        state_bounds: Vec::new(),
+        slack_weight: 1e3,
+    };
+    let n = horizon.unwrap_or(settings.slow_horizon);
+    let ocp = Ocp::new(model, objective, n, constraints)?;
+
+    let Start {
+        x: x_m,
+        u_prev: u_applied,
+        z: z_m,
+    } = start_state(plant, op, realization, schedule, t)?;
+    let x0: Vec<f64> = slow_states.iter().map(|&i| x_m[i]).collect();
+    let mut u_prev = u_applied.to_vec();
+    u_prev.push(22.0); // the DEMPC's set-point before its first solve
+    let xi = realization.xi(t);
+    let (mut params, mut lo, mut hi, mut bypass) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut z_prev = z_m;
+    for k in 0..=n {
+        let tk = t + k as f64 * settings.slow_dt;
+        let z = schedule.z_at(tk);
+        let guess = if k == 0 { &x_m } else { &op.x };
+        let mut data = [0.0; SLOW_DATA];
+        data[..6].copy_from_slice(&money_data(scenario, schedule, tk, xi));
+        data[6] = schedule.soc_ref_at(tk);
+        data[7] = schedule.sot_ref_at(tk);
+        data[8..].copy_from_slice(&schedule.inputs_at(tk));
+        params.push(slow_stage_params(
+            guess,
+            &z,
+            &realization.disturbance(tk),
+            &data,
+        ));
+        if k < n {
+            let (l, h) = gated_bounds(&z);
+            let band = scenario.comfort.band(tk);
+            lo.push(l.iter().copied().chain([band[0]]).collect());
+            hi.push(h.iter().copied().chain([band[1]]).collect());
+            bypass.push(z != z_prev);
+            z_prev = z;
+        }
+    }
+    let mut input = StageInput::new(x0, u_prev, params);
+    input.u_min = Some(lo);
+    input.u_max = Some(hi);
+    input.bypass_rate = bypass;
+    Ok(BenchInstance {
+        kind: "slow".into(),
+        description: format!(
+            "slow EMPC of the DEMPC (eqs. 10, 11): slow states x17, x19, x20, x21, x23 by one \
+             RK4 step, the other 18 at steady state (11c), 7 inputs and y_sp, dt {} s, N {n}; \
+             Case 1 day-ahead plan, state at the equilibrium of the plan's inputs with the \
+             storage at its references, xi {xi:.4}, t = {t} s",
+            settings.slow_dt
+        ),
+        nlp: Nlp::Slow(Box::new(ocp)),
+        input,
+        // Converged solves of the DEMPC's slow problem; as in the DEMPC, no curvature from
+        // the economic terms (the implicit steady state has no exact second derivatives).
+        settings: SqpSettings {
+            max_iter: UPPER_MAX_ITER,
+            hessian: HessianOptions {
+                economic_exact: false,
+                ..HessianOptions::default()
+            },
+            ..SqpSettings::default()
+        },
+    })
+}
+
+/// The upper layer's problem and solve call at `t` of Case 1 (see the module documentation),
+/// stage data as `Supervisory::upper_stage` assembles them.
+fn upper_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
+    let Layers {
+        plant,
+        op,
+        scenario,
+        realization,
+        schedule,
+        t,
+        horizon,
+    } = *at;
+    let defaults = UpperSettings::default();
+    let settings = UpperSettings {
+        horizon: horizon.unwrap_or(defaults.horizon),
+        ..defaults
+    };
+    let ocp = upper_ocp(plant, op, &settings)?;
+    let n = settings.horizon;
+    let xi = realization.xi(t);
+    let stages: Vec<UpperStage> = (0..=n)
+        .map(|k| {
+            let tk = t + k as f64 * settings.dt;
+            let mut data = [0.0; upper::UPPER_DATA];
+            data[..6].copy_from_slice(&money_data(scenario, schedule, tk, xi));
+            data[6] = schedule.soc_ref_at(tk);
+            data[7] = schedule.sot_ref_at(tk);
+            UpperStage {
+                z: schedule.z_at(tk),
+                w: realization.disturbance(tk),
+                data,
+                u_day: schedule.inputs_at(tk),
+                band: scenario.comfort.band(tk),
+            }
+        })
+        .collect();
+    let start = start_state(plant, op, realization, schedule, t)?;
+    let input = upper_input(
+        ocp.dynamics.model(),
+        &stages,
+        &start.x,
+        &start.u_prev,
+        Some(start.z),
+    )?;
+    Ok(BenchInstance {
+        kind: "upper".into(),
+        description: format!(
+            "supervisory upper-layer MPC (P2-P4, section 5.1): whole plant, 23 states, \
+             7 inputs and y_sp, eq. (5) with the day-ahead storage references, dt {} s, N {n}, \
+             {} RK4 substeps; Case 1 day-ahead plan, state at the equilibrium of the plan's \
+             inputs with the storage at its references, xi {xi:.4}, t = {t} s",
+            settings.dt,
+            ocp.dynamics.substeps(),
+        ),
+        nlp: Nlp::Upper(ocp),
+        input,
+        settings: SqpSettings {
+            max_iter: UPPER_MAX_ITER,
+            ..SqpSettings::default()
+        },
+    })
+}
+
+fn time_ours<D, O>(
+    ocp: &Ocp<D, O>,
     input: &StageInput,
+    settings: SqpSettings,
     repeats: usize,
-) -> Result<OursFigures, BenchError> {
-    let mut sqp = Sqp::new(ocp.clone(), SqpSettings::default());
+) -> Result<OursFigures, BenchError>
+where
+    D: ExportModel,
+    O: DescribeObjective + Clone,
+{
+    let mut sqp = Sqp::new(ocp.clone(), settings);
     // One warm-up solve sets up the QP structure (as IPOPT's first call does its own).
     sqp.solve(input)?;
     let mut times = Vec::with_capacity(repeats);
     let mut stats: Vec<SolveStats> = Vec::with_capacity(repeats);
     let mut cost = f64::NAN;
+    let mut status = SolveStatus::Converged;
     for _ in 0..repeats {
         sqp.reset();
         let start = Instant::now();
         let rep = sqp.solve(input)?;
         times.push(1e3 * start.elapsed().as_secs_f64());
         if rep.status != SolveStatus::Converged {
-            return Err(BenchError::Settings(format!(
-                "our solve ended with {:?}",
-                rep.status
-            )));
+            status = rep.status.clone();
         }
         cost = rep.plan.cost;
         stats.push(rep.stats);
@@ -343,6 +680,7 @@ fn time_ours(
     let total: f64 = stats.iter().map(|s| s.total_time).sum();
     let share = |f: &dyn Fn(&SolveStats) -> f64| stats.iter().map(f).sum::<f64>() / total;
     Ok(OursFigures {
+        status: format!("{status:?}"),
         median_ms: median(&times),
         p95_ms: percentile(&times, 0.95),
         solve_ms: times,
@@ -494,21 +832,6 @@ pub fn peak_rss_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-fn exported(inst: &FastInstance, t: f64) -> Result<Instance, BenchError> {
-    export(
-        &inst.kind,
-        &inst.description,
-        t,
-        &inst.ocp,
-        &inst.input,
-        SqpSettings::default(),
-    )
-    .map_err(|source| BenchError::Export {
-        kind: inst.kind.clone(),
-        source,
-    })
-}
-
 /// Runs the benchmark and prints its report.
 pub fn run(args: &Args) -> Result<(), BenchError> {
     if let Some(kind) = args.kinds.iter().find(|k| !KINDS.contains(&k.as_str())) {
@@ -527,11 +850,33 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
         .time
         .unwrap_or(scenario.design_hour as f64 * 3600.0 + 1800.0);
     let wanted = |k: &str| args.kinds.is_empty() || args.kinds.iter().any(|w| w == k);
-    let instances: Vec<FastInstance> =
+    let mut instances: Vec<BenchInstance> =
         fast_instances(&plant, &op, &scenario, &realization, t, args.horizon)?
             .into_iter()
             .filter(|i| wanted(&i.kind))
             .collect();
+    if wanted("upper") || wanted("slow") {
+        let schedule = plan_day(
+            &plant,
+            &scenario,
+            &ScheduleSettings::for_capacity(realization.capacity),
+        )?;
+        let at = Layers {
+            plant: &plant,
+            op: &op,
+            scenario: &scenario,
+            realization: &realization,
+            schedule: &schedule,
+            t,
+            horizon: args.horizon,
+        };
+        if wanted("upper") {
+            instances.push(upper_instance(&at)?);
+        }
+        if wanted("slow") {
+            instances.push(slow_instance(&at)?);
+        }
+    }
 
     let tmp;
     let dir = match &args.export {
@@ -547,7 +892,7 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
     })?;
     let mut files = Vec::new();
     for inst in &instances {
-        let doc = exported(inst, t)?;
+        let doc = inst.export(t)?;
         let path = dir.join(format!("{}.json", inst.kind));
         write_json(&path, &doc)?;
         files.push(path);
@@ -563,16 +908,36 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
     let mut notes = Vec::new();
     let fmu = args.fmu.clone().unwrap_or_else(default_fmu);
     let python = args.python.clone().unwrap_or_else(default_python);
-    let ipopt = match run_ipopt(&python, &fmu, &files, repeats.min(10)) {
-        Ok(v) => v,
-        Err(reason) => {
-            notes.push(format!("IPOPT figures missing: {reason}"));
-            Vec::new()
-        }
+    // IPOPT needs seconds to minutes per solve of the whole-plant problems: fewer repeats.
+    let ipopt_repeats = |inst: &BenchInstance| match inst.nlp {
+        Nlp::Fast(_) => repeats.min(10),
+        Nlp::Upper(_) | Nlp::Slow(_) => repeats.min(if args.quick { 1 } else { 3 }),
     };
+    let mut ipopt = Vec::new();
+    for (inst, file) in instances.iter().zip(&files) {
+        match run_ipopt(
+            &python,
+            &fmu,
+            std::slice::from_ref(file),
+            ipopt_repeats(inst),
+        ) {
+            Ok(v) => ipopt.extend(v),
+            Err(reason) => notes.push(format!("IPOPT figures of {} missing: {reason}", inst.kind)),
+        }
+    }
     let mut rows = std::collections::BTreeMap::new();
     for inst in &instances {
-        let ours = time_ours(&inst.ocp, &inst.input, repeats)?;
+        let ours = inst.time(repeats)?;
+        if ours.status != "Converged" {
+            notes.push(format!(
+                "{}: our solve ended with {} after {} SQP iterations (horizon {}); its time \
+                 compares only if its cost agrees with IPOPT's",
+                inst.kind,
+                ours.status,
+                ours.sqp_iterations,
+                inst.horizon()
+            ));
+        }
         let ip = ipopt
             .iter()
             .find(|v| v["kind"].as_str() == Some(inst.kind.as_str()));
@@ -580,12 +945,10 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
         let ipopt_cost = ip.and_then(|v| v["cost"].as_f64());
         let cost_rel_diff = ipopt_cost.map(|c| (c - ours.cost).abs() / ours.cost.abs().max(1e-12));
         let comparable = cost_rel_diff.is_some_and(|d| d < COST_TOL);
-        let n = inst.ocp.horizon;
-        let ns = inst.ocp.constraints.state_bounds.len();
         rows.insert(
             inst.kind.clone(),
             InstanceRow {
-                variables: (n + 1) * inst.ocp.nx() + n * (inst.ocp.nu() + ns),
+                variables: inst.variables(),
                 ours_median_ms: ours.median_ms,
                 ours_p95_ms: ours.p95_ms,
                 ipopt_median_ms,
@@ -717,17 +1080,70 @@ mod tests {
         let scenario = Scenario::default_day().unwrap();
         let real = scenario.realize(CASE1_CAPACITY).unwrap();
         let inst = fast_instances(&plant, &op, &scenario, &real, 43_200.0, None).unwrap();
-        let n: Vec<usize> = inst.iter().map(|i| i.ocp.horizon).collect();
+        let n: Vec<usize> = inst.iter().map(BenchInstance::horizon).collect();
         assert_eq!(n, [10, 12, 10]);
         // Table 3: fast subsystem 1 is the fuel cell and the battery (x1..x5, x16, x18; u1, u7).
-        assert_eq!(
-            inst[0].ocp.objective.model.states(),
-            &[0, 1, 2, 3, 4, 15, 17]
-        );
-        assert_eq!(inst[0].ocp.objective.model.inputs(), &[0, 6]);
+        let Nlp::Fast(ocp) = &inst[0].nlp else {
+            panic!("not a fast agent");
+        };
+        assert_eq!(ocp.objective.model.states(), &[0, 1, 2, 3, 4, 15, 17]);
+        assert_eq!(ocp.objective.model.inputs(), &[0, 6]);
         for i in &inst {
-            i.input.validate(&i.ocp).unwrap();
+            on_ocp!(&i.nlp, o => i.input.validate(o).unwrap());
         }
         assert!(peak_rss_mb().is_some_and(|m| m > 1.0));
+    }
+
+    #[test]
+    fn upper_and_slow_instances_are_the_controllers_problems() {
+        let plant = Plant::default();
+        let op = plant.nominal().unwrap();
+        let scenario = Scenario::default_day().unwrap();
+        let real = scenario.realize(CASE1_CAPACITY).unwrap();
+        let schedule = plan_day(
+            &plant,
+            &scenario,
+            &ScheduleSettings::for_capacity(real.capacity),
+        )
+        .unwrap();
+        let t = 13.5 * 3600.0;
+        let band = scenario.comfort.band(t);
+        let at = Layers {
+            plant: &plant,
+            op: &op,
+            scenario: &scenario,
+            realization: &real,
+            schedule: &schedule,
+            t,
+            horizon: None,
+        };
+        let up = upper_instance(&at).unwrap();
+        let slow = slow_instance(&Layers {
+            horizon: Some(3),
+            ..at
+        })
+        .unwrap();
+        assert_eq!((up.horizon(), slow.horizon()), (12, 3));
+        for inst in [&up, &slow] {
+            on_ocp!(&inst.nlp, o => inst.input.validate(o).unwrap());
+            // Decisions: the 7 inputs and y_sp within the comfort band.
+            let (lo, hi) = (
+                inst.input.u_min.as_ref().unwrap(),
+                inst.input.u_max.as_ref().unwrap(),
+            );
+            assert_eq!((lo[0][NU], hi[0][NU]), (band[0], band[1]), "{}", inst.kind);
+        }
+        let Nlp::Upper(ocp) = &up.nlp else { panic!() };
+        assert_eq!((ocp.nx(), ocp.nu()), (NX, NU + 1));
+        // The measured state holds the storage at the plan's references.
+        assert_eq!(up.input.x0[upper::C_SOC], schedule.soc_ref_at(t));
+        let Nlp::Slow(ocp) = &slow.nlp else { panic!() };
+        assert_eq!(ocp.dynamics.slow(), &[16, 18, 19, 20, 22]);
+        assert_eq!(slow.input.x0[0], up.input.x0[upper::C_SOC]);
+        assert_eq!(up.variables(), 13 * NX + 12 * (NU + 1 + ocp_bounds(&up)));
+    }
+
+    fn ocp_bounds(inst: &BenchInstance) -> usize {
+        on_ocp!(&inst.nlp, o => o.constraints.state_bounds.len())
     }
 }

@@ -11,18 +11,32 @@ derivatives from fmi2GetDirectionalDerivative, second ones by CasADi's finite di
 them). The instance document (`controller::mpc::export`, format ies-empc-instance/1) gives the
 rest:
 
-    min  sum_{k<N} c_k(x_k, u_k) + c_N(x_N) + rho sum_{k=1..N} sum_j s_kj
+    min  sum_{k<N} c_k(x_k, v_k) + c_N(x_N) + rho sum_{k=1..N} sum_j s_kj
     s.t. x_0 = x0
-         x_{k+1} = RK4(f_k, x_k, u_k; dt, substeps)       (subsystem states only)
-         u_min_k <= u_k <= u_max_k
-         r.min <= u_k[i] - u_{k-1}[i] <= r.max          (u_{-1} = u_prev; not where bypassed)
+         x_{k+1} = RK4(f_k, x_k, u_k; dt, substeps)       (the model's states only)
+         v_min_k <= v_k <= v_max_k
+         r.min <= v_k[i] - v_{k-1}[i] <= r.max          (v_{-1} = u_prev; not where bypassed)
          lower_kj - s_kj <= x_k[j] <= upper_kj + s_kj, s_kj >= 0
 
-where f_k is the plant's derivative of the subsystem's states with every other variable held
-at stage k's vectors (x, u, z, w), and c_k sums weighted squares and linear terms of named
-plant signals (states, inputs, outputs of the FMU). Prints one JSON object per instance (the
-last line of stdout is a JSON list): status, cost, iterations, the repeated solve times (ms),
-median and p95, and the relative cost difference to the engine's optimum in the instance.
+where the stage decisions v_k are the model's inputs u_k followed by its auxiliary decisions
+(the building set-point y_sp of the upper layer and the slow EMPC: they enter the costs only),
+f_k is the plant's derivative of the model's states with every other variable held at stage
+k's vectors (x, u, z, w), and c_k sums weighted squares (of a signal, or of a signal minus
+another) and linear terms of named plant signals (states, inputs, outputs of the FMU,
+auxiliary decisions).
+
+Model "steady_state_rk4" (the slow EMPC, eq. 11c): the fast ("algebraic") states of stage k
+are NLP variables a_k with the equality constraints f_fast(x_k, a_k, u_k) = 0 (the FMU's own
+derivatives of those states), held over the RK4 step of the slow states; they start from the
+engine's steady states at the guess (guess.algebraic). The alternative, a CasADi rootfinder
+on the same equations inside every stage, eliminates a_k as our engine does and reaches the
+same optimum; the simultaneous form is chosen because IPOPT then sees the exact sparse
+Jacobian of the steady-state equations once per iteration instead of nesting a Newton solve
+(with its own FMU Jacobians and convergence failures) in every function evaluation.
+
+Prints one JSON object per instance (the last line of stdout is a JSON list): status, cost,
+iterations, the repeated solve times (ms), median and p95, and the relative cost difference to
+the engine's optimum in the instance.
 """
 import argparse
 import json
@@ -72,11 +86,14 @@ class Plant:
 
 
 def substitute(held, own, values):
-    """The full vector: held entries, the subsystem's own ones replaced by `values`."""
+    """The full vector: held entries, the model's own ones replaced by `values`."""
     parts = [held[i] for i in range(held.shape[0])]
     for j, i in enumerate(own):
         parts[i] = values[j]
     return ca.vertcat(*parts)
+
+
+MODELS = ("subsystem_rk4", "steady_state_rk4")
 
 
 class Nlp:
@@ -84,41 +101,46 @@ class Nlp:
         if inst.get("format") != FORMAT:
             raise ValueError(f"not an instance of {FORMAT}: {inst.get('format')!r}")
         model = inst["model"]
-        if model["type"] != "subsystem_rk4":
+        if model["type"] not in MODELS:
             raise ValueError(f"unsupported model type {model['type']!r}")
         plant.check(inst["variables"])
         self.inst = inst
         self.plant = plant
         self.states, self.inputs = model["states"], model["inputs"]
+        self.algebraic = model.get("algebraic", []) if model["type"] == "steady_state_rk4" else []
+        self.aux = model.get("aux", [])
         self.dt, self.substeps = model["dt"], model["substeps"]
         self.n = inst["horizon"]
-        self.nx, self.nu = len(self.states), len(self.inputs)
+        self.nx, self.nu, self.na = len(self.states), len(self.inputs), len(self.aux)
+        self.nz = len(self.algebraic)
         self.ns = len(inst["soft_bounds"])
         self._build()
 
-    def _signal_fn(self, z):
-        """(x_sub, u_sub, x_held, u_held, w) -> (full x, full u, outputs, subsystem dx/dt)."""
-        xs = ca.MX.sym("xs", self.nx)
+    def _signal_fn(self, z, own):
+        """(x_own, u_own, x_held, u_held, w) -> (full x, full u, outputs, dx/dt of `own`)."""
+        xs = ca.MX.sym("xs", len(own))
         us = ca.MX.sym("us", self.nu)
         xh = ca.MX.sym("xh", len(self.plant.x_names))
         uh = ca.MX.sym("uh", len(self.inst["variables"]["u"]))
         w = ca.MX.sym("w", len(self.inst["variables"]["w"]))
-        xf = substitute(xh, self.states, xs)
+        xf = substitute(xh, own, xs)
         uf = substitute(uh, self.inputs, us)
         ode, y = self.plant.f(z)(xf, ca.vertcat(uf, w))
-        dx = ca.vertcat(*[ode[i] for i in self.states])
+        dx = ca.vertcat(*[ode[i] for i in own])
         return ca.Function("signals", [xs, us, xh, uh, w], [xf, uf, y, dx])
 
     def _step_fn(self, signals):
-        """Classical RK4 with `substeps` equal steps over dt (inputs and held vectors fixed)."""
+        """Classical RK4 with `substeps` equal steps over dt of the model's states (inputs,
+        algebraic states and held vectors fixed over the sample)."""
         xs = ca.MX.sym("xs", self.nx)
+        xa = ca.MX.sym("xa", self.nz)
         us = ca.MX.sym("us", self.nu)
         xh = ca.MX.sym("xh", len(self.plant.x_names))
         uh = ca.MX.sym("uh", len(self.inst["variables"]["u"]))
         w = ca.MX.sym("w", len(self.inst["variables"]["w"]))
 
         def f(x):
-            return signals(x, us, xh, uh, w)[3]
+            return signals(ca.vertcat(x, xa), us, xh, uh, w)[3][: self.nx]
 
         h = self.dt / self.substeps
         x = xs
@@ -128,56 +150,86 @@ class Nlp:
             k3 = f(x + 0.5 * h * k2)
             k4 = f(x + h * k3)
             x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-        return ca.Function("rk4", [xs, us, xh, uh, w], [x])
+        return ca.Function("rk4", [xs, xa, us, xh, uh, w], [x])
 
-    def _cost(self, cost, xf, uf, y):
+    def _cost(self, cost, xf, uf, y, aux):
         def at(sig):
             kind, name = sig["kind"], sig["name"]
             if kind == "x":
                 return xf[sig["index"]]
             if kind == "u":
                 return uf[sig["index"]]
-            return y[self.plant.y_names.index(name)]
+            if kind == "aux":
+                if aux is None:
+                    raise ValueError(f"auxiliary decision {name!r} in the terminal cost")
+                return aux[sig["index"]]
+            if kind == "y":
+                return y()[self.plant.y_names.index(name)]
+            raise ValueError(f"unknown signal kind {kind!r}")
 
         total = cost["constant"]
         for t in cost["squares"]:
-            total = total + t["weight"] * (at(t["signal"]) - t["target"]) ** 2
+            e = at(t["signal"]) - t["target"]
+            if t.get("minus") is not None:
+                e = e - at(t["minus"])
+            total = total + t["weight"] * e**2
         for t in cost["linear"]:
             total = total + t["coef"] * at(t["signal"])
         return total
 
     def _build(self):
-        inst, n, nx, nu, ns = self.inst, self.n, self.nx, self.nu, self.ns
+        inst, n, nx, nu, na, nz, ns = (
+            self.inst, self.n, self.nx, self.nu, self.na, self.nz, self.ns)
+        own = self.states + self.algebraic
         funcs = {}
         for st in inst["stages"]:
             key = tuple(st["z"])
             if key not in funcs:
-                sig = self._signal_fn(key)
-                funcs[key] = (sig, self._step_fn(sig))
+                sig = self._signal_fn(key, own)
+                terminal = self._signal_fn(key, self.states) if nz else sig
+                funcs[key] = (sig, self._step_fn(sig), terminal)
         X = [ca.MX.sym(f"x{k}", nx) for k in range(n + 1)]
-        U = [ca.MX.sym(f"u{k}", nu) for k in range(n)]
+        V = [ca.MX.sym(f"v{k}", nu + na) for k in range(n)]
         S = [ca.MX.sym(f"s{k}", ns) for k in range(1, n + 1)]
+        A = [ca.MX.sym(f"a{k}", nz) for k in range(n)] if nz else []
         cost = 0
         g, lbg, ubg = [], [], []
         inf = ca.inf
         for k in range(n + 1):
             st = inst["stages"][k]
-            sig, step = funcs[tuple(st["z"])]
+            sig, step, terminal = funcs[tuple(st["z"])]
             xh, uh, w = ca.DM(st["x"]), ca.DM(st["u"]), ca.DM(st["w"])
-            held_u = ca.DM([st["u"][i] for i in self.inputs])
-            uk = U[k] if k < n else held_u
-            xf, uf, y, _ = sig(X[k], uk, xh, uh, w)
-            cost = cost + self._cost(inst["costs"][k], xf, uf, y)
             if k == n:
+                # Terminal stage: the states over the held vectors, inputs held.
+                held_u = ca.DM([st["u"][i] for i in self.inputs])
+                out = {}
+
+                def y(out=out, xn=X[k], held_u=held_u, xh=xh, uh=uh, w=w, terminal=terminal):
+                    if "y" not in out:
+                        out["y"] = terminal(xn, held_u, xh, uh, w)[2]
+                    return out["y"]
+
+                xf = substitute(xh, self.states, X[k])
+                uf = substitute(uh, self.inputs, held_u)
+                cost = cost + self._cost(inst["costs"][k], xf, uf, y, None)
                 break
-            g.append(step(X[k], U[k], xh, uh, w) - X[k + 1])
+            uk, ak = V[k][:nu], V[k][nu:]
+            xown = ca.vertcat(X[k], A[k]) if nz else X[k]
+            xf, uf, yk, dx = sig(xown, uk, xh, uh, w)
+            cost = cost + self._cost(inst["costs"][k], xf, uf, lambda yk=yk: yk, ak)
+            if nz:
+                # (11c): the fast states at steady state under this stage's decisions.
+                g.append(dx[nx:])
+                lbg += [0.0] * nz
+                ubg += [0.0] * nz
+            g.append(step(X[k], A[k] if nz else ca.DM.zeros(0), uk, xh, uh, w) - X[k + 1])
             lbg += [0.0] * nx
             ubg += [0.0] * nx
             if not inst["bypass_rate"][k]:
                 for r in inst["rate_limits"]:
                     i = r["input"]
-                    prev = inst["u_prev"][i] if k == 0 else U[k - 1][i]
-                    g.append(U[k][i] - prev)
+                    prev = inst["u_prev"][i] if k == 0 else V[k - 1][i]
+                    g.append(V[k][i] - prev)
                     lbg.append(r["min"])
                     ubg.append(r["max"])
         for k in range(1, n + 1):
@@ -192,21 +244,27 @@ class Nlp:
                     lbg.append(b["lower"][k - 1])
                     ubg.append(inf)
         cost = cost + inst["slack_weight"] * sum(ca.sum1(s) for s in S) if ns else cost
-        self.w = ca.vertcat(*X, *U, *S)
+        self.w = ca.vertcat(*X, *V, *S, *A)
         self.f = cost
         self.g = ca.vertcat(*g)
         self.lbg, self.ubg = lbg, ubg
-        # x_0 = x0 as fixed bounds; inputs within their stage bounds; slacks non-negative.
+        # x_0 = x0 as fixed bounds; decisions within their stage bounds; slacks non-negative;
+        # algebraic states free.
         self.lbx = list(inst["x0"]) + [-inf] * (nx * n)
         self.ubx = list(inst["x0"]) + [inf] * (nx * n)
         for k in range(n):
             self.lbx += inst["u_min"][k]
             self.ubx += inst["u_max"][k]
-        self.lbx += [0.0] * (ns * n)
-        self.ubx += [inf] * (ns * n)
+        self.lbx += [0.0] * (ns * n) + [-inf] * (nz * n)
+        self.ubx += [inf] * (ns * n) + [inf] * (nz * n)
         guess = inst["guess"]
         self.w0 = [v for x in guess["x"] for v in x] + [v for u in guess["u"] for v in u]
         self.w0 += [v for s in guess["slack"] for v in s]
+        if nz:
+            alg = guess.get("algebraic") or []
+            if len(alg) != n:
+                raise ValueError("a steady_state_rk4 instance needs guess.algebraic for every stage")
+            self.w0 += [v for a in alg for v in a]
 
     def solver(self, hessian, tol):
         opts = {
@@ -223,11 +281,12 @@ class Nlp:
         return ca.nlpsol(f"ies_{self.inst['kind']}", "ipopt", nlp, opts)
 
     def unpack(self, w):
-        nx, nu, n = self.nx, self.nu, self.n
+        """States x_0..x_N and stage decisions v_0..v_{N-1} of an NLP point."""
+        nx, nv, n = self.nx, self.nu + self.na, self.n
         xs = [list(w[k * nx:(k + 1) * nx]) for k in range(n + 1)]
         off = nx * (n + 1)
-        us = [list(w[off + k * nu: off + (k + 1) * nu]) for k in range(n)]
-        return xs, us
+        vs = [list(w[off + k * nv: off + (k + 1) * nv]) for k in range(n)]
+        return xs, vs
 
 
 def percentile(values, q):

@@ -1,6 +1,7 @@
 """An EMPC instance exported by `ies bench --export` is the same NLP for CasADi + IPOPT on
 ies.fmu as for our engine: IPOPT, started from the exported initial guess, reaches the engine's
-optimal cost to 1e-6 relative (fast agent 1 of Table 3, N = 4)."""
+optimal cost to 1e-6 relative (fast agent 1 of Table 3, N = 4; the supervisory upper layer,
+N = 1)."""
 import copy
 import json
 import subprocess
@@ -53,3 +54,65 @@ def test_mismatched_variables_are_refused(instance, plant):
     other["variables"]["x"][0] = "not_a_state"
     with pytest.raises(ValueError, match="FMU states"):
         casadi_ipopt.Nlp(other, plant)
+
+
+@pytest.fixture(scope="module")
+def layer_instances(ies_bin, tmp_path_factory):
+    """The upper layer and the slow EMPC at N = 1 (one export: one day-ahead plan)."""
+    out = tmp_path_factory.mktemp("bench_export_layers")
+    subprocess.run(
+        [str(ies_bin), "bench", "--export", str(out), "--kinds", "upper,slow", "--horizon", "1"],
+        check=True,
+        capture_output=True,
+    )
+    return {k: json.loads((out / f"{k}.json").read_text()) for k in ("upper", "slow")}
+
+
+def test_ipopt_reaches_the_upper_layers_optimum(layer_instances, plant):
+    """The supervisory upper layer (whole plant, y_sp as an auxiliary decision bounded by the
+    comfort band, J_2 = alpha_2 (t_br - y_sp)^2), N = 1: IPOPT from the exported guess reaches
+    the engine's cost. The problem is flat (both solvers need hundreds of iterations): IPOPT's
+    tolerance 1e-6 keeps the test within seconds and still agrees to 1e-6."""
+    inst = layer_instances["upper"]
+    assert inst["model"]["aux"] == ["y_sp"]
+    assert len(inst["model"]["states"]) == 23 and len(inst["model"]["inputs"]) == 7
+    assert len(inst["u_min"][0]) == 8
+    band = (inst["u_min"][0][7], inst["u_max"][0][7])
+    assert any(s.get("minus", {}) and s["minus"]["kind"] == "aux" for s in inst["costs"][0]["squares"])
+    result = casadi_ipopt.solve(inst, plant, repeats=1, tol=1e-6)
+    assert result["success"], result["status"]
+    assert result["cost"] < inst["guess"]["cost"] - 0.1
+    assert result["cost_rel_diff"] < 1e-6, (result["cost"], inst["solution"]["plan"]["cost"])
+    y_sp = result["u"][0][7]
+    assert band[0] - 1e-6 <= y_sp <= band[1] + 1e-6
+    # The objective reads the set-point: without it in the comfort square, the same point
+    # costs alpha_2 t_br^2 more (about 10 * 22^2).
+    other = copy.deepcopy(inst)
+    for s in other["costs"][0]["squares"]:
+        s.pop("minus", None)
+    nlp, dropped = casadi_ipopt.Nlp(inst, plant), casadi_ipopt.Nlp(other, plant)
+    at = lambda n: float(casadi_ipopt.ca.Function("f", [n.w], [n.f])(n.w0))  # noqa: E731
+    assert at(nlp) == pytest.approx(inst["guess"]["cost"], rel=1e-9)
+    assert at(dropped) - at(nlp) > 1000.0
+
+
+def test_ipopt_reaches_the_slow_empcs_optimum(layer_instances, plant):
+    """The slow EMPC (eq. 11): five slow states by RK4, the other 18 as algebraic NLP variables
+    at steady state (11c, the FMU's own derivatives), N = 1: IPOPT from the exported guess
+    reaches the engine's cost."""
+    inst = layer_instances["slow"]
+    model = inst["model"]
+    assert model["type"] == "steady_state_rk4"
+    assert model["states"] == [16, 18, 19, 20, 22] and len(model["algebraic"]) == 18
+    nlp = casadi_ipopt.Nlp(inst, plant)
+    at = lambda n, w: float(casadi_ipopt.ca.Function("f", [n.w], [n.f])(w))  # noqa: E731
+    g = casadi_ipopt.ca.Function("g", [nlp.w], [nlp.g])
+    # At the guess, the exported algebraic states solve the FMU's steady-state equations and
+    # the costs agree: the same model and objective on both sides.
+    assert at(nlp, nlp.w0) == pytest.approx(inst["guess"]["cost"], rel=1e-9)
+    steady = g(nlp.w0).full().ravel()[:18]
+    assert max(abs(steady)) < 1e-6, steady
+    result = casadi_ipopt.solve(inst, plant, repeats=1, tol=1e-6)
+    assert result["success"], result["status"]
+    assert result["cost"] < inst["guess"]["cost"] - 1.0
+    assert result["cost_rel_diff"] < 1e-6, (result["cost"], inst["solution"]["plan"]["cost"])

@@ -48,7 +48,7 @@ pub struct SlowModel {
     fast: Vec<usize>,
     /// Newton convergence scale per state (typical magnitudes at the nominal point).
     scale: [f64; NX],
-    dt: f64,
+    pub(crate) dt: f64,
 }
 
 impl SlowModel {
