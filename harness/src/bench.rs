@@ -19,7 +19,13 @@
 //!   references), built as `Supervisory::solve_upper` builds it at the chosen time of Case 1:
 //!   the day-ahead plan's modes, inputs and references, the measured state being the
 //!   equilibrium of the plan's inputs under the forecast with the storage at its references
-//!   (as the closed loops start), the plan's input as the one applied before.
+//!   (as the closed loops start), the plan's input as the one applied before;
+//! - `slow`: the DEMPC's slow EMPC (eqs. 10, 11: the five slow states by RK4 over 60 s, the
+//!   other 18 at steady state, eq. 11c; 7 inputs and `y_sp,t`; N = 12), built as
+//!   `Dempc::with_settings` and the first `Dempc::solve_slow` build it, at the same state.
+//!
+//! Our solves of `upper` and `slow` are converged SQP solves with up to [`LAYER_MAX_ITER`]
+//! iterations; whatever their status, the row compares when the costs agree to [`COST_TOL`].
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -133,10 +139,10 @@ pub enum BenchError {
 /// Instance kinds `ies bench` knows.
 pub const KINDS: [&str; 5] = ["fast1", "fast2", "fast3", "upper", "slow"];
 
-/// SQP iteration limit of our converged solves of the upper layer: from the cold guess the
-/// engine's line search takes short steps on the whole-plant problem (see the closing note of
-/// the report).
-const UPPER_MAX_ITER: usize = 500;
+/// SQP iteration limit of our converged solves of the upper layer and the slow EMPC: from the
+/// cold guess the engine's line search takes steps of 1/64 to 1/256 on these flat whole-plant
+/// problems (IPOPT too needs hundreds of iterations on them).
+const LAYER_MAX_ITER: usize = 500;
 
 /// Regulation capacity of Case 1 (the instruction's scale).
 const CASE1_CAPACITY: f64 = 0.25;
@@ -576,7 +582,7 @@ fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         // Converged solves of the DEMPC's slow problem; as in the DEMPC, no curvature from
         // the economic terms (the implicit steady state has no exact second derivatives).
         settings: SqpSettings {
-            max_iter: UPPER_MAX_ITER,
+            max_iter: LAYER_MAX_ITER,
             hessian: HessianOptions {
                 economic_exact: false,
                 ..HessianOptions::default()
@@ -643,7 +649,7 @@ fn upper_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         nlp: Nlp::Upper(ocp),
         input,
         settings: SqpSettings {
-            max_iter: UPPER_MAX_ITER,
+            max_iter: LAYER_MAX_ITER,
             ..SqpSettings::default()
         },
     })
@@ -908,10 +914,12 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
     let mut notes = Vec::new();
     let fmu = args.fmu.clone().unwrap_or_else(default_fmu);
     let python = args.python.clone().unwrap_or_else(default_python);
-    // IPOPT needs seconds to minutes per solve of the whole-plant problems: fewer repeats.
+    // IPOPT needs seconds (slow EMPC) to minutes (upper layer, N = 12: about 400 s with the
+    // closed-loop runs of others on the machine) per solve of the whole-plant problems: one
+    // solve each, its time is the median and the p95.
     let ipopt_repeats = |inst: &BenchInstance| match inst.nlp {
         Nlp::Fast(_) => repeats.min(10),
-        Nlp::Upper(_) | Nlp::Slow(_) => repeats.min(if args.quick { 1 } else { 3 }),
+        Nlp::Upper(_) | Nlp::Slow(_) => 1,
     };
     let mut ipopt = Vec::new();
     for (inst, file) in instances.iter().zip(&files) {
