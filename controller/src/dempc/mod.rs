@@ -191,6 +191,8 @@ fn fast_ocp(
         objective,
         horizon,
         constraints,
+        x_scale,
+        u_scale,
     } = power_agent(plant, op, &spec)?;
     let objective = FastObjective {
         power: objective,
@@ -206,7 +208,7 @@ fn fast_ocp(
             })
             .collect(),
     };
-    Ocp::new(dynamics, objective, horizon, constraints)
+    Ocp::new(dynamics, objective, horizon, constraints)?.with_scaling(x_scale, u_scale)
 }
 
 fn range(i: usize) -> f64 {
@@ -340,7 +342,12 @@ impl Dempc {
             state_bounds: Vec::new(),
             slack_weight: 1e3,
         };
+        // Typical magnitudes: the slow states' and inputs' at the nominal point, 1 K for y_sp.
+        let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
+        u_scale.push(1.0);
+        let x_scale = slow_states.iter().map(|&i| mag[i]).collect();
         let ocp = Ocp::new(model, objective, settings.slow_horizon, constraints)
+            .and_then(|o| o.with_scaling(x_scale, u_scale))
             .map_err(problem_error("slow EMPC"))?;
         let slow = Sqp::with_backend(
             ocp,

@@ -1130,8 +1130,10 @@ mod tests {
         // N = 1: longer horizons need more than the engine's iteration budget from the cold
         // guess (its line search takes steps of 1/64 to 1/256 on this problem).
         let (ocp, input, op) = upper_instance(1);
+        // The step tolerance is in the problem's typical magnitudes (1e-6 of each variable).
         let settings = SqpSettings {
             max_iter: 400,
+            tol_step: 1e-6,
             ..SqpSettings::default()
         };
         let inst = export("upper", "test", 0.0, &ocp, &input, settings).unwrap();

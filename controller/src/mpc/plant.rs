@@ -378,6 +378,10 @@ pub fn power_agent(
         objective,
         spec.horizon,
         constraints,
+    )?
+    .with_scaling(
+        spec.states.iter().map(|&i| mag[i]).collect(),
+        spec.inputs.iter().map(|&i| mag[NX + i]).collect(),
     )
 }
 

@@ -281,6 +281,10 @@ pub struct Ocp<D, O> {
     pub horizon: usize,
     /// Input bounds, rate limits, soft state bounds.
     pub constraints: Constraints,
+    /// Typical magnitude of each state (all `1` unless set by [`Self::with_scaling`]).
+    pub x_scale: Vec<f64>,
+    /// Typical magnitude of each input.
+    pub u_scale: Vec<f64>,
 }
 
 impl<D: DiscreteDynamics, O: Objective> Ocp<D, O> {
@@ -355,7 +359,28 @@ impl<D: DiscreteDynamics, O: Objective> Ocp<D, O> {
             objective,
             horizon,
             constraints,
+            x_scale: vec![1.0; nx],
+            u_scale: vec![1.0; nu],
         })
+    }
+
+    /// The problem with typical magnitudes of its states and inputs. The solver measures
+    /// constraint violations, the exact penalty's multipliers and its step in these units, so
+    /// that variables of very different sizes (a cold-tank heat content of 1e5 J/K beside a
+    /// state of charge of 0.5) weigh alike in its line search and convergence tests. The
+    /// optimum itself does not depend on them.
+    pub fn with_scaling(mut self, x: Vec<f64>, u: Vec<f64>) -> Result<Self, ProblemError> {
+        check_len("x_scale", self.nx(), x.len())?;
+        check_len("u_scale", self.nu(), u.len())?;
+        if let Some(v) = x.iter().chain(&u).find(|v| !(v.is_finite() && **v > 0.0)) {
+            return Err(invalid(
+                "scaling",
+                format!("typical magnitudes must be positive and finite, got {v}"),
+            ));
+        }
+        self.x_scale = x;
+        self.u_scale = u;
+        Ok(self)
     }
 
     /// Number of states.

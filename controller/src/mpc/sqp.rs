@@ -26,6 +26,13 @@
 //! sum max(0, linear violations))`, with `mu` raised above the largest QP multiplier, accepts
 //! a step only when `phi` decreases (Armijo); a step that cannot decrease `phi` is rejected, so an
 //! iteration never makes the merit worse.
+//!
+//! Violations, multipliers and steps are measured in the problem's typical magnitudes
+//! ([`Ocp::with_scaling`]): a defect of state `i` counts as `|c_i| / s_i`, a bound or rate row
+//! of a variable as its violation over that variable's magnitude, and `mu` is compared with
+//! `|y_i| s_i`. Without it, on the plant's states (a cold-tank heat content near 3e5 beside a
+//! state of charge near 0.5) the penalty is set by the largest unscaled multiplier and the merit
+//! by the largest unscaled defect, and the line search crawls.
 
 use std::time::Instant;
 
@@ -80,9 +87,10 @@ pub struct SqpSettings {
     pub mode: Mode,
     /// Iteration limit of [`Mode::Converged`].
     pub max_iter: usize,
-    /// Step tolerance: converged when `||d||_inf <= tol_step * (1 + ||w||_inf)`.
+    /// Step tolerance: converged when `||d||_inf <= tol_step * (1 + ||w||_inf)`, both in the
+    /// problem's typical magnitudes.
     pub tol_step: f64,
-    /// Constraint violation tolerance (L1 over the horizon).
+    /// Constraint violation tolerance (L1 over the horizon, in typical magnitudes).
     pub tol_feas: f64,
     /// Armijo constant of the line search.
     pub armijo: f64,
@@ -146,7 +154,8 @@ pub struct Plan {
     pub slack: Vec<Vec<f64>>,
     /// Objective value including the slack penalty.
     pub cost: f64,
-    /// L1 norm of the dynamics defects `F(x_k,u_k,p_k) - x_{k+1}` and of `x_0 - x_hat`.
+    /// L1 norm of the dynamics defects `F(x_k,u_k,p_k) - x_{k+1}` and of `x_0 - x_hat`, each
+    /// over its state's typical magnitude ([`Ocp::with_scaling`]).
     pub defect: f64,
 }
 
@@ -262,6 +271,8 @@ pub struct Sqp<D, O, S = ClarabelQp> {
     settings: SqpSettings,
     backend: S,
     layout: Layout,
+    /// Typical magnitude of every entry of the decision vector `w` (slacks: the bounded state's).
+    w_scale: Vec<f64>,
     p_entries: Entries,
     a_entries: Entries,
     p_slot: Vec<usize>,
@@ -312,11 +323,26 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             horizon: n,
             n: n * (nx + nu + ns) + nx,
         };
+        let mut w_scale = Vec::with_capacity(layout.n);
+        for _ in 0..n {
+            w_scale.extend_from_slice(&ocp.x_scale);
+            w_scale.extend_from_slice(&ocp.u_scale);
+        }
+        w_scale.extend_from_slice(&ocp.x_scale);
+        for _ in 0..n {
+            w_scale.extend(
+                ocp.constraints
+                    .state_bounds
+                    .iter()
+                    .map(|b| ocp.x_scale[b.index]),
+            );
+        }
         Self {
             ocp,
             settings,
             backend,
             layout,
+            w_scale,
             p_entries: Entries::default(),
             a_entries: Entries::default(),
             p_slot: Vec::new(),
@@ -462,14 +488,17 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 break;
             }
             let d = &sol.x;
-            let step = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let step = d
+                .iter()
+                .zip(&self.w_scale)
+                .fold(0.0f64, |m, (v, s)| m.max(v.abs() / s));
             stats.last_step = step;
             if !step.is_finite() {
                 status = SolveStatus::Fallback(FailureKind::NonFinite);
                 break;
             }
-            // Exact-penalty parameter above the largest multiplier.
-            let ymax = sol.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            // Exact-penalty parameter above the largest multiplier (of the scaled rows).
+            let ymax = self.largest_multiplier(input, &sol.y);
             if mu < 1.1 * ymax {
                 mu = 2.0 * ymax;
                 merit = self.merit(&w, input, mu);
@@ -480,7 +509,10 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 .as_ref()
                 .map_or(0.0, |qp| qp.q.iter().zip(d).map(|(a, b)| a * b).sum());
             let slope = qd - mu * infeas;
-            let wnorm = w.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let wnorm = w
+                .iter()
+                .zip(&self.w_scale)
+                .fold(0.0f64, |m, (v, s)| m.max(v.abs() / s));
             let small = step <= self.settings.tol_step * (1.0 + wnorm);
             let mut alpha = 1.0;
             let mut accepted = None;
@@ -760,14 +792,50 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         cost + rho * w[l.n_states_inputs()..].iter().sum::<f64>()
     }
 
-    /// L1 norm of the dynamics defects and of `x_0 - x_hat`.
+    /// The largest multiplier of the QP's rows in typical magnitudes (`|y_i| s_i`, with `s_i`
+    /// the state's for `x_0` and the dynamics, the first variable's for a linear row).
+    ///
+    /// An upper and a lower row of the same expression (an input's bounds, a rate limit) count
+    /// as one constraint with multiplier `y_upper - y_lower`: when a unit is off its input is
+    /// pinned by `0 <= u <= 0`, both rows are active, and an interior-point method returns two
+    /// large multipliers of which only the difference is determined. Their size would set the
+    /// penalty, and the merit would then weigh rounding-level defects above the objective.
+    fn largest_multiplier(&self, input: &StageInput, y: &[f64]) -> f64 {
+        let l = self.layout;
+        let n_eq = (self.ocp.horizon + 1) * l.nx;
+        let mut ymax = y[..n_eq].iter().enumerate().fold(0.0f64, |m, (r, v)| {
+            m.max(v.abs() * self.ocp.x_scale[r % l.nx])
+        });
+        let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
+        self.for_each_linear_row(input, |row, _| rows.push(row.to_vec()));
+        let y_in = &y[n_eq..];
+        let opposite = |a: &[(usize, f64)], b: &[(usize, f64)]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.0 == q.0 && p.1 == -q.1)
+        };
+        let mut r = 0;
+        while r < rows.len() {
+            let s = self.w_scale[rows[r][0].0];
+            if r + 1 < rows.len() && opposite(&rows[r], &rows[r + 1]) {
+                ymax = ymax.max((y_in[r] - y_in[r + 1]).abs() * s);
+                r += 2;
+            } else {
+                ymax = ymax.max(y_in[r].abs() * s);
+                r += 1;
+            }
+        }
+        ymax
+    }
+
+    /// L1 norm of the dynamics defects and of `x_0 - x_hat`, in typical magnitudes.
     fn defect(&self, w: &[f64], input: &StageInput) -> f64 {
         let l = self.layout;
+        let xs = &self.ocp.x_scale;
         let mut xn = vec![0.0; l.nx];
         let mut sum: f64 = w[..l.nx]
             .iter()
             .zip(&input.x0)
-            .map(|(a, b)| (a - b).abs())
+            .zip(xs)
+            .map(|((a, b), s)| (a - b).abs() / s)
             .sum();
         for k in 0..self.ocp.horizon {
             self.ocp.dynamics.step(
@@ -779,18 +847,19 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             sum += xn
                 .iter()
                 .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
-                .map(|(a, b)| (a - b).abs())
+                .zip(xs)
+                .map(|((a, b), s)| (a - b).abs() / s)
                 .sum::<f64>();
         }
         sum
     }
 
-    /// L1 violation of all constraints at `w`.
+    /// L1 violation of all constraints at `w`, in typical magnitudes.
     fn infeasibility(&self, w: &[f64], input: &StageInput) -> f64 {
         let mut lin = 0.0;
         self.for_each_linear_row(input, |row, rhs| {
             let lhs: f64 = row.iter().map(|&(c, a)| a * w[c]).sum();
-            lin += (lhs - rhs).max(0.0);
+            lin += (lhs - rhs).max(0.0) / self.w_scale[row[0].0];
         });
         self.defect(w, input) + lin
     }

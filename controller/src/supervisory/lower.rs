@@ -140,6 +140,10 @@ pub fn lower_ocp(
         objective,
         spec.horizon,
         constraints,
+    )?
+    .with_scaling(
+        spec.states.iter().map(|&i| mag[i]).collect(),
+        spec.inputs.iter().map(|&i| mag[NX + i]).collect(),
     )
 }
 

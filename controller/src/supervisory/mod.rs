@@ -78,12 +78,13 @@ impl Default for SupervisorySettings {
                 ..SqpSettings::default()
             },
             lower: LowerSettings::default(),
-            // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge.
+            // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge. The
+            // tolerances are in typical magnitudes (a step below 1e-4 of each variable's size).
             lower_sqp: SqpSettings {
                 mode: Mode::Converged,
                 max_iter: 4,
-                tol_step: 1e-6,
-                tol_feas: 1e-6,
+                tol_step: 1e-4,
+                tol_feas: 1e-4,
                 ..SqpSettings::default()
             },
         }

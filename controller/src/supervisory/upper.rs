@@ -231,12 +231,16 @@ pub fn upper_ocp(
         state_bounds: bounded_states(&[T_BR]),
         slack_weight: 1e3,
     };
+    // Typical magnitudes at the nominal point; 1 K for y_sp.
+    let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
+    u_scale.push(1.0);
     Ocp::new(
         Rk4::new(model, s.dt, substeps)?,
         objective,
         s.horizon,
         constraints,
-    )
+    )?
+    .with_scaling(mag[..NX].to_vec(), u_scale)
 }
 
 /// Rate limits `|u_j,k - u_j,k-1| <= fraction (u_max - u_min)` (eq. 11g) for the plant inputs

@@ -459,6 +459,53 @@ fn reactor_converges_with_monotone_merit_and_both_hessians_agree() {
     assert!(((c0 - c1) / c1).abs() < 1e-9, "{costs:?}");
 }
 
+#[test]
+fn typical_magnitudes_change_the_path_not_the_optimum() {
+    // The reactor in its states' and input's typical magnitudes: the same converged plan, and
+    // the merit still decreases at every step.
+    let case = ReactorCase::standard();
+    let input = case.input(&case.x0, case.u_prev, 0);
+    let plain = Sqp::new(case.ocp(), converged_settings(false))
+        .solve(&input)
+        .unwrap();
+    let scaled_ocp = case.ocp().with_scaling(vec![0.4, 0.3], vec![1.5]).unwrap();
+    let scaled = Sqp::new(scaled_ocp, converged_settings(false))
+        .solve(&input)
+        .unwrap();
+    for rep in [&plain, &scaled] {
+        assert_eq!(rep.status, SolveStatus::Converged, "{:?}", rep.stats);
+        for (a, b) in &rep.stats.merit_steps {
+            assert!(b <= a, "merit grew: {a} -> {b}");
+        }
+    }
+    assert!(((plain.plan.cost - scaled.plan.cost) / plain.plan.cost).abs() < 1e-9);
+    for (a, b) in plain.plan.u.iter().zip(&scaled.plan.u) {
+        assert!((a[0] - b[0]).abs() < 1e-6, "{a:?} vs {b:?}");
+    }
+    assert!(case.ocp().with_scaling(vec![1.0, 0.0], vec![1.0]).is_err());
+    assert!(case.ocp().with_scaling(vec![1.0], vec![1.0]).is_err());
+}
+
+#[test]
+fn a_pinned_input_counts_once_in_the_penalty_parameter() {
+    // N = 1, rows after x_0 and the dynamics (2 rows): input upper/lower, rate upper/lower,
+    // the state bound, the slack sign. An input pinned by 0 <= u <= 0 has both bound rows
+    // active with equal, arbitrarily large multipliers: only their difference is a multiplier.
+    let sqp = linear_sqp(1);
+    let mut input = StageInput::new(vec![0.4], vec![0.0], vec![vec![0.05], vec![0.05]]);
+    input.u_min = Some(vec![vec![0.0]]);
+    input.u_max = Some(vec![vec![0.0]]);
+    let y = [0.2, -0.1, 1e6 + 0.25, 1e6, 0.05, 0.0, 0.15, 0.1];
+    assert!((sqp.largest_multiplier(&input, &y) - 0.25).abs() < 1e-9);
+    // In typical magnitudes: |y_i| s_i, the pair's difference on the input's scale.
+    let ocp = linear_sqp(1)
+        .ocp
+        .with_scaling(vec![2.0], vec![10.0])
+        .unwrap();
+    let scaled = Sqp::new(ocp, SqpSettings::default());
+    assert!((scaled.largest_multiplier(&input, &y) - 2.5).abs() < 1e-9);
+}
+
 /// The Python interpreter of the test environment (tests/run-all.sh exports IES_PYTHON).
 fn python() -> std::path::PathBuf {
     std::env::var_os("IES_PYTHON").map_or_else(
