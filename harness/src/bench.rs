@@ -527,7 +527,12 @@ fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         slack_weight: 1e3,
     };
     let n = horizon.unwrap_or(settings.slow_horizon);
-    let ocp = Ocp::new(model, objective, n, constraints)?;
+    // Typical magnitudes as the DEMPC's: the slow states' and inputs' at the nominal point,
+    // 1 K for y_sp.
+    let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
+    u_scale.push(1.0);
+    let x_scale = slow_states.iter().map(|&i| mag[i]).collect();
+    let ocp = Ocp::new(model, objective, n, constraints)?.with_scaling(x_scale, u_scale)?;
 
     let Start {
         x: x_m,
