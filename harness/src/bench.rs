@@ -33,12 +33,11 @@ use std::time::Instant;
 
 use controller::closed_loop::ControlError;
 use controller::dempc::slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA};
-use controller::dempc::{gated_bounds, DempcSettings};
+use controller::dempc::{gated_bounds, slow_ocp, DempcSettings};
 use controller::mpc::export::{export_with, DescribeObjective, ExportError, ExportModel, Instance};
 use controller::mpc::{
-    power_agent, Constraints, HessianOptions, Ocp, PlantSubsystem, PowerAgentSpec, PowerObjective,
-    PowerStage, ProblemError, RateLimit, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings,
-    StageInput,
+    power_agent, HessianOptions, Ocp, PlantSubsystem, PowerAgentSpec, PowerObjective, PowerStage,
+    ProblemError, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
 };
 use controller::problems::{build, paper_decomposition, Problem, Setup};
 use controller::schedule::{plan_day, Schedule, ScheduleError, ScheduleSettings};
@@ -47,7 +46,6 @@ use controller::supervisory::upper::{
 };
 use fmi_import::{CommunicationGrid, Fmu, VarType};
 use plant_model::variables::DISTURBANCES;
-use plant_model::variables::INPUTS;
 use plant_model::{OperatingPoint, Plant, NU, NX, NZ};
 use scenario::{Realization, Scenario, ScenarioError};
 use serde::Serialize;
@@ -481,58 +479,15 @@ fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         t,
         horizon,
     } = *at;
-    let settings = DempcSettings::default();
+    let defaults = DempcSettings::default();
+    let settings = DempcSettings {
+        slow_horizon: horizon.unwrap_or(defaults.slow_horizon),
+        ..defaults
+    };
     let d = paper_decomposition(plant)?;
     let slow_states = controller::problems::plant_indices(&d, &d.slow_subsystem().states, 'x');
-    let mag = plant.typical_magnitudes(op);
-    let model = SlowModel::new(
-        plant.clone(),
-        slow_states.clone(),
-        std::array::from_fn(|i| mag[i]),
-        settings.slow_dt,
-    );
-    let pos = |i: usize| {
-        slow_states
-            .iter()
-            .position(|&s| s == i)
-            .ok_or_else(|| BenchError::Settings(format!("state x{} is not slow", i + 1)))
-    };
-    let range = |i: usize| INPUTS[i].max - INPUTS[i].min;
-    let objective = SlowObjective {
-        model: model.clone(),
-        alpha_1: settings.slow_alpha[0],
-        alpha_2: settings.slow_alpha[1],
-        alpha_3: settings.slow_alpha[2],
-        r_storage: settings.slow_r_storage,
-        r_u: std::array::from_fn(|i| settings.slow_r_u / (range(i) * range(i))),
-        storage_index: [pos(upper::C_SOC)?, pos(upper::C_SOT)?],
-        t_br_index: pos(upper::T_BR)?,
-    };
-    // Nominal bounds as the DEMPC's (the set-point's are the comfort band per stage).
-    let mut u_min: Vec<f64> = INPUTS.iter().map(|v| v.min.min(0.0)).collect();
-    let mut u_max: Vec<f64> = INPUTS.iter().map(|v| v.max).collect();
-    u_min.push(10.0);
-    u_max.push(35.0);
-    let constraints = Constraints {
-        u_min,
-        u_max,
-        rate_limits: (0..NU)
-            .map(|i| RateLimit {
-                index: i,
-                min: -settings.slow_rate_fraction * range(i),
-                max: settings.slow_rate_fraction * range(i),
-            })
-            .collect(),
-        state_bounds: Vec::new(),
-        slack_weight: 1e3,
-    };
-    let n = horizon.unwrap_or(settings.slow_horizon);
-    // Typical magnitudes as the DEMPC's: the slow states' and inputs' at the nominal point,
-    // 1 K for y_sp.
-    let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
-    u_scale.push(1.0);
-    let x_scale = slow_states.iter().map(|&i| mag[i]).collect();
-    let ocp = Ocp::new(model, objective, n, constraints)?.with_scaling(x_scale, u_scale)?;
+    let n = settings.slow_horizon;
+    let ocp = slow_ocp(plant, op, &slow_states, &settings)?;
 
     let Start {
         x: x_m,
@@ -598,7 +553,7 @@ fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
 }
 
 /// The upper layer's problem and solve call at `t` of Case 1 (see the module documentation),
-/// stage data as `Supervisory::upper_stage` assembles them.
+/// stages from `UpperStage::at`, as the supervisory controller builds them.
 fn upper_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
     let Layers {
         plant,
@@ -619,18 +574,13 @@ fn upper_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
     let xi = realization.xi(t);
     let stages: Vec<UpperStage> = (0..=n)
         .map(|k| {
-            let tk = t + k as f64 * settings.dt;
-            let mut data = [0.0; upper::UPPER_DATA];
-            data[..6].copy_from_slice(&money_data(scenario, schedule, tk, xi));
-            data[6] = schedule.soc_ref_at(tk);
-            data[7] = schedule.sot_ref_at(tk);
-            UpperStage {
-                z: schedule.z_at(tk),
-                w: realization.disturbance(tk),
-                data,
-                u_day: schedule.inputs_at(tk),
-                band: scenario.comfort.band(tk),
-            }
+            UpperStage::at(
+                scenario,
+                realization,
+                schedule,
+                t + k as f64 * settings.dt,
+                xi,
+            )
         })
         .collect();
     let start = start_state(plant, op, realization, schedule, t)?;

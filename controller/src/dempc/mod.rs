@@ -164,6 +164,63 @@ fn agent_sqp_settings(iterations: usize) -> SqpSettings {
     }
 }
 
+/// The slow EMPC's problem (eqs. 10 and 11) over the plant's `slow_states`: the model with the
+/// other states at steady state (11c), the objective J1 to J4, all seven inputs and `y_sp,t` as
+/// decisions (nominal bounds; the per-stage z gating and comfort band are set per solve), rate
+/// limits (11g), and typical magnitudes at `op` (1 K for `y_sp,t`).
+pub fn slow_ocp(
+    plant: &Plant,
+    op: &plant_model::OperatingPoint,
+    slow_states: &[usize],
+    settings: &DempcSettings,
+) -> Result<Ocp<SlowModel, SlowObjective>, ProblemError> {
+    let mag = plant.typical_magnitudes(op);
+    let scale: [f64; NX] = std::array::from_fn(|i| mag[i]);
+    let model = SlowModel::new(plant.clone(), slow_states.to_vec(), scale, settings.slow_dt);
+    let pos = |i: usize| {
+        slow_states
+            .iter()
+            .position(|&s| s == i)
+            .ok_or_else(|| ProblemError::Invalid {
+                what: "slow states",
+                why: format!("state x{} is not slow", i + 1),
+            })
+    };
+    let objective = SlowObjective {
+        model: model.clone(),
+        alpha_1: settings.slow_alpha[0],
+        alpha_2: settings.slow_alpha[1],
+        alpha_3: settings.slow_alpha[2],
+        r_storage: settings.slow_r_storage,
+        r_u: std::array::from_fn(|i| settings.slow_r_u / (range(i) * range(i))),
+        storage_index: [pos(16)?, pos(18)?],
+        t_br_index: pos(22)?,
+    };
+    let (band_lo, band_hi) = (10.0, 35.0);
+    let mut u_min: Vec<f64> = INPUTS.iter().map(|v| v.min.min(0.0)).collect();
+    let mut u_max: Vec<f64> = INPUTS.iter().map(|v| v.max).collect();
+    u_min.push(band_lo);
+    u_max.push(band_hi);
+    let rate_limits = (0..NU)
+        .map(|i| RateLimit {
+            index: i,
+            min: -settings.slow_rate_fraction * range(i),
+            max: settings.slow_rate_fraction * range(i),
+        })
+        .collect();
+    let constraints = Constraints {
+        u_min,
+        u_max,
+        rate_limits,
+        state_bounds: Vec::new(),
+        slack_weight: 1e3,
+    };
+    let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
+    u_scale.push(1.0);
+    let x_scale = slow_states.iter().map(|&i| mag[i]).collect();
+    Ocp::new(model, objective, settings.slow_horizon, constraints)?.with_scaling(x_scale, u_scale)
+}
+
 /// The problem of a fast agent over plant `states` and `inputs` (eqs. 12 and 13b to 13g): the
 /// power agent of [`power_agent`] with the (13g) slack term of [`FastObjective`].
 fn fast_ocp(
@@ -302,53 +359,8 @@ impl Dempc {
                 settings.fast_horizons.len()
             )));
         }
-        let mag = plant.typical_magnitudes(&op);
-        let scale: [f64; NX] = std::array::from_fn(|i| mag[i]);
-
-        // Slow EMPC.
-        let model = SlowModel::new(plant.clone(), slow_states.clone(), scale, settings.slow_dt);
-        let pos = |i: usize| {
-            slow_states
-                .iter()
-                .position(|&s| s == i)
-                .ok_or_else(|| failed(format!("state x{} is not slow", i + 1)))
-        };
-        let objective = SlowObjective {
-            model: model.clone(),
-            alpha_1: settings.slow_alpha[0],
-            alpha_2: settings.slow_alpha[1],
-            alpha_3: settings.slow_alpha[2],
-            r_storage: settings.slow_r_storage,
-            r_u: std::array::from_fn(|i| settings.slow_r_u / (range(i) * range(i))),
-            storage_index: [pos(16)?, pos(18)?],
-            t_br_index: pos(22)?,
-        };
-        let (band_lo, band_hi) = (10.0, 35.0);
-        let mut u_min: Vec<f64> = INPUTS.iter().map(|v| v.min.min(0.0)).collect();
-        let mut u_max: Vec<f64> = INPUTS.iter().map(|v| v.max).collect();
-        u_min.push(band_lo);
-        u_max.push(band_hi);
-        let rate_limits = (0..NU)
-            .map(|i| RateLimit {
-                index: i,
-                min: -settings.slow_rate_fraction * range(i),
-                max: settings.slow_rate_fraction * range(i),
-            })
-            .collect();
-        let constraints = Constraints {
-            u_min,
-            u_max,
-            rate_limits,
-            state_bounds: Vec::new(),
-            slack_weight: 1e3,
-        };
-        // Typical magnitudes: the slow states' and inputs' at the nominal point, 1 K for y_sp.
-        let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
-        u_scale.push(1.0);
-        let x_scale = slow_states.iter().map(|&i| mag[i]).collect();
-        let ocp = Ocp::new(model, objective, settings.slow_horizon, constraints)
-            .and_then(|o| o.with_scaling(x_scale, u_scale))
-            .map_err(problem_error("slow EMPC"))?;
+        let ocp =
+            slow_ocp(plant, &op, &slow_states, &settings).map_err(problem_error("slow EMPC"))?;
         let slow = Sqp::with_backend(
             ocp,
             agent_sqp_settings(settings.slow_sqp_iterations),

@@ -214,28 +214,6 @@ impl Supervisory {
         }
     }
 
-    fn upper_stage(&self, t: f64, xi: f64) -> UpperStage {
-        let prices = &self.scenario.prices;
-        let y_eb = self.schedule.baseline_at(t);
-        UpperStage {
-            z: self.schedule.z_at(t),
-            w: self.realization.disturbance(t),
-            data: [
-                (1.0 + xi) * y_eb,
-                prices.p_se(t),
-                prices.p_mg,
-                prices.p_pn(t),
-                prices.p_f,
-                // p_cm xi_as y_e^b: CAD/MWh * kW / 1000 = CAD/h.
-                prices.p_cm(t) * xi.abs() * y_eb / 1000.0,
-                self.schedule.soc_ref_at(t),
-                self.schedule.sot_ref_at(t),
-            ],
-            u_day: self.schedule.inputs_at(t),
-            band: self.scenario.comfort.band(t),
-        }
-    }
-
     fn solve_upper(
         &mut self,
         m: &Measurement,
@@ -245,7 +223,15 @@ impl Supervisory {
         let dt = self.settings.upper.dt;
         let n = self.upper.ocp().horizon;
         let stages: Vec<UpperStage> = (0..=n)
-            .map(|k| self.upper_stage(m.t + k as f64 * dt, m.xi))
+            .map(|k| {
+                UpperStage::at(
+                    &self.scenario,
+                    &self.realization,
+                    &self.schedule,
+                    m.t + k as f64 * dt,
+                    m.xi,
+                )
+            })
             .collect();
         let input = upper::upper_input(
             self.upper.ocp().dynamics.model(),

@@ -24,11 +24,14 @@
 use plant_model::variables::{INPUTS, STATES};
 use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
 
+use scenario::{Realization, Scenario};
+
 use crate::mpc::plant::P_W;
 use crate::mpc::{
     Constraints, ContinuousDynamics, Objective, Ocp, PlantSubsystem, ProblemError, RateLimit, Rk4,
     Scalar, StageInput, StateBound,
 };
+use crate::schedule::Schedule;
 
 /// Index of the building temperature t_br (x23).
 pub const T_BR: usize = 22;
@@ -355,6 +358,39 @@ pub struct UpperStage {
     pub u_day: [f64; NU],
     /// Comfort band `[lo, hi]`, degC.
     pub band: [f64; 2],
+}
+
+impl UpperStage {
+    /// The stage at time `t` (s since 00:00) under the measured regulation factor `xi`: modes,
+    /// storage references and inputs from the day-ahead `schedule`, the forecast from
+    /// `realization`, prices and comfort band from `scenario`.
+    pub fn at(
+        scenario: &Scenario,
+        realization: &Realization,
+        schedule: &Schedule,
+        t: f64,
+        xi: f64,
+    ) -> Self {
+        let prices = &scenario.prices;
+        let y_eb = schedule.baseline_at(t);
+        Self {
+            z: schedule.z_at(t),
+            w: realization.disturbance(t),
+            data: [
+                (1.0 + xi) * y_eb,
+                prices.p_se(t),
+                prices.p_mg,
+                prices.p_pn(t),
+                prices.p_f,
+                // p_cm xi_as y_e^b: CAD/MWh * kW / 1000 = CAD/h.
+                prices.p_cm(t) * xi.abs() * y_eb / 1000.0,
+                schedule.soc_ref_at(t),
+                schedule.sot_ref_at(t),
+            ],
+            u_day: schedule.inputs_at(t),
+            band: scenario.comfort.band(t),
+        }
+    }
 }
 
 /// The data of one solve: `stages` has `N + 1` entries (stage `N` for the terminal terms),
