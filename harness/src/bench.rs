@@ -2,8 +2,8 @@
 //! NLPs, and the figures of a whole run (issue 10).
 //!
 //! For each instance kind the command builds one solve call of that EMPC, exports it
-//! ([`controller::mpc::export`]), solves it repeatedly with our SQP from the cold initial guess
-//! (median and 95th percentile wall time) and hands the exported file to
+//! ([`controller::mpc::export`]), solves it repeatedly with our SQP from the instance's initial
+//! guess (median and 95th percentile wall time) and hands the exported file to
 //! `tests/bench/casadi_ipopt.py`, which rebuilds the NLP in CasADi on `ies.fmu` and solves it
 //! with IPOPT from the same guess. The optimal costs must agree to [`COST_TOL`] (relative) for
 //! the comparison to count. Then: FMU `doStep` throughput through `fmi-import`, the wall time of
@@ -16,34 +16,44 @@
 //!   operating point with the scenario's forecasts, prices and instruction of the chosen time;
 //! - `upper`: the supervisory real-time MPC of P2 to P4 (section 5.1: the whole plant, 23 states,
 //!   7 inputs and the set-point `y_sp,t`, 60 s, N = 12, eq. 5 with the day-ahead storage
-//!   references), built as `Supervisory::solve_upper` builds it at the chosen time of Case 1:
+//!   references): the call at the chosen time of a P2 closed loop of Case 1 run through
+//!   `ies.fmu` from [`RUN_LEAD_S`] before (`Supervisory::next_upper_call`), started from the
+//!   controller's warm start (its shifted plan), as the closed loop starts it;
+//! - `slow`: the DEMPC's slow EMPC (eqs. 10, 11: the five slow states by RK4 over 60 s, the
+//!   other 18 at steady state, eq. 11c; 7 inputs and `y_sp,t`; N = 12): likewise the call of a
+//!   P1 closed loop (`Dempc::next_slow_call`) from its warm start;
+//! - `upper_cold` (named only): the upper layer's problem from the cold guess, built as
+//!   `Supervisory::solve_upper` builds it at the chosen time of Case 1:
 //!   the day-ahead plan's modes, inputs and references, the measured state being the
 //!   equilibrium of the plan's inputs under the forecast with the storage at its references
 //!   (as the closed loops start), the plan's input as the one applied before;
-//! - `slow`: the DEMPC's slow EMPC (eqs. 10, 11: the five slow states by RK4 over 60 s, the
-//!   other 18 at steady state, eq. 11c; 7 inputs and `y_sp,t`; N = 12), built as
+//! - `slow_cold` (named only): the slow EMPC from the cold guess, built as
 //!   `Dempc::with_settings` and the first `Dempc::solve_slow` build it, at the same state.
 //!
-//! Our solves of `upper` and `slow` are converged SQP solves with up to [`LAYER_MAX_ITER`]
-//! iterations; whatever their status, the row compares when the costs agree to [`COST_TOL`].
+//! Our solves of the layers are converged SQP solves (the controller's SQP settings otherwise)
+//! with up to [`LAYER_MAX_ITER`] iterations; whatever their status, the row compares when the
+//! costs agree to [`COST_TOL`]. From the cold guess the whole-plant problems need hundreds of
+//! line-search-limited iterations of either solver; a closed loop starts there only at its
+//! first call.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use controller::closed_loop::ControlError;
+use controller::closed_loop::{ControlError, Controller, Measurement};
 use controller::dempc::slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA};
-use controller::dempc::{gated_bounds, slow_ocp, DempcSettings};
+use controller::dempc::{gated_bounds, slow_ocp, Dempc, DempcSettings};
 use controller::mpc::export::{export_with, DescribeObjective, ExportError, ExportModel, Instance};
 use controller::mpc::{
-    power_agent, HessianOptions, Ocp, PlantSubsystem, PowerAgentSpec, PowerObjective, PowerStage,
-    ProblemError, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
+    power_agent, HessianOptions, Mode, Ocp, Plan, PlantSubsystem, PowerAgentSpec, PowerObjective,
+    PowerStage, ProblemError, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
 };
 use controller::problems::{build, paper_decomposition, Problem, Setup};
 use controller::schedule::{plan_day, Schedule, ScheduleError, ScheduleSettings};
 use controller::supervisory::upper::{
     self, upper_input, upper_ocp, UpperOcp, UpperSettings, UpperStage,
 };
+use controller::supervisory::{self, Supervisory, SupervisoryError, SupervisorySettings};
 use fmi_import::{CommunicationGrid, Fmu, VarType};
 use plant_model::variables::DISTURBANCES;
 use plant_model::{OperatingPoint, Plant, NU, NX, NZ};
@@ -132,10 +142,34 @@ pub enum BenchError {
     /// The day-ahead plan (for the upper layer's instance) failed.
     #[error("day-ahead plan: {0}")]
     Schedule(#[from] ScheduleError),
+    /// The supervisory controller could not be built.
+    #[error("supervisory controller: {0}")]
+    Supervisory(#[from] SupervisoryError),
+    /// The closed loop an instance is taken from failed.
+    #[error("closed loop: {0}")]
+    Run(#[from] RunError),
+    /// The FMU could not be opened.
+    #[error("FMU: {0}")]
+    Fmu(#[from] fmi_import::Error),
 }
 
 /// Instance kinds `ies bench` knows.
-pub const KINDS: [&str; 5] = ["fast1", "fast2", "fast3", "upper", "slow"];
+pub const KINDS: [&str; 7] = [
+    "fast1",
+    "fast2",
+    "fast3",
+    "upper",
+    "slow",
+    "upper_cold",
+    "slow_cold",
+];
+
+/// The kinds run when `--kinds` is not given (the cold whole-plant solves take IPOPT minutes).
+pub const DEFAULT_KINDS: [&str; 5] = ["fast1", "fast2", "fast3", "upper", "slow"];
+
+/// How long the closed loop runs before the `upper` and `slow` instances are taken from it, s:
+/// ten samples of the layer, so that the call starts from the controller's shifted warm start.
+pub const RUN_LEAD_S: f64 = 600.0;
 
 /// SQP iteration limit of our converged solves of the upper layer and the slow EMPC: from the
 /// cold guess the engine's line search takes steps of 1/64 to 1/256 on these flat whole-plant
@@ -287,6 +321,8 @@ struct BenchInstance {
     description: String,
     nlp: Nlp,
     input: StageInput,
+    /// The primal point both solvers start from (`None`: the engine's cold guess).
+    start: Option<Plan>,
     settings: SqpSettings,
 }
 
@@ -298,6 +334,7 @@ impl BenchInstance {
             t,
             o,
             &self.input,
+            self.start.as_ref(),
             self.settings,
             false,
         ))
@@ -308,7 +345,7 @@ impl BenchInstance {
     }
 
     fn time(&self, repeats: usize) -> Result<OursFigures, BenchError> {
-        on_ocp!(&self.nlp, o => time_ours(o, &self.input, self.settings, repeats))
+        on_ocp!(&self.nlp, o => time_ours(o, &self.input, self.start.as_ref(), self.settings, repeats))
     }
 
     /// Decision variables `(N+1) nx + N nu + N ns`.
@@ -399,6 +436,7 @@ fn fast_instances(
             ),
             nlp: Nlp::Fast(ocp),
             input,
+            start: None,
             settings: SqpSettings::default(),
         });
     }
@@ -529,7 +567,7 @@ fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
     input.u_max = Some(hi);
     input.bypass_rate = bypass;
     Ok(BenchInstance {
-        kind: "slow".into(),
+        kind: "slow_cold".into(),
         description: format!(
             "slow EMPC of the DEMPC (eqs. 10, 11): slow states x17, x19, x20, x21, x23 by one \
              RK4 step, the other 18 at steady state (11c), 7 inputs and y_sp, dt {} s, N {n}; \
@@ -539,6 +577,7 @@ fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         ),
         nlp: Nlp::Slow(Box::new(ocp)),
         input,
+        start: None,
         // Converged solves of the DEMPC's slow problem; as in the DEMPC, no curvature from
         // the economic terms (the implicit steady state has no exact second derivatives).
         settings: SqpSettings {
@@ -592,7 +631,7 @@ fn upper_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         Some(start.z),
     )?;
     Ok(BenchInstance {
-        kind: "upper".into(),
+        kind: "upper_cold".into(),
         description: format!(
             "supervisory upper-layer MPC (P2-P4, section 5.1): whole plant, 23 states, \
              7 inputs and y_sp, eq. (5) with the day-ahead storage references, dt {} s, N {n}, \
@@ -603,16 +642,133 @@ fn upper_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         ),
         nlp: Nlp::Upper(ocp),
         input,
-        settings: SqpSettings {
-            max_iter: LAYER_MAX_ITER,
-            ..SqpSettings::default()
-        },
+        start: None,
+        settings: converged(&SupervisorySettings::default().upper_sqp),
+    })
+}
+
+/// The closed loop of `controller` through the FMU over the [`RUN_LEAD_S`] before `at.t`, and
+/// the measurement at `at.t` (as the loop's next call would read it).
+fn run_to(
+    fmu: &Fmu,
+    at: &Layers<'_>,
+    controller: &mut dyn Controller,
+) -> Result<Measurement, BenchError> {
+    let settings = RunSettings {
+        t0: at.t - RUN_LEAD_S,
+        duration: RUN_LEAD_S,
+        step: 5.0,
+    };
+    let out = run_closed_loop(
+        fmu,
+        at.scenario,
+        at.realization,
+        at.schedule,
+        controller,
+        &settings,
+        |_, _, _| {},
+    )?;
+    let last = out
+        .records
+        .last()
+        .ok_or_else(|| BenchError::Settings("the closed loop recorded nothing".into()))?;
+    Ok(Measurement {
+        t: last.time,
+        x: last.x,
+        y: [last.p_sl, last.x[upper::T_BR]],
+        w: last.w,
+        xi: last.xi,
+    })
+}
+
+/// Our converged solves of a layer's call: the controller's SQP settings (Hessian options,
+/// tolerances) run to convergence.
+fn converged(controller: &SqpSettings) -> SqpSettings {
+    SqpSettings {
+        mode: Mode::Converged,
+        max_iter: LAYER_MAX_ITER,
+        ..*controller
+    }
+}
+
+fn setup_of(at: &Layers<'_>) -> Result<Setup, BenchError> {
+    Ok(Setup::new(
+        at.plant.clone(),
+        at.scenario.clone(),
+        at.realization.clone(),
+        at.schedule.clone(),
+    )?)
+}
+
+/// The upper layer's call at `at.t` of a P2 closed loop (Case 1, through the FMU from
+/// `at.t - RUN_LEAD_S`), with the controller's warm start.
+fn upper_run_instance(at: &Layers<'_>, fmu: &Fmu) -> Result<BenchInstance, BenchError> {
+    let setup = setup_of(at)?;
+    let config = supervisory::configuration(Problem::P2, &setup)?;
+    let mut settings = SupervisorySettings::default();
+    if let Some(n) = at.horizon {
+        settings.upper.horizon = n;
+    }
+    let mut p2 = Supervisory::new(&config, &setup, settings)?;
+    let m = run_to(fmu, at, &mut p2)?;
+    let call = p2.next_upper_call(&m)?;
+    let solver = p2.upper_solver();
+    let ocp = solver.ocp().clone();
+    Ok(BenchInstance {
+        kind: "upper".into(),
+        description: format!(
+            "supervisory upper-layer MPC of P2 (section 5.1): whole plant, 23 states, 7 inputs \
+             and y_sp, eq. (5) with the day-ahead storage references, dt {} s, N {}, {} RK4 \
+             substeps; the call at t = {} s of a Case 1 closed loop through ies.fmu from \
+             t - {RUN_LEAD_S} s, from the controller's warm start (shifted plan), xi {:.4}",
+            ocp.dynamics.dt(),
+            ocp.horizon,
+            ocp.dynamics.substeps(),
+            m.t,
+            m.xi,
+        ),
+        nlp: Nlp::Upper(ocp),
+        input: call.input,
+        start: Some(call.warm_start),
+        settings: converged(solver.settings()),
+    })
+}
+
+/// The slow EMPC's call at `at.t` of a P1 closed loop (Case 1, through the FMU from
+/// `at.t - RUN_LEAD_S`), with the controller's warm start.
+fn slow_run_instance(at: &Layers<'_>, fmu: &Fmu) -> Result<BenchInstance, BenchError> {
+    let setup = setup_of(at)?;
+    let defaults = DempcSettings::default();
+    let settings = DempcSettings {
+        slow_horizon: at.horizon.unwrap_or(defaults.slow_horizon),
+        ..defaults
+    };
+    let dt = settings.slow_dt;
+    let mut p1 = Dempc::with_settings(&setup, settings)?;
+    let m = run_to(fmu, at, &mut p1)?;
+    let call = p1.next_slow_call(&m)?;
+    let solver = p1.slow_solver();
+    let ocp = solver.ocp().clone();
+    Ok(BenchInstance {
+        kind: "slow".into(),
+        description: format!(
+            "slow EMPC of the DEMPC (eqs. 10, 11): slow states x17, x19, x20, x21, x23 by one \
+             RK4 step, the other 18 at steady state (11c), 7 inputs and y_sp, dt {} s, N {}; \
+             the call at t = {} s of a Case 1 P1 closed loop through ies.fmu from \
+             t - {RUN_LEAD_S} s, from the controller's warm start (shifted plan), xi {:.4}",
+            dt, ocp.horizon, m.t, m.xi,
+        ),
+        nlp: Nlp::Slow(Box::new(ocp)),
+        input: call.input,
+        start: Some(call.warm_start),
+        settings: converged(solver.settings()),
     })
 }
 
 fn time_ours<D, O>(
     ocp: &Ocp<D, O>,
     input: &StageInput,
+    start: Option<&Plan>,
     settings: SqpSettings,
     repeats: usize,
 ) -> Result<OursFigures, BenchError>
@@ -621,14 +777,22 @@ where
     O: DescribeObjective + Clone,
 {
     let mut sqp = Sqp::new(ocp.clone(), settings);
+    let begin = |sqp: &mut Sqp<D, O>| -> Result<(), BenchError> {
+        sqp.reset();
+        if let Some(p) = start {
+            sqp.set_initial_point(p)?;
+        }
+        Ok(())
+    };
     // One warm-up solve sets up the QP structure (as IPOPT's first call does its own).
+    begin(&mut sqp)?;
     sqp.solve(input)?;
     let mut times = Vec::with_capacity(repeats);
     let mut stats: Vec<SolveStats> = Vec::with_capacity(repeats);
     let mut cost = f64::NAN;
     let mut status = SolveStatus::Converged;
     for _ in 0..repeats {
-        sqp.reset();
+        begin(&mut sqp)?;
         let start = Instant::now();
         let rep = sqp.solve(input)?;
         times.push(1e3 * start.elapsed().as_secs_f64());
@@ -810,13 +974,23 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
     let t = args
         .time
         .unwrap_or(scenario.design_hour as f64 * 3600.0 + 1800.0);
-    let wanted = |k: &str| args.kinds.is_empty() || args.kinds.iter().any(|w| w == k);
+    let wanted = |k: &str| {
+        if args.kinds.is_empty() {
+            DEFAULT_KINDS.contains(&k)
+        } else {
+            args.kinds.iter().any(|w| w == k)
+        }
+    };
+    let fmu_path = args.fmu.clone().unwrap_or_else(default_fmu);
     let mut instances: Vec<BenchInstance> =
         fast_instances(&plant, &op, &scenario, &realization, t, args.horizon)?
             .into_iter()
             .filter(|i| wanted(&i.kind))
             .collect();
-    if wanted("upper") || wanted("slow") {
+    if ["upper", "slow", "upper_cold", "slow_cold"]
+        .iter()
+        .any(|k| wanted(k))
+    {
         let schedule = plan_day(
             &plant,
             &scenario,
@@ -831,10 +1005,19 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
             t,
             horizon: args.horizon,
         };
-        if wanted("upper") {
+        if wanted("upper") || wanted("slow") {
+            let fmu = Fmu::open(&fmu_path)?;
+            if wanted("upper") {
+                instances.push(upper_run_instance(&at, &fmu)?);
+            }
+            if wanted("slow") {
+                instances.push(slow_run_instance(&at, &fmu)?);
+            }
+        }
+        if wanted("upper_cold") {
             instances.push(upper_instance(&at)?);
         }
-        if wanted("slow") {
+        if wanted("slow_cold") {
             instances.push(slow_instance(&at)?);
         }
     }
@@ -867,7 +1050,7 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
 
     let repeats = args.repeats.unwrap_or(if args.quick { 5 } else { 30 });
     let mut notes = Vec::new();
-    let fmu = args.fmu.clone().unwrap_or_else(default_fmu);
+    let fmu = fmu_path;
     let python = args.python.clone().unwrap_or_else(default_python);
     // IPOPT needs seconds (slow EMPC) to minutes (upper layer, N = 12: about 400 s with the
     // closed-loop runs of others on the machine) per solve of the whole-plant problems: one

@@ -58,14 +58,49 @@ def test_mismatched_variables_are_refused(instance, plant):
 
 @pytest.fixture(scope="module")
 def layer_instances(ies_bin, tmp_path_factory):
-    """The upper layer and the slow EMPC at N = 1 (one export: one day-ahead plan)."""
+    """The upper layer and the slow EMPC at N = 1 from the cold guess (one export: one
+    day-ahead plan)."""
     out = tmp_path_factory.mktemp("bench_export_layers")
     subprocess.run(
-        [str(ies_bin), "bench", "--export", str(out), "--kinds", "upper,slow", "--horizon", "1"],
+        [str(ies_bin), "bench", "--export", str(out), "--kinds", "upper_cold,slow_cold",
+         "--horizon", "1"],
+        check=True,
+        capture_output=True,
+    )
+    return {k: json.loads((out / f"{k}_cold.json").read_text()) for k in ("upper", "slow")}
+
+
+@pytest.fixture(scope="module")
+def run_instances(ies_bin, ies_fmu, tmp_path_factory):
+    """The upper layer's call of a P2 closed loop and the slow EMPC's call of a P1 closed loop
+    (through ies.fmu, ten minutes before the instance), N = 2, each with its controller's warm
+    start."""
+    out = tmp_path_factory.mktemp("bench_export_runs")
+    subprocess.run(
+        [str(ies_bin), "bench", "--export", str(out), "--kinds", "upper,slow", "--horizon", "2",
+         "--fmu", str(ies_fmu)],
         check=True,
         capture_output=True,
     )
     return {k: json.loads((out / f"{k}.json").read_text()) for k in ("upper", "slow")}
+
+
+@pytest.mark.parametrize("kind", ["upper", "slow"])
+def test_ipopt_from_a_closed_loops_warm_start_reaches_the_engines_optimum(run_instances, plant, kind):
+    inst = run_instances[kind]
+    assert inst["guess_kind"] == "warm start"
+    assert inst["solution"]["status"] == "Converged"
+    guess = inst["guess"]
+    # The warm start is the controller's shifted plan, not the applied input held.
+    held = [min(max(v, lo), hi) for v, lo, hi in zip(inst["u_prev"], inst["u_min"][0], inst["u_max"][0])]
+    assert any(abs(a - b) > 1e-6 for a, b in zip(guess["u"][-1], held)), (guess["u"], held)
+    assert guess["x"][0] == inst["x0"]
+    nlp = casadi_ipopt.Nlp(inst, plant)
+    at = float(casadi_ipopt.ca.Function("f", [nlp.w], [nlp.f])(nlp.w0))
+    assert at == pytest.approx(guess["cost"], rel=1e-9)
+    result = casadi_ipopt.solve(inst, plant, repeats=1, tol=1e-8)
+    assert result["success"], result["status"]
+    assert result["cost_rel_diff"] < 1e-6, (result["cost"], inst["solution"]["plan"]["cost"])
 
 
 def test_ipopt_reaches_the_upper_layers_optimum(layer_instances, plant):

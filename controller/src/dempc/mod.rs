@@ -28,7 +28,7 @@ use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement
 use crate::mpc::plant::{PlantSubsystem, PowerObjective, PowerStage};
 use crate::mpc::problem::{Constraints, Ocp, ProblemError, RateLimit, Rk4, StageInput};
 use crate::mpc::{
-    power_agent, ClarabelQp, HessianOptions, Mode, Plan, PowerAgentSpec, Sqp, SqpSettings,
+    power_agent, HessianOptions, Mode, NextCall, Plan, PowerAgentSpec, Sqp, SqpSettings,
 };
 use crate::problems::{plant_indices, Setup};
 use fast::{stage_bounds, FastObjective};
@@ -126,28 +126,11 @@ pub fn gated_bounds(z: &[i32; NZ]) -> ([f64; NU], [f64; NU]) {
     (b.map(|r| r[0]), b.map(|r| r[1]))
 }
 
-/// The QP backend of the DEMPC's agents: clarabel at tolerances 1e-7. The engine's default
-/// 1e-9 is more than an SQP step needs, and near a converged iterate (a repeated sample with
-/// an unchanged neighbourhood) the interior point method cannot close a gap that small on these
-/// badly scaled problems (gas flows of 1e-3 kg/s beside powers of 10 kW) and reports a
-/// numerical error.
-fn backend() -> ClarabelQp {
-    let mut settings = clarabel::solver::DefaultSettings::<f64> {
-        verbose: false,
-        max_iter: 100,
-        ..Default::default()
-    };
-    settings.tol_gap_abs = 1e-7;
-    settings.tol_gap_rel = 1e-7;
-    settings.tol_feas = 1e-7;
-    ClarabelQp::with_settings(settings)
-}
-
 /// SQP settings of the DEMPC's agents: `iterations` SQP steps per call (one: real-time
 /// iteration), step tolerance 1e-6, no curvature from the economic terms (they are nearly
 /// linear in the decisions, and the slow model's implicit steady state has no exact second
 /// derivatives).
-fn agent_sqp_settings(iterations: usize) -> SqpSettings {
+pub(crate) fn agent_sqp_settings(iterations: usize) -> SqpSettings {
     SqpSettings {
         mode: if iterations <= 1 {
             Mode::RealTime
@@ -361,11 +344,7 @@ impl Dempc {
         }
         let ocp =
             slow_ocp(plant, &op, &slow_states, &settings).map_err(problem_error("slow EMPC"))?;
-        let slow = Sqp::with_backend(
-            ocp,
-            agent_sqp_settings(settings.slow_sqp_iterations),
-            backend(),
-        );
+        let slow = Sqp::new(ocp, agent_sqp_settings(settings.slow_sqp_iterations));
 
         // Fast agents.
         let mut agents = Vec::with_capacity(fast_subs.len());
@@ -381,11 +360,7 @@ impl Dempc {
                 settings.fast_horizons[j],
             )
             .map_err(problem_error(&sub.name))?;
-            let sqp = Sqp::with_backend(
-                ocp,
-                agent_sqp_settings(settings.fast_sqp_iterations),
-                backend(),
-            );
+            let sqp = Sqp::new(ocp, agent_sqp_settings(settings.fast_sqp_iterations));
             agents.push(FastAgent {
                 name: sub.name.clone(),
                 sqp,
@@ -436,12 +411,8 @@ impl Dempc {
         }
     }
 
-    /// The slow EMPC at a slow sample (eq. 11).
-    fn solve_slow(
-        &mut self,
-        m: &Measurement,
-        decision: &mut Decision,
-    ) -> Result<SlowDecision, ControlError> {
+    /// The slow EMPC's solve call at `m` (eq. 11) and the fast-state guesses of its stages.
+    fn slow_call(&self, m: &Measurement) -> (StageInput, Vec<[f64; NX]>) {
         let n = self.settings.slow_horizon;
         let dt = self.settings.slow_dt;
         let model_slow = self.slow.ocp().dynamics.slow().to_vec();
@@ -503,6 +474,34 @@ impl Dempc {
         input.u_min = Some(lo);
         input.u_max = Some(hi);
         input.bypass_rate = bypass;
+        (input, guesses)
+    }
+
+    /// The slow EMPC's solver (its problem and settings).
+    pub fn slow_solver(&self) -> &Sqp<SlowModel, SlowObjective> {
+        &self.slow
+    }
+
+    /// The slow EMPC's solve call at `m` as the next [`Controller::act`] would make it (if a
+    /// slow sample is due then), with the solver's warm start, without solving: one call of a
+    /// closed loop, for handing to another solver (`ies bench`).
+    pub fn next_slow_call(&self, m: &Measurement) -> Result<NextCall, ControlError> {
+        let (input, _) = self.slow_call(m);
+        let warm_start = self
+            .slow
+            .warm_start(&input)
+            .map_err(problem_error("slow EMPC"))?;
+        Ok(NextCall { input, warm_start })
+    }
+
+    /// The slow EMPC at a slow sample (eq. 11).
+    fn solve_slow(
+        &mut self,
+        m: &Measurement,
+        decision: &mut Decision,
+    ) -> Result<SlowDecision, ControlError> {
+        let n = self.settings.slow_horizon;
+        let (input, guesses) = self.slow_call(m);
         let report = self
             .slow
             .solve(&input)

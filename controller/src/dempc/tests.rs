@@ -387,13 +387,12 @@ fn distributed_vs_centralized(steps: usize, settings: DempcSettings) -> f64 {
     let n = 10;
     let ocp = fast_ocp(&setup.plant, &op, &settings, &states, &inputs, n).unwrap();
     let model = ocp.objective.power.model.clone();
-    let mut central = Sqp::with_backend(
+    let mut central = Sqp::new(
         ocp,
         SqpSettings {
             max_iter: 200,
             ..SqpSettings::default()
         },
-        backend(),
     );
     let x_ref = model.own_states(&slow.x);
     let u_ref = model.own_inputs(&slow.u);
@@ -514,4 +513,36 @@ fn default_day_segments_run_without_fallbacks() {
         );
         assert_eq!(fallbacks, 0);
     }
+}
+
+#[test]
+fn the_next_slow_call_starts_from_the_shifted_slow_plan() {
+    let (setup, op, _) = nominal_setup(|_| 0.0);
+    let mut c = Dempc::new(&setup).unwrap();
+    let m = |t: f64| Measurement {
+        t,
+        x: op.x,
+        y: [0.0, op.x[22]],
+        w: op.w,
+        xi: 0.0,
+    };
+    let cold = c.next_slow_call(&m(0.0)).unwrap();
+    let ocp = c.slow_solver().ocp();
+    cold.input.validate(ocp).unwrap();
+    let slow = ocp.dynamics.slow().to_vec();
+    assert_eq!(
+        cold.input.x0,
+        slow.iter().map(|&i| op.x[i]).collect::<Vec<_>>()
+    );
+    // Before the first call the inputs are held at the applied ones.
+    assert!(cold.warm_start.u.iter().all(|u| *u == cold.input.u_prev));
+    c.act(&m(0.0)).unwrap();
+    let warm = c.next_slow_call(&m(60.0)).unwrap();
+    assert_eq!(warm.warm_start.x[0], warm.input.x0);
+    // The slow EMPC has planned since: its shifted plan is not the held input.
+    assert_ne!(warm.warm_start.u, cold.warm_start.u);
+    assert_eq!(
+        c.next_slow_call(&m(60.0)).unwrap().warm_start,
+        warm.warm_start
+    );
 }

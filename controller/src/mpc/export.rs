@@ -35,7 +35,7 @@ use thiserror::Error;
 
 use super::plant::{PlantSubsystem, PowerObjective, POWER_DATA, P_U, P_W, P_X, P_Z};
 use super::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, Rk4, StageInput};
-use super::sqp::{Mode, SolveStatus, Sqp, SqpSettings};
+use super::sqp::{Mode, Plan, SolveStatus, Sqp, SqpSettings};
 use crate::dempc::slow::{SlowModel, SlowObjective, P_EXTRA_SLOW, Y_SP as SLOW_Y_SP};
 use crate::supervisory::upper::{UpperModel, UpperObjective, UPPER_DATA, Y_SP as UPPER_Y_SP};
 
@@ -713,8 +713,11 @@ pub struct Instance {
     /// L1 weight `rho` of a unit of bound violation per stage.
     pub slack_weight: f64,
     /// The initial guess both solvers start from: inputs held at `u_prev` (clamped into the
-    /// bounds), states simulated from `x0`, slacks fitted.
+    /// bounds), states simulated from `x0`, slacks fitted; or a closed loop's warm start (the
+    /// shifted plan, whose states need not satisfy the dynamics), see `guess_kind`.
     pub guess: Trajectory,
+    /// `cold` (the guess above) or `warm start` (a closed loop's).
+    pub guess_kind: String,
     /// The engine's converged solution.
     pub solution: Solution,
 }
@@ -854,13 +857,17 @@ pub fn export<D: ExportModel, O: DescribeObjective + Clone>(
     input: &StageInput,
     settings: SqpSettings,
 ) -> Result<Instance, ExportError> {
-    export_with(kind, description, time_s, ocp, input, settings, true)
+    export_with(kind, description, time_s, ocp, input, None, settings, true)
 }
 
-/// [`export`], optionally keeping an instance whose reference solve ended otherwise than
-/// converged (`solution.status` says how; its plan is then the engine's last iterate or
-/// fallback, not an optimum): a benchmark can still hand the NLP to another solver and report
-/// that the engine did not converge.
+/// [`export`] from a given initial guess, optionally keeping an instance whose reference solve
+/// ended otherwise than converged (`solution.status` says how; its plan is then the engine's
+/// last iterate or fallback, not an optimum): a benchmark can still hand the NLP to another
+/// solver and report that the engine did not converge.
+///
+/// `start` is the primal point both solvers start from, e.g. a closed loop's warm start
+/// ([`crate::mpc::NextCall`]); its states need not satisfy the dynamics (a shifted plan does
+/// not). `None` is the engine's cold guess: inputs held at `u_prev`, states simulated.
 #[allow(clippy::too_many_arguments)]
 pub fn export_with<D: ExportModel, O: DescribeObjective + Clone>(
     kind: &str,
@@ -868,6 +875,7 @@ pub fn export_with<D: ExportModel, O: DescribeObjective + Clone>(
     time_s: f64,
     ocp: &Ocp<D, O>,
     input: &StageInput,
+    start: Option<&Plan>,
     settings: SqpSettings,
     require_converged: bool,
 ) -> Result<Instance, ExportError> {
@@ -884,7 +892,20 @@ pub fn export_with<D: ExportModel, O: DescribeObjective + Clone>(
             ocp.objective.terminal_cost(&input.params[n]),
         ))
         .collect();
-    let mut guess = cold_guess(ocp, input);
+    let mut guess = match start {
+        Some(p) => {
+            let mut t = Trajectory {
+                x: p.x.clone(),
+                u: p.u.clone(),
+                slack: p.slack.clone(),
+                algebraic: Vec::new(),
+                cost: 0.0,
+            };
+            t.cost = engine_cost(ocp, input, &t);
+            t
+        }
+        None => cold_guess(ocp, input),
+    };
     guess.algebraic = algebraic_of(model, input, &guess.x, &guess.u)?;
     agree(
         "initial guess",
@@ -899,17 +920,24 @@ pub fn export_with<D: ExportModel, O: DescribeObjective + Clone>(
             ..settings
         },
     );
-    let start = Instant::now();
+    if let Some(p) = start {
+        sqp.set_initial_point(p)?;
+    }
+    let clock = Instant::now();
     let report = sqp.solve(input)?;
-    let solve_ms = 1e3 * start.elapsed().as_secs_f64();
+    let solve_ms = 1e3 * clock.elapsed().as_secs_f64();
     if require_converged && report.status != SolveStatus::Converged {
         return Err(ExportError::NotConverged(format!("{:?}", report.status)));
     }
-    agree(
-        "initial guess (engine merit)",
-        guess.cost,
-        report.stats.merit.0,
-    )?;
+    // The engine's merit at a dynamically consistent start is its objective (a warm start's
+    // defects add to it).
+    if start.is_none() {
+        agree(
+            "initial guess (engine merit)",
+            guess.cost,
+            report.stats.merit.0,
+        )?;
+    }
     let plan = Trajectory {
         x: report.plan.x.clone(),
         u: report.plan.u.clone(),
@@ -973,6 +1001,12 @@ pub fn export_with<D: ExportModel, O: DescribeObjective + Clone>(
         soft_bounds,
         slack_weight: c.slack_weight,
         guess,
+        guess_kind: if start.is_some() {
+            "warm start"
+        } else {
+            "cold"
+        }
+        .into(),
         solution: Solution {
             status: format!("{:?}", report.status),
             plan,
@@ -1249,7 +1283,7 @@ mod tests {
             ..SqpSettings::default()
         };
         // The description is checked against the engine inside export, converged or not.
-        let inst = export_with("slow", "test", 0.0, &ocp, &input, settings, false).unwrap();
+        let inst = export_with("slow", "test", 0.0, &ocp, &input, None, settings, false).unwrap();
         let Model::SteadyStateRk4 {
             ref states,
             ref algebraic,
@@ -1304,7 +1338,7 @@ mod tests {
             o.t_br_index = 3;
             o.stage_cost(k, p)
         });
-        let err = export_with("x", "", 0.0, &bad, &input, settings, false).unwrap_err();
+        let err = export_with("x", "", 0.0, &bad, &input, None, settings, false).unwrap_err();
         assert!(matches!(err, ExportError::Description { .. }), "{err}");
     }
 

@@ -32,7 +32,8 @@ pub use problem::{
 };
 pub use qp::{ClarabelQp, CscMatrix, QpData, QpError, QpSolution, QpSolver, QpStatus};
 pub use sqp::{
-    FailureKind, HessianOptions, Mode, Plan, SolveReport, SolveStats, SolveStatus, Sqp, SqpSettings,
+    FailureKind, HessianOptions, Mode, NextCall, Plan, SolveReport, SolveStats, SolveStatus, Sqp,
+    SqpSettings,
 };
 
 /// A real scalar or a (hyper-)dual number over `f64`: every model and cost of the engine is

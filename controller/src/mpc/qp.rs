@@ -220,15 +220,20 @@ impl Default for ClarabelQp {
 }
 
 impl ClarabelQp {
-    /// The backend with the engine's settings: quiet, presolve off, tolerances 1e-9.
+    /// The backend with the engine's settings: quiet, presolve off, tolerances 1e-7.
+    ///
+    /// 1e-7 is more than an SQP step needs (the SQP's own tests decide convergence), and near a
+    /// converged iterate, or on the whole-plant problems (gas flows of 1e-3 kg/s beside heat
+    /// contents of 1e5 kJ), the interior-point method cannot close a gap of 1e-9 and stops at
+    /// its iteration limit or with a numerical error.
     pub fn new() -> Self {
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
             .input_sparse_dropzeros(false)
-            .tol_gap_abs(1e-9)
-            .tol_gap_rel(1e-9)
-            .tol_feas(1e-9)
+            .tol_gap_abs(1e-7)
+            .tol_gap_rel(1e-7)
+            .tol_feas(1e-7)
             .max_iter(100)
             .build();
         // The builder only fails on invalid settings; the ones above are valid constants.

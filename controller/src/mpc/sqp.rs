@@ -265,6 +265,26 @@ impl Entries {
     }
 }
 
+/// One solve call of a closed loop's MPC as its controller makes it: the call's data and the
+/// solver's warm start (the primal point the call starts from), e.g. for handing the call to
+/// another solver with the same start.
+#[derive(Debug, Clone)]
+pub struct NextCall {
+    /// The call's data.
+    pub input: StageInput,
+    /// The point the solver starts from ([`Sqp::warm_start`]).
+    pub warm_start: Plan,
+}
+
+/// An initial guess set by the caller for the next call.
+#[derive(Debug, Clone)]
+enum Guess {
+    /// Input sequence; states simulated from the measurement.
+    Inputs(Vec<Vec<f64>>),
+    /// Whole primal point in the decision-vector layout.
+    Point(Vec<f64>),
+}
+
 /// The SQP solver of one agent: the problem, its QP structure, the backend and the warm start.
 pub struct Sqp<D, O, S = ClarabelQp> {
     ocp: Ocp<D, O>,
@@ -282,7 +302,7 @@ pub struct Sqp<D, O, S = ClarabelQp> {
     /// Last plan (primal) and dynamics multipliers, for the shifted warm start.
     w: Option<Vec<f64>>,
     lam: Vec<f64>,
-    guess: Option<Vec<Vec<f64>>>,
+    guess: Option<Guess>,
     /// The next call solves the same sample again: warm start from the last plan unshifted.
     same_sample: bool,
     calls: usize,
@@ -393,8 +413,60 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 got: u.iter().map(Vec::len).sum(),
             });
         }
-        self.guess = Some(u);
+        self.guess = Some(Guess::Inputs(u));
         Ok(())
+    }
+
+    /// Sets the whole primal point (states, inputs, slacks of `plan`; its cost and defect are
+    /// not read) the next call starts from, e.g. a warm start taken from another solver with
+    /// [`Sqp::warm_start`]. The stage-0 state is replaced by the measurement, the inputs are
+    /// clamped into the call's bounds and the slacks fitted, as for the shifted warm start.
+    /// Replaces the shifted warm start once; dynamics multipliers start at zero.
+    pub fn set_initial_point(&mut self, plan: &Plan) -> Result<(), ProblemError> {
+        let l = self.layout;
+        let n = self.ocp.horizon;
+        let shape_ok = plan.x.len() == n + 1
+            && plan.x.iter().all(|v| v.len() == l.nx)
+            && plan.u.len() == n
+            && plan.u.iter().all(|v| v.len() == l.nu)
+            && plan.slack.len() == n
+            && plan.slack.iter().all(|v| v.len() == l.ns);
+        if !shape_ok {
+            return Err(ProblemError::Dimension {
+                what: "initial point ((N+1) states, N inputs, N slacks)",
+                expected: l.n,
+                got: plan
+                    .x
+                    .iter()
+                    .chain(&plan.u)
+                    .chain(&plan.slack)
+                    .map(Vec::len)
+                    .sum(),
+            });
+        }
+        let mut w = vec![0.0; l.n];
+        for k in 0..=n {
+            w[l.ix(k)..l.ix(k) + l.nx].copy_from_slice(&plan.x[k]);
+        }
+        for k in 0..n {
+            w[l.iu(k)..l.iu(k) + l.nu].copy_from_slice(&plan.u[k]);
+            w[l.is(k + 1)..l.is(k + 1) + l.ns].copy_from_slice(&plan.slack[k]);
+        }
+        self.guess = Some(Guess::Point(w));
+        Ok(())
+    }
+
+    /// The primal point the next call with `input` starts from (the shifted previous plan, or
+    /// the input held at `u_prev` before the first call), without solving: the warm start of a
+    /// closed loop, for handing one of its calls to another solver. Its cost is this call's
+    /// objective at that point.
+    pub fn warm_start(&self, input: &StageInput) -> Result<Plan, ProblemError> {
+        input.validate(&self.ocp)?;
+        let w = match &self.guess {
+            Some(g) => self.guess_point(g, input),
+            None => self.start_point(input, self.same_sample),
+        };
+        Ok(self.plan(&w, input))
     }
 
     /// The objective of the input sequence `u` (`N` inputs, clamped into this input's bounds)
@@ -597,15 +669,39 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// predicted), the measured initial state, inputs clamped into this call's bounds; or, on the
     /// first call, the held input and its simulated trajectory.
     fn initial_point(&mut self, input: &StageInput, same_sample: bool) -> Vec<f64> {
+        match self.guess.take() {
+            Some(g) => self.guess_point(&g, input),
+            None => self.start_point(input, same_sample),
+        }
+    }
+
+    /// The primal point of a guess set by the caller.
+    fn guess_point(&self, guess: &Guess, input: &StageInput) -> Vec<f64> {
+        let l = self.layout;
+        match guess {
+            Guess::Inputs(u) => {
+                let mut w = vec![0.0; l.n];
+                for (k, u) in u.iter().enumerate() {
+                    w[l.iu(k)..l.iu(k) + l.nu].copy_from_slice(u);
+                }
+                self.simulate_from(&w, input)
+            }
+            Guess::Point(point) => {
+                let mut w = point.clone();
+                w[..l.nx].copy_from_slice(&input.x0);
+                self.clamp_inputs(&mut w, input);
+                self.fit_slacks(&mut w, input);
+                w
+            }
+        }
+    }
+
+    /// The warm start: the previous plan (shifted by one stage unless `same_sample`), or the
+    /// input held at `u_prev` with its simulated states before the first call.
+    fn start_point(&self, input: &StageInput, same_sample: bool) -> Vec<f64> {
         let l = self.layout;
         let n = self.ocp.horizon;
         let mut w = vec![0.0; l.n];
-        if let Some(guess) = self.guess.take() {
-            for (k, u) in guess.iter().enumerate() {
-                w[l.iu(k)..l.iu(k) + l.nu].copy_from_slice(u);
-            }
-            return self.simulate_from(&w, input);
-        }
         match &self.w {
             Some(prev) if same_sample => {
                 let mut w = prev.clone();

@@ -29,7 +29,8 @@ use plant_model::{ModelError, Plant, NU};
 use scenario::{Realization, Scenario};
 
 use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
-use crate::mpc::{Mode, ProblemError, Rk4, SolveReport, Sqp, SqpSettings};
+use crate::dempc::DempcSettings;
+use crate::mpc::{Mode, NextCall, ProblemError, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use crate::problems::{Problem, Setup};
 use crate::schedule::Schedule;
 
@@ -71,12 +72,13 @@ impl Default for SupervisorySettings {
     fn default() -> Self {
         Self {
             upper: UpperSettings::default(),
-            // One SQP iteration per 60 s sample, warm started by the shifted plan.
-            upper_sqp: SqpSettings {
-                mode: Mode::RealTime,
-                max_iter: 20,
-                ..SqpSettings::default()
-            },
+            // The slow EMPC's solver settings (two SQP iterations per 60 s sample from the
+            // shifted plan, no curvature from the economic terms). Measured on Case 1,
+            // 09:00-13:00, P2: one real-time iteration with the exact Hessian (the settings
+            // before) gave E_glb 4199 against 2127 with these, at the same weights.
+            upper_sqp: crate::dempc::agent_sqp_settings(
+                DempcSettings::default().slow_sqp_iterations,
+            ),
             lower: LowerSettings::default(),
             // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge. The
             // tolerances are in typical magnitudes (a step below 1e-4 of each variable's size).
@@ -214,12 +216,13 @@ impl Supervisory {
         }
     }
 
-    fn solve_upper(
-        &mut self,
+    /// The stages and the solve call of the upper layer at `m`, `prev` applied before.
+    fn upper_call(
+        &self,
         m: &Measurement,
         prev: &Action,
         first: bool,
-    ) -> Result<SolveReport, ControlError> {
+    ) -> Result<(Vec<UpperStage>, StageInput), ControlError> {
         let dt = self.settings.upper.dt;
         let n = self.upper.ocp().horizon;
         let stages: Vec<UpperStage> = (0..=n)
@@ -241,6 +244,33 @@ impl Supervisory {
             (!first).then_some(prev.z),
         )
         .map_err(|e| self.fail(e))?;
+        Ok((stages, input))
+    }
+
+    /// The upper layer's solver (its problem and settings).
+    pub fn upper_solver(&self) -> &Sqp<Rk4<UpperModel>, UpperObjective> {
+        &self.upper
+    }
+
+    /// The upper layer's solve call at `m` as the next [`Controller::act`] would make it (if the
+    /// layer is due then), with the solver's warm start, without solving: one call of a closed
+    /// loop, for handing to another solver (`ies bench`).
+    pub fn next_upper_call(&self, m: &Measurement) -> Result<NextCall, ControlError> {
+        let first = self.last.is_none();
+        let prev = self.last.unwrap_or_else(|| self.before(m.t));
+        let (_, input) = self.upper_call(m, &prev, first)?;
+        let warm_start = self.upper.warm_start(&input).map_err(|e| self.fail(e))?;
+        Ok(NextCall { input, warm_start })
+    }
+
+    fn solve_upper(
+        &mut self,
+        m: &Measurement,
+        prev: &Action,
+        first: bool,
+    ) -> Result<SolveReport, ControlError> {
+        let dt = self.settings.upper.dt;
+        let (stages, input) = self.upper_call(m, prev, first)?;
         let report = self.upper.solve(&input).map_err(|e| self.fail(e))?;
         let mut plan = upper::to_plan(m.t, dt, &report.plan.x, &report.plan.u);
         // As for the applied inputs: the references are exactly within z_r u_min..z_r u_max.

@@ -239,3 +239,49 @@ fn build_makes_p2_to_p4_and_refuses_p1() {
         Err(SupervisoryError::NotSupervisory(Problem::P1))
     ));
 }
+
+#[test]
+fn the_next_upper_call_is_the_closed_loops_without_solving_it() {
+    let setup = case1_setup();
+    let t0 = 14.0 * 3600.0;
+    let (x0, before) = initial_state(&setup, t0);
+    let mut c = Supervisory::for_problem(Problem::P2, &setup).unwrap();
+    let m = |t: f64, x: [f64; NX]| Measurement {
+        t,
+        x,
+        y: [0.0, x[upper::T_BR]],
+        w: setup.realization.disturbance(t),
+        xi: setup.realization.xi(t),
+    };
+    // Before the first call: the cold start, the plan's inputs held over the horizon.
+    let cold = c.next_upper_call(&m(t0, x0)).unwrap();
+    cold.input.validate(c.upper_solver().ocp()).unwrap();
+    let b = upper::input_bounds(&before.z);
+    for u in &cold.warm_start.u {
+        for i in 0..NU {
+            assert_eq!(u[i], before.u[i].clamp(b[i][0], b[i][1]));
+        }
+    }
+    c.act(&m(t0, x0)).unwrap();
+    let plan = c.plan.clone().unwrap();
+    // One upper sample later: the shifted plan from the new measurement, and asking twice
+    // changes nothing.
+    let mut x1 = plan.x[1];
+    x1[upper::T_BR] += 0.05;
+    let warm = c.next_upper_call(&m(t0 + 60.0, x1)).unwrap();
+    let again = c.next_upper_call(&m(t0 + 60.0, x1)).unwrap();
+    assert_eq!(warm.warm_start, again.warm_start);
+    assert_eq!(warm.input.x0, x1.to_vec());
+    assert_eq!(warm.warm_start.x[0], x1.to_vec());
+    let n = c.upper_solver().ocp().horizon;
+    for k in 0..n - 1 {
+        for i in 0..NU {
+            let (got, want) = (warm.warm_start.u[k][i], plan.u[k + 1][i]);
+            assert!(
+                (got - want).abs() <= 1e-9 * (1.0 + want.abs()),
+                "stage {k}, u{i}: {got} vs {want}"
+            );
+        }
+        assert_eq!(warm.warm_start.u[k][NU], plan.y_sp[k + 1]);
+    }
+}

@@ -26,6 +26,7 @@ use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
 
 use scenario::{Realization, Scenario};
 
+use crate::dempc::DempcSettings;
 use crate::mpc::plant::P_W;
 use crate::mpc::{
     Constraints, ContinuousDynamics, Objective, Ocp, PlantSubsystem, ProblemError, RateLimit, Rk4,
@@ -171,18 +172,20 @@ pub struct UpperSettings {
 }
 
 impl Default for UpperSettings {
+    /// The paper's sample time and horizon, and the slow EMPC's weights
+    /// ([`DempcSettings::slow_alpha`], [`DempcSettings::slow_r_storage`]): P2 to P4 are
+    /// compared with P1 on the same global objective (eq. 5). Measured on Case 1, 09:00-13:00,
+    /// P2: alpha_2 = 10 and storage weight 1000 (the settings before) gave E_glb 3147 against
+    /// 2127 with these, both with the solver settings of [`super::SupervisorySettings`].
     fn default() -> Self {
+        let p1 = DempcSettings::default();
         Self {
             dt: 60.0,
             horizon: 12,
-            // Measured on Case 1, P2, 13-16 h (issue 8 report): P1's slow-EMPC weights
-            // (alpha_2 = 50, storage 2000) cut the mean comfort distance from 0.38 to 0.27 K
-            // and doubled the mean power deviation (10.9 to 21.6 kW); these are the weights of
-            // the full-day run.
-            alpha_1: 1.0,
-            alpha_2: 10.0,
-            alpha_3: 1.0,
-            w_storage: 1e3,
+            alpha_1: p1.slow_alpha[0],
+            alpha_2: p1.slow_alpha[1],
+            alpha_3: p1.slow_alpha[2],
+            w_storage: p1.slow_r_storage[0],
             r_day_ahead: 1e-3,
             rate_fraction: 0.5,
             substep_factor: 1,

@@ -694,3 +694,51 @@ fn malformed_input_is_an_error_not_a_fallback() {
     ));
     assert_eq!(sqp.calls(), 0);
 }
+
+#[test]
+fn the_warm_start_handed_to_a_fresh_solver_starts_the_same_solve() {
+    // A closed loop's second call: `warm_start` is the shifted plan, and a fresh solver set to
+    // that point (`set_initial_point`) takes the same path as the loop's own solver.
+    let case = ReactorCase::standard();
+    let settings = converged_settings(false);
+    let mut looped = Sqp::new(case.ocp(), settings);
+    let first = looped.solve(&case.input(&case.x0, case.u_prev, 0)).unwrap();
+    assert_eq!(first.status, SolveStatus::Converged);
+    let x1 = first.plan.x[1].clone();
+    let input = case.input(&x1, first.u0()[0], 1);
+    let warm = looped.warm_start(&input).unwrap();
+    assert_eq!(warm.x[0], x1);
+    for k in 0..case.horizon - 1 {
+        assert_eq!(warm.u[k], first.plan.u[k + 1], "stage {k}");
+        assert_eq!(warm.x[k + 1], first.plan.x[k + 2], "stage {}", k + 1);
+    }
+    assert_eq!(warm.u[case.horizon - 1], first.plan.u[case.horizon - 1]);
+    // The shifted plan is not the cold guess (inputs held at u_prev).
+    assert!(warm.u.iter().any(|u| (u[0] - first.u0()[0]).abs() > 1e-3));
+
+    let mut fresh = Sqp::new(case.ocp(), settings);
+    fresh.set_initial_point(&warm).unwrap();
+    assert_eq!(fresh.warm_start(&input).unwrap(), warm);
+    let from_fresh = fresh.solve(&input).unwrap();
+    let from_loop = looped.solve(&input).unwrap();
+    assert_eq!(from_fresh.status, SolveStatus::Converged);
+    assert_eq!(from_loop.status, SolveStatus::Converged);
+    // Same start and the same optimum; only the loop's shifted multipliers differ.
+    assert_eq!(from_fresh.stats.merit.0, from_loop.stats.merit.0);
+    let rel = ((from_fresh.plan.cost - from_loop.plan.cost) / from_loop.plan.cost).abs();
+    assert!(
+        rel < 1e-9,
+        "{} vs {}",
+        from_fresh.plan.cost,
+        from_loop.plan.cost
+    );
+    // Used once: the next call of the fresh solver warm starts from its own plan.
+    assert_ne!(fresh.warm_start(&input).unwrap(), warm);
+
+    let mut short = warm.clone();
+    short.u.pop();
+    assert!(matches!(
+        fresh.set_initial_point(&short),
+        Err(ProblemError::Dimension { .. })
+    ));
+}
