@@ -19,6 +19,9 @@ use crate::state_machine::ModelState;
 use crate::types::{InterfaceType, Status};
 use crate::variables::{self, name_of, role_of, FmuVariable, RangePolicy, Role, PARAMETERS};
 
+/// Relative excess over a declared bound that `fmi2SetReal` takes as the bound itself.
+pub const ROUNDING_TOL: f64 = 1e-9;
+
 /// Relative tolerance of `fmi2DoStep` when `fmi2SetupExperiment` defines none.
 pub const DEFAULT_RTOL: f64 = 1e-9;
 
@@ -372,6 +375,12 @@ impl PlantInstance {
         } else {
             return Ok((value, Status::Ok));
         };
+        // A rounding-level excess (an importer's arithmetic at an active bound, e.g. -40 kW
+        // computed as -40.00000000007) is the bound itself, without a warning: some importers
+        // treat any status but fmi2OK of fmi2SetReal as a failed evaluation.
+        if (value - bound).abs() <= ROUNDING_TOL * (1.0 + bound.abs()) {
+            return Ok((bound, Status::Ok));
+        }
         match var.range_policy {
             RangePolicy::Clamp => {
                 let status = self.report(
@@ -399,9 +408,10 @@ impl PlantInstance {
 
     /// `fmi2SetReal`. Policy (documented in `documentation/index.html`): non-finite values are
     /// rejected with `fmi2Error`; inputs and disturbances outside their declared range are
-    /// clamped with `fmi2Warning`; states (before the end of initialization, and in Model
-    /// Exchange also in event and continuous-time mode) and parameters
-    /// (fixed: before the end of initialization only, finite and > 0) are rejected when invalid.
+    /// clamped with `fmi2Warning` (within [`ROUNDING_TOL`] of a bound: silently to the bound);
+    /// states (before the end of initialization, and in Model Exchange also in event and
+    /// continuous-time mode) and parameters (fixed: before the end of initialization only,
+    /// finite and > 0) are rejected when invalid.
     /// Values are applied in order; the first error stops the call.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
         const F: &str = "fmi2SetReal";

@@ -571,7 +571,8 @@ no asynchronous steps (<code>fmi2CancelStep</code> always returns fmi2Error).</l
 <ul>
 <li>NaN or infinite value for any variable, seed or time: <b>fmi2Error</b>, value rejected.</li>
 <li>Continuous inputs u and disturbances w outside [min, max] of the table below: <b>clamped</b> to the bound,
-<b>fmi2Warning</b> naming the variable. The accepted range of u is the hull of 0 (unit off) and the operating range
+<b>fmi2Warning</b> naming the variable; an excess within 1e-9 &middot; (1 + |bound|) of the bound (rounding) is
+taken as the bound with fmi2OK. The accepted range of u is the hull of 0 (unit off) and the operating range
 z&middot;[u_min, u_max]; staying within the operating range is the controller's job.</li>
 <li>Integer inputs z other than 0 or 1: <b>fmi2Error</b>, value rejected.</li>
 <li>States (settable before <code>fmi2ExitInitializationMode</code>; in Model Exchange also in event and

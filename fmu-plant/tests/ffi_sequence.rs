@@ -198,6 +198,14 @@ fn bad_values_are_rejected_or_clamped_with_the_variable_named() {
     assert_eq!(inst.get(&[vr::G_FF]).1[0], 0.0018);
     assert_eq!(inst.set(&[vr::S_RA], &[-3.0]), WARNING);
     assert_eq!(inst.get(&[vr::S_RA]).1[0], 0.0);
+    // A rounding-level excess is the bound itself, without a warning; a small real one warns.
+    let warnings = inst.log.dump().matches("clamped").count();
+    assert_eq!(inst.set(&[vr::G_FF], &[0.0018 * (1.0 + 1e-12)]), OK);
+    assert_eq!(inst.get(&[vr::G_FF]).1[0], 0.0018);
+    assert_eq!(inst.set(&[vr::S_RA], &[-1e-11]), OK);
+    assert_eq!(inst.get(&[vr::S_RA]).1[0], 0.0);
+    assert_eq!(inst.log.dump().matches("clamped").count(), warnings);
+    assert_eq!(inst.set(&[vr::S_RA], &[-1e-6]), WARNING);
     assert_eq!(inst.step(0.0, 5.0), OK);
     // NaN: rejected, error state.
     assert_eq!(inst.set(&[vr::T_A], &[f64::NAN]), ERROR);

@@ -47,6 +47,7 @@ use controller::mpc::export::{export_with, DescribeObjective, ExportError, Expor
 use controller::mpc::{
     power_agent, HessianOptions, Mode, Ocp, Plan, PlantSubsystem, PowerAgentSpec, PowerObjective,
     PowerStage, ProblemError, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
+    CONTROLLER_QP_TOL,
 };
 use controller::problems::{build, paper_decomposition, Problem, Setup};
 use controller::schedule::{plan_day, Schedule, ScheduleError, ScheduleSettings};
@@ -437,7 +438,11 @@ fn fast_instances(
             nlp: Nlp::Fast(ocp),
             input,
             start: None,
-            settings: SqpSettings::default(),
+            // The engine's convergence test with the DEMPC's QP backend.
+            settings: SqpSettings {
+                qp_tol: CONTROLLER_QP_TOL,
+                ..SqpSettings::default()
+            },
         });
     }
     Ok(out)

@@ -29,6 +29,7 @@ use crate::mpc::plant::{PlantSubsystem, PowerObjective, PowerStage};
 use crate::mpc::problem::{Constraints, Ocp, ProblemError, RateLimit, Rk4, StageInput};
 use crate::mpc::{
     power_agent, HessianOptions, Mode, NextCall, Plan, PowerAgentSpec, Sqp, SqpSettings,
+    CONTROLLER_QP_TOL,
 };
 use crate::problems::{plant_indices, Setup};
 use fast::{stage_bounds, FastObjective};
@@ -129,7 +130,7 @@ pub fn gated_bounds(z: &[i32; NZ]) -> ([f64; NU], [f64; NU]) {
 /// SQP settings of the DEMPC's agents: `iterations` SQP steps per call (one: real-time
 /// iteration), step tolerance 1e-6, no curvature from the economic terms (they are nearly
 /// linear in the decisions, and the slow model's implicit steady state has no exact second
-/// derivatives).
+/// derivatives), QPs at [`CONTROLLER_QP_TOL`].
 pub(crate) fn agent_sqp_settings(iterations: usize) -> SqpSettings {
     SqpSettings {
         mode: if iterations <= 1 {
@@ -143,6 +144,7 @@ pub(crate) fn agent_sqp_settings(iterations: usize) -> SqpSettings {
             economic_exact: false,
             ..HessianOptions::default()
         },
+        qp_tol: CONTROLLER_QP_TOL,
         ..SqpSettings::default()
     }
 }

@@ -391,6 +391,7 @@ fn distributed_vs_centralized(steps: usize, settings: DempcSettings) -> f64 {
         ocp,
         SqpSettings {
             max_iter: 200,
+            qp_tol: crate::mpc::CONTROLLER_QP_TOL,
             ..SqpSettings::default()
         },
     );

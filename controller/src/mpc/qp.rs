@@ -220,23 +220,25 @@ impl Default for ClarabelQp {
 }
 
 impl ClarabelQp {
-    /// The backend with the engine's settings: quiet, presolve off, tolerances 1e-7.
-    ///
-    /// 1e-7 is more than an SQP step needs (the SQP's own tests decide convergence), and near a
-    /// converged iterate, or on the whole-plant problems (gas flows of 1e-3 kg/s beside heat
-    /// contents of 1e5 kJ), the interior-point method cannot close a gap of 1e-9 and stops at
-    /// its iteration limit or with a numerical error.
+    /// The backend with the engine's settings: quiet, presolve off, tolerances 1e-9.
     pub fn new() -> Self {
+        Self::with_tolerance(1e-9)
+    }
+
+    /// The engine's settings at tolerance `tol` (duality gap, absolute and relative, and
+    /// feasibility).
+    pub fn with_tolerance(tol: f64) -> Self {
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
             .input_sparse_dropzeros(false)
-            .tol_gap_abs(1e-7)
-            .tol_gap_rel(1e-7)
-            .tol_feas(1e-7)
+            .tol_gap_abs(tol)
+            .tol_gap_rel(tol)
+            .tol_feas(tol)
             .max_iter(100)
             .build();
-        // The builder only fails on invalid settings; the ones above are valid constants.
+        // The builder fails only on invalid settings (a tolerance that is not positive): then
+        // clarabel's own defaults.
         let settings = settings.unwrap_or_default();
         Self::with_settings(settings)
     }

@@ -100,7 +100,18 @@ pub struct SqpSettings {
     pub min_alpha: f64,
     /// Hessian choice.
     pub hessian: HessianOptions,
+    /// Tolerance of the QPs (duality gap, absolute and relative, and feasibility) of the
+    /// clarabel backend [`Sqp::new`] makes; a backend given to [`Sqp::with_backend`] keeps its
+    /// own.
+    pub qp_tol: f64,
 }
+
+/// The QP tolerance of the controllers' MPCs. The engine's default 1e-9 is what tight SQP
+/// convergence (step tolerances of 1e-10) needs; a closed loop's MPCs stop at 1e-4 to 1e-6, and
+/// at 1e-9 the interior-point method cannot close the gap near a converged iterate or on the
+/// whole-plant problems (gas flows of 1e-3 kg/s beside heat contents of 1e5 kJ): it stops at
+/// its iteration limit or with a numerical error.
+pub const CONTROLLER_QP_TOL: f64 = 1e-7;
 
 impl Default for SqpSettings {
     fn default() -> Self {
@@ -113,6 +124,7 @@ impl Default for SqpSettings {
             backtrack: 0.5,
             min_alpha: 1e-6,
             hessian: HessianOptions::default(),
+            qp_tol: 1e-9,
         }
     }
 }
@@ -321,9 +333,9 @@ impl<D, O, S> std::fmt::Debug for Sqp<D, O, S> {
 }
 
 impl<D: DiscreteDynamics, O: Objective> Sqp<D, O, ClarabelQp> {
-    /// A solver on the clarabel backend.
+    /// A solver on the clarabel backend at the tolerance `settings.qp_tol`.
     pub fn new(ocp: Ocp<D, O>, settings: SqpSettings) -> Self {
-        Self::with_backend(ocp, settings, ClarabelQp::new())
+        Self::with_backend(ocp, settings, ClarabelQp::with_tolerance(settings.qp_tol))
     }
 }
 

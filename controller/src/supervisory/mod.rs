@@ -87,6 +87,7 @@ impl Default for SupervisorySettings {
                 max_iter: 4,
                 tol_step: 1e-4,
                 tol_feas: 1e-4,
+                qp_tol: crate::mpc::CONTROLLER_QP_TOL,
                 ..SqpSettings::default()
             },
         }
