@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use scenario::{Case, Realization, Scenario};
 use serde::Serialize;
 
-use crate::closed_loop::{self, RunError, RunOutput, RunSettings};
+use crate::closed_loop::{self, Record, RunError, RunOutput, RunSettings};
 use crate::kpi::{percent_of, FinalKpis, Normalization};
 use crate::{plots, report, tables};
 
@@ -204,6 +204,44 @@ pub struct IterationStats {
     pub calls: u64,
 }
 
+/// Where a supervisory controller's power deviation comes from: E_p's terms split at the upper
+/// layer's plan (`upper P_sl plan kW`, the plan's P_sl at each 5 s sample), by the triangle
+/// inequality `|P_sl - I| <= |plan - I| + |P_sl - plan|` with `I` the instruction.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct PowerSplit {
+    /// Sum of `|plan - I|`, kW: the upper layer's plan against the instruction (its 60 s
+    /// sample-and-hold of a changing instruction and its trade-offs).
+    pub upper_plan_kw: f64,
+    /// Sum of `|P_sl - plan|`, kW: the lower layer's tracking of the plan.
+    pub lower_tracking_kw: f64,
+}
+
+impl PowerSplit {
+    /// The split over `records` (terms sampled as E_p's: every record after the first), or
+    /// `None` when the controller reports no upper plan.
+    pub fn of(records: &[Record]) -> Option<Self> {
+        let mut split = Self::default();
+        let mut terms = 0;
+        for r in records.iter().skip(1) {
+            let plan = r
+                .decision
+                .metrics
+                .iter()
+                .find(|(name, _)| name == UPPER_PLAN_METRIC)
+                .map(|(_, v)| *v);
+            if let Some(plan) = plan {
+                split.upper_plan_kw += (plan - r.instruction_kw).abs();
+                split.lower_tracking_kw += (r.p_sl - plan).abs();
+                terms += 1;
+            }
+        }
+        (terms > 0).then_some(split)
+    }
+}
+
+/// The metric the supervisory controllers report their upper plan's P_sl under.
+const UPPER_PLAN_METRIC: &str = "upper P_sl plan kW";
+
 /// The results of one controller at one capacity.
 #[derive(Debug, Clone, Serialize)]
 pub struct ProblemSummary {
@@ -216,6 +254,8 @@ pub struct ProblemSummary {
     pub iterations: IterationStats,
     /// Fallbacks to the shifted previous plan, summed over the run.
     pub fallbacks: u64,
+    /// E_p split at the upper layer's plan (supervisory controllers only).
+    pub power_split: Option<PowerSplit>,
     /// Solve times per agent.
     pub solve_times: BTreeMap<String, SolveTimeStats>,
     /// Control steps.
@@ -264,6 +304,7 @@ impl ProblemSummary {
             percent_of_p4: None,
             iterations,
             fallbacks: calls.iter().map(|r| u64::from(r.decision.fallbacks)).sum(),
+            power_split: PowerSplit::of(&out.records),
             solve_times,
             steps: calls.len() as u64,
             wall_time_s: wall.as_secs_f64(),
@@ -815,4 +856,55 @@ fn write_sweep(study: &Study, out: &[CapacityResult]) -> Result<(), StudyError> 
             message: format!("plot: {e}"),
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use controller::closed_loop::Decision;
+
+    fn record(p_sl: f64, instruction: f64, plan: Option<f64>) -> Record {
+        let mut decision = Decision::default();
+        if let Some(v) = plan {
+            decision.metrics.push(("track_err slow".into(), 0.5));
+            decision.metrics.push((UPPER_PLAN_METRIC.into(), v));
+        }
+        Record {
+            time: 0.0,
+            u: [0.0; plant_model::NU],
+            z: [0; plant_model::NZ],
+            w: [0.0; plant_model::NW],
+            x: [0.0; plant_model::NX],
+            p_sl,
+            q: Vec::new(),
+            xi: 0.0,
+            baseline_kw: instruction,
+            instruction_kw: instruction,
+            storage_ref: [0.5, 0.5],
+            kpis: Default::default(),
+            decision,
+        }
+    }
+
+    #[test]
+    fn the_power_split_bounds_each_term_of_e_p() {
+        // The first record is the initial point (no E_p term); the last has no decision.
+        let records = [
+            record(50.0, 80.0, Some(60.0)),
+            record(70.0, 80.0, Some(75.0)),
+            record(90.0, 80.0, Some(82.0)),
+            record(80.0, 80.0, None),
+        ];
+        let split = PowerSplit::of(&records).unwrap();
+        assert_eq!(split.upper_plan_kw, 5.0 + 2.0);
+        assert_eq!(split.lower_tracking_kw, 5.0 + 8.0);
+        let e_p: f64 = records[1..3]
+            .iter()
+            .map(|r| (r.p_sl - r.instruction_kw).abs())
+            .sum();
+        assert!(e_p <= split.upper_plan_kw + split.lower_tracking_kw);
+        // P1 reports no upper plan.
+        let p1 = [record(50.0, 80.0, None), record(70.0, 80.0, None)];
+        assert_eq!(PowerSplit::of(&p1), None);
+    }
 }

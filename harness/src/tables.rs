@@ -98,6 +98,27 @@ pub fn capacity_tables(s: &Summary) -> String {
             );
         }
     }
+    if s.problems.values().any(|p| p.power_split.is_some()) {
+        md.push_str(
+            "\n## Where the supervisory controllers' power deviation comes from\n\n\
+            E_p's terms split at the upper layer's plan of P_sl (each 5 s term \
+            |P_sl - I| <= |plan - I| + |P_sl - plan|, I the instruction): the plan against the \
+            instruction (the upper layer's 60 s sample-and-hold of a changing instruction and \
+            its trade-offs) and the lower layer's tracking of the plan (where the subsystem \
+            configurations differ).\n\n",
+        );
+        md.push_str("| Problem | E_p (kW) | upper plan vs instruction (kW) | lower tracking of the plan (kW) |\n");
+        md.push_str("|---|---:|---:|---:|\n");
+        for (name, p) in &s.problems {
+            if let Some(split) = &p.power_split {
+                let _ = writeln!(
+                    md,
+                    "| {name} | {:.1} | {:.1} | {:.1} |",
+                    p.kpis.e_p, split.upper_plan_kw, split.lower_tracking_kw
+                );
+            }
+        }
+    }
     md.push_str("\n## Iterations of the cooperating agents (like the paper's Table 7)\n\n");
     md.push_str("| Problem | mean | min | max | iterating calls | fallbacks |\n");
     md.push_str("|---|---:|---:|---:|---:|---:|\n");
