@@ -106,15 +106,16 @@ def test_ipopt_from_a_closed_loops_warm_start_reaches_the_engines_optimum(run_in
 def test_ipopt_reaches_the_upper_layers_optimum(layer_instances, plant):
     """The supervisory upper layer (whole plant, y_sp as an auxiliary decision bounded by the
     comfort band, J_2 = alpha_2 (t_br - y_sp)^2), N = 1: IPOPT from the exported guess reaches
-    the engine's cost. The problem is flat (both solvers need hundreds of iterations): IPOPT's
-    tolerance 1e-6 keeps the test within seconds and still agrees to 1e-6."""
+    the engine's cost. The problem is flat (both solvers need hundreds of iterations): at
+    IPOPT's tolerance 1e-7 (about 400 iterations, seconds) the costs agree to 1e-8; at 1e-6
+    IPOPT stops 2e-6 above the engine's optimum."""
     inst = layer_instances["upper"]
     assert inst["model"]["aux"] == ["y_sp"]
     assert len(inst["model"]["states"]) == 23 and len(inst["model"]["inputs"]) == 7
     assert len(inst["u_min"][0]) == 8
     band = (inst["u_min"][0][7], inst["u_max"][0][7])
     assert any(s.get("minus", {}) and s["minus"]["kind"] == "aux" for s in inst["costs"][0]["squares"])
-    result = casadi_ipopt.solve(inst, plant, repeats=1, tol=1e-6)
+    result = casadi_ipopt.solve(inst, plant, repeats=1, tol=1e-7)
     assert result["success"], result["status"]
     assert result["cost"] < inst["guess"]["cost"] - 0.1
     assert result["cost_rel_diff"] < 1e-6, (result["cost"], inst["solution"]["plan"]["cost"])
