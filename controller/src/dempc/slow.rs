@@ -40,6 +40,10 @@ pub const SLOW_DATA: usize = 8 + NU;
 /// Offset of the objective data in a stage's parameters.
 pub const P_EXTRA_SLOW: usize = P_W + NW;
 
+/// Residual of (11c) taken as zero, per second and per typical magnitude of the state (the
+/// converged residuals of the default day are below 1e-15 in absolute terms).
+const RESIDUAL_TOL: f64 = 1e-13;
+
 /// The slow subsystem with its fast states at steady state (eqs. 11b to 11e).
 #[derive(Debug, Clone)]
 pub struct SlowModel {
@@ -133,7 +137,17 @@ impl SlowModel {
             r.iter().all(|v| v.is_finite()).then_some(r)
         };
         let mut r = residual(&x)?;
+        // Converged on the residual too: with units off, J_ff can be close to singular (a
+        // loop of heat exchange without a sink has a neutral mode), and then Newton steps of
+        // a residual at rounding level are rounding noise amplified by J_ff^-1, never small.
+        let at_rounding = |r: &nalgebra::DVector<f64>| {
+            (self.fast.iter().enumerate()).all(|(k, &i)| r[k].abs() <= RESIDUAL_TOL * self.scale[i])
+        };
         for _ in 0..40 {
+            if at_rounding(&r) {
+                let lu = self.state_jacobian(&x, u, z, w).lu();
+                return Some((x, lu));
+            }
             let lu = self.state_jacobian(&x, u, z, w).lu();
             let step = lu.solve(&(-&r))?;
             let size = self

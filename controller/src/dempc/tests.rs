@@ -547,3 +547,73 @@ fn the_next_slow_call_starts_from_the_shifted_slow_plan() {
         warm.warm_start
     );
 }
+
+#[test]
+fn the_steady_state_is_found_at_night_with_only_the_fuel_cell_on() {
+    // A call of the slow EMPC at 02:00 of the default day (Case 1, P1 through ies.fmu),
+    // recorded: fuel cell on, the other units off, whose inputs the QP leaves at rounding level
+    // (1e-8 to 1e-20) instead of zero. J_ff is then close to singular, and Newton took steps of
+    // rounding noise amplified by J_ff^-1 until its iteration limit, although the residual was
+    // zero to 1e-20; the slow EMPC lost this stage.
+    let (setup, _, _) = nominal_setup(|_| 0.0);
+    let dempc = Dempc::new(&setup).unwrap();
+    let model = &dempc.slow.ocp().dynamics;
+    let xs = [0.5, 0.5, 263340.0, 451440.0, 23.99999999983352];
+    let u = [
+        0.0015749999576836681,
+        3.995510697637104e-17,
+        -1.3158711940305433e-20,
+        0.0,
+        4.932667740337314e-20,
+        4.277167020691508e-08,
+        -20.522466209371387,
+    ];
+    let z = [1, 0, 0, 0];
+    let w = [
+        23.304856072992635,
+        0.0,
+        21.688829482970117,
+        20.431427587111482,
+    ];
+    let guess = [
+        300.4656121987454,
+        0.28210239493860245,
+        0.1251543546340698,
+        2.1277954824596716,
+        0.12516444014468664,
+        0.0,
+        1.8711587108124726e-31,
+        0.0,
+        -2.610393183824442e-10,
+        37.086679426464,
+        35.00001275961281,
+        32.49601275939138,
+        3.66666666589975,
+        6.166666666031936,
+        9.499999999541515,
+        0.0,
+        0.5,
+        0.0,
+        0.5,
+        263340.0,
+        451440.0,
+        11.999999999673701,
+        23.99999999983352,
+    ];
+    let (x, _) = model
+        .steady_state(&xs, &u, &z, &w, &guess)
+        .expect("steady state of the recorded night call");
+    // The model's own evaluation (the plant's checked one refuses the rounding-level -1e-20).
+    let dx = setup.plant.evaluate_at(&x, &u, &z, &w).dx;
+    for &i in model.fast() {
+        assert!(
+            dx[i].abs() < 1e-12 * guess[i].abs().max(1.0),
+            "f_{} = {}",
+            i + 1,
+            dx[i]
+        );
+    }
+    for (&i, &v) in model.slow().iter().zip(&xs) {
+        assert_eq!(x[i], v);
+    }
+}
