@@ -64,6 +64,7 @@ use serde_json::Value;
 use thiserror::Error;
 
 use crate::closed_loop::{run as run_closed_loop, RunError, RunSettings};
+use crate::run::{locate_fmu, workspace_root};
 
 /// Relative difference of the optimal costs below which a timing comparison counts.
 pub const COST_TOL: f64 = 1e-4;
@@ -92,7 +93,7 @@ pub struct Args {
     /// Solves per instance and solver (default 30, 5 with --quick).
     #[arg(long)]
     pub repeats: Option<usize>,
-    /// ies.fmu (default: $IES_FMU, else <target>/fmu/ies.fmu).
+    /// ies.fmu (default: $IES_FMU, else <target>/fmu/ies.fmu, built if missing).
     #[arg(long)]
     pub fmu: Option<PathBuf>,
     /// Python with casadi (default: $IES_PYTHON, else <workspace>/.venv/bin/python).
@@ -152,6 +153,9 @@ pub enum BenchError {
     /// The FMU could not be opened.
     #[error("FMU: {0}")]
     Fmu(#[from] fmi_import::Error),
+    /// The FMU could not be found or built.
+    #[error("{0}")]
+    NoFmu(String),
 }
 
 /// Instance kinds `ies bench` knows.
@@ -268,22 +272,6 @@ fn percentile(v: &[f64], q: f64) -> f64 {
     s.sort_by(f64::total_cmp);
     let rank = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len());
     s[rank - 1]
-}
-
-/// The workspace root (the harness crate's parent directory).
-fn workspace_root() -> PathBuf {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest.parent().unwrap_or(manifest).to_path_buf()
-}
-
-fn default_fmu() -> PathBuf {
-    if let Some(p) = std::env::var_os("IES_FMU") {
-        return PathBuf::from(p);
-    }
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace_root().join("target"));
-    target.join("fmu").join("ies.fmu")
 }
 
 fn default_python() -> PathBuf {
@@ -986,7 +974,8 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
             args.kinds.iter().any(|w| w == k)
         }
     };
-    let fmu_path = args.fmu.clone().unwrap_or_else(default_fmu);
+    // As `ies run` finds it: --fmu, $IES_FMU, else <target>/fmu/ies.fmu, built if missing.
+    let fmu_path = locate_fmu(args.fmu.as_deref()).map_err(|e| BenchError::NoFmu(e.to_string()))?;
     let mut instances: Vec<BenchInstance> =
         fast_instances(&plant, &op, &scenario, &realization, t, args.horizon)?
             .into_iter()

@@ -406,7 +406,7 @@ fn existing(p: PathBuf) -> Result<PathBuf, StudyError> {
 }
 
 /// The source tree this binary was built from.
-fn workspace_root() -> PathBuf {
+pub(crate) fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
