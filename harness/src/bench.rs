@@ -30,8 +30,10 @@
 //! - `slow_cold` (named only): the slow EMPC from the cold guess, built as
 //!   `Dempc::with_settings` and the first `Dempc::solve_slow` build it, at the same state.
 //!
-//! Our solves of the layers are converged SQP solves (the controller's SQP settings otherwise)
-//! with up to [`LAYER_MAX_ITER`] iterations; whatever their status, the row compares when the
+//! Our solves of every kind are converged SQP solves with the controller's own SQP settings
+//! otherwise (the DEMPC agents' step tolerance, Hessian and QP tolerance for the fast agents and
+//! the slow EMPC, the supervisory controller's for the upper layer), with up to
+//! [`LAYER_MAX_ITER`] iterations; whatever their status, the row compares when the
 //! costs agree to [`COST_TOL`]. From the cold guess the whole-plant problems need hundreds of
 //! line-search-limited iterations of either solver; a closed loop starts there only at its
 //! first call.
@@ -42,12 +44,11 @@ use std::time::Instant;
 
 use controller::closed_loop::{ControlError, Controller, Measurement};
 use controller::dempc::slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA};
-use controller::dempc::{gated_bounds, slow_ocp, Dempc, DempcSettings};
+use controller::dempc::{agent_sqp_settings, gated_bounds, slow_ocp, Dempc, DempcSettings};
 use controller::mpc::export::{export_with, DescribeObjective, ExportError, ExportModel, Instance};
 use controller::mpc::{
     power_agent, HessianOptions, Mode, Ocp, Plan, PlantSubsystem, PowerAgentSpec, PowerObjective,
     PowerStage, ProblemError, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
-    CONTROLLER_QP_TOL,
 };
 use controller::problems::{build, paper_decomposition, Problem, Setup};
 use controller::schedule::{plan_day, Schedule, ScheduleError, ScheduleSettings};
@@ -426,11 +427,9 @@ fn fast_instances(
             nlp: Nlp::Fast(ocp),
             input,
             start: None,
-            // The engine's convergence test with the DEMPC's QP backend.
-            settings: SqpSettings {
-                qp_tol: CONTROLLER_QP_TOL,
-                ..SqpSettings::default()
-            },
+            // The DEMPC's agents' SQP settings (step tolerance, Hessian, QP backend), run to
+            // convergence.
+            settings: converged(&agent_sqp_settings(settings.fast_sqp_iterations)),
         });
     }
     Ok(out)

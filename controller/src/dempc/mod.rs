@@ -131,7 +131,7 @@ pub fn gated_bounds(z: &[i32; NZ]) -> ([f64; NU], [f64; NU]) {
 /// iteration), step tolerance 1e-6, no curvature from the economic terms (they are nearly
 /// linear in the decisions, and the slow model's implicit steady state has no exact second
 /// derivatives), QPs at [`CONTROLLER_QP_TOL`].
-pub(crate) fn agent_sqp_settings(iterations: usize) -> SqpSettings {
+pub fn agent_sqp_settings(iterations: usize) -> SqpSettings {
     SqpSettings {
         mode: if iterations <= 1 {
             Mode::RealTime
