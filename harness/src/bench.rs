@@ -44,7 +44,9 @@ use std::time::Instant;
 
 use controller::closed_loop::{ControlError, Controller, Measurement};
 use controller::dempc::slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA};
-use controller::dempc::{agent_sqp_settings, gated_bounds, slow_ocp, Dempc, DempcSettings};
+use controller::dempc::{
+    agent_sqp_settings, gated_bounds, power_stage, slow_ocp, Dempc, DempcSettings,
+};
 use controller::mpc::export::{export_with, DescribeObjective, ExportError, ExportModel, Instance};
 use controller::mpc::{
     power_agent, HessianOptions, Mode, Ocp, Plan, PlantSubsystem, PowerAgentSpec, PowerObjective,
@@ -481,21 +483,6 @@ fn start_state(
     Ok(Start { x: x0, u_prev, z })
 }
 
-/// `P_target`, the prices and `c_cm` (CAD/h) of a stage at `tk`, instruction `xi` (eq. 5).
-fn money_data(scenario: &Scenario, schedule: &Schedule, tk: f64, xi: f64) -> [f64; 6] {
-    let prices = &scenario.prices;
-    let y_eb = schedule.baseline_at(tk);
-    [
-        (1.0 + xi) * y_eb,
-        prices.p_se(tk),
-        prices.p_mg,
-        prices.p_pn(tk),
-        prices.p_f,
-        // p_cm xi_as y_e^b: CAD/MWh * kW / 1000 = CAD/h.
-        prices.p_cm(tk) * xi.abs() * y_eb / 1000.0,
-    ]
-}
-
 /// The DEMPC's slow EMPC (eqs. 10, 11) and its first solve call at `t` of Case 1, as
 /// `Dempc::with_settings` and `Dempc::solve_slow` build them (default settings; fast-state
 /// guesses: the measurement at stage 0, the nominal point after, as on the first call).
@@ -535,7 +522,7 @@ fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         let z = schedule.z_at(tk);
         let guess = if k == 0 { &x_m } else { &op.x };
         let mut data = [0.0; SLOW_DATA];
-        data[..6].copy_from_slice(&money_data(scenario, schedule, tk, xi));
+        data[..6].copy_from_slice(&power_stage(scenario, schedule, tk, xi).money());
         data[6] = schedule.soc_ref_at(tk);
         data[7] = schedule.sot_ref_at(tk);
         data[8..].copy_from_slice(&schedule.inputs_at(tk));

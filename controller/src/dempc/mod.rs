@@ -22,6 +22,7 @@ pub mod slow;
 use plant_model::variables::INPUTS;
 use plant_model::{Plant, NU, NW, NX, NZ};
 use rayon::prelude::*;
+use scenario::Scenario;
 use serde::Serialize;
 
 use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
@@ -32,6 +33,7 @@ use crate::mpc::{
     CONTROLLER_QP_TOL,
 };
 use crate::problems::{plant_indices, Setup};
+use crate::schedule::Schedule;
 use fast::{stage_bounds, FastObjective};
 use slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA, Y_SP};
 
@@ -125,6 +127,23 @@ impl Default for DempcSettings {
 pub fn gated_bounds(z: &[i32; NZ]) -> ([f64; NU], [f64; NU]) {
     let b = crate::supervisory::upper::input_bounds(z);
     (b.map(|r| r[0]), b.map(|r| r[1]))
+}
+
+/// The money terms of eq. (5) at time `t` (s since 00:00) with the instruction factor `xi`
+/// held: the instruction `(1 + xi) y_e^b` on the day-ahead baseline, the scenario's prices, and
+/// the compensation `p_cm |xi| y_e^b` (CAD/MWh * kW / 1000 = CAD/h). One construction for the
+/// slow and fast EMPCs, the supervisory upper layer and the benchmark instances.
+pub fn power_stage(scenario: &Scenario, schedule: &Schedule, t: f64, xi: f64) -> PowerStage {
+    let prices = &scenario.prices;
+    let y_b = schedule.baseline_at(t);
+    PowerStage {
+        p_target: (1.0 + xi) * y_b,
+        p_se: prices.p_se(t),
+        p_mg: prices.p_mg,
+        p_pn: prices.p_pn(t),
+        p_f: prices.p_f,
+        c_cm: prices.p_cm(t) * xi.abs() * y_b / 1000.0,
+    }
 }
 
 /// SQP settings of the DEMPC's agents: `iterations` SQP steps per call (one: real-time
@@ -401,16 +420,7 @@ impl Dempc {
 
     /// Prices and instruction at time `t` with the instruction factor `xi` held.
     fn power_stage(&self, t: f64, xi: f64) -> PowerStage {
-        let s = &self.setup.scenario;
-        let y_b = self.setup.schedule.baseline_at(t);
-        PowerStage {
-            p_target: (1.0 + xi) * y_b,
-            p_se: s.prices.p_se(t),
-            p_mg: s.prices.p_mg,
-            p_pn: s.prices.p_pn(t),
-            p_f: s.prices.p_f,
-            c_cm: s.prices.p_cm(t) * xi.abs() * y_b / 1000.0,
-        }
+        power_stage(&self.setup.scenario, &self.setup.schedule, t, xi)
     }
 
     /// The slow EMPC's solve call at `m` (eq. 11) and the fast-state guesses of its stages.
@@ -444,19 +454,11 @@ impl Dempc {
             } else {
                 self.setup.realization.disturbance(t)
             };
-            let st = self.power_stage(t, m.xi);
             let u_plan = self.setup.schedule.inputs_at(t);
             let mut data = [0.0; SLOW_DATA];
-            data[..8].copy_from_slice(&[
-                st.p_target,
-                st.p_se,
-                st.p_mg,
-                st.p_pn,
-                st.p_f,
-                st.c_cm,
-                self.setup.schedule.soc_ref_at(t),
-                self.setup.schedule.sot_ref_at(t),
-            ]);
+            data[..6].copy_from_slice(&self.power_stage(t, m.xi).money());
+            data[6] = self.setup.schedule.soc_ref_at(t);
+            data[7] = self.setup.schedule.sot_ref_at(t);
             data[8..].copy_from_slice(&u_plan);
             params.push(slow_stage_params(guess, &z, &w, &data));
             if k < n {

@@ -279,6 +279,21 @@ pub struct PowerStage {
     pub c_cm: f64,
 }
 
+impl PowerStage {
+    /// The money terms of eq. (5) in the order the objectives read them:
+    /// `[p_target, p_se, p_mg, p_pn, p_f, c_cm]`.
+    pub fn money(&self) -> [f64; 6] {
+        [
+            self.p_target,
+            self.p_se,
+            self.p_mg,
+            self.p_pn,
+            self.p_f,
+            self.c_cm,
+        ]
+    }
+}
+
 impl PowerObjective {
     /// The objective data of one stage: prices and instruction, then the references `x_ref`,
     /// `u_ref` of the subsystem's own states and inputs (eq. 12c).

@@ -374,19 +374,18 @@ impl UpperStage {
         t: f64,
         xi: f64,
     ) -> Self {
-        let prices = &scenario.prices;
-        let y_eb = schedule.baseline_at(t);
+        let [p_target, p_se, p_mg, p_pn, p_f, c_cm] =
+            crate::dempc::power_stage(scenario, schedule, t, xi).money();
         Self {
             z: schedule.z_at(t),
             w: realization.disturbance(t),
             data: [
-                (1.0 + xi) * y_eb,
-                prices.p_se(t),
-                prices.p_mg,
-                prices.p_pn(t),
-                prices.p_f,
-                // p_cm xi_as y_e^b: CAD/MWh * kW / 1000 = CAD/h.
-                prices.p_cm(t) * xi.abs() * y_eb / 1000.0,
+                p_target,
+                p_se,
+                p_mg,
+                p_pn,
+                p_f,
+                c_cm,
                 schedule.soc_ref_at(t),
                 schedule.sot_ref_at(t),
             ],
