@@ -50,7 +50,7 @@ use controller::dempc::{
 use controller::mpc::export::{export_with, DescribeObjective, ExportError, ExportModel, Instance};
 use controller::mpc::{
     power_agent, HessianOptions, Mode, Ocp, Plan, PlantSubsystem, PowerAgentSpec, PowerObjective,
-    PowerStage, ProblemError, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
+    ProblemError, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
 };
 use controller::problems::{build, paper_decomposition, Problem, Setup};
 use controller::schedule::{plan_day, Schedule, ScheduleError, ScheduleSettings};
@@ -364,7 +364,6 @@ fn fast_instances(
     let d = paper_decomposition(plant)?;
     let settings = DempcSettings::default();
     let y_b = plant.outputs(&op.x, &op.u, &op.z, &op.w)?[0];
-    let prices = &scenario.prices;
     let mut out = Vec::new();
     for (j, sub) in d.fast_subsystems().iter().enumerate() {
         let states = controller::problems::plant_indices(&d, &sub.states, 'x');
@@ -399,15 +398,8 @@ fn fast_instances(
             .map(|k| {
                 let tk = t + k as f64 * settings.fast_dt;
                 let xi = realization.xi(t);
-                let stage = PowerStage {
-                    p_target: (1.0 + xi) * y_b,
-                    p_se: prices.p_se(tk),
-                    p_mg: prices.p_mg,
-                    p_pn: prices.p_pn(tk),
-                    p_f: prices.p_f,
-                    // CAD/MWh * kW / 1000 = CAD/h, as the DEMPC's.
-                    c_cm: prices.p_cm(tk) * xi.abs() * y_b / 1000.0,
-                };
+                // On the nominal point's P_sl as the baseline.
+                let stage = power_stage(scenario, y_b, tk, xi);
                 let extra = PowerObjective::stage_data(&stage, &x_ref, &u_ref);
                 m.stage_params(&op.x, &op.u, &op.z, &realization.disturbance(tk), &extra)
             })
@@ -522,7 +514,7 @@ fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         let z = schedule.z_at(tk);
         let guess = if k == 0 { &x_m } else { &op.x };
         let mut data = [0.0; SLOW_DATA];
-        data[..6].copy_from_slice(&power_stage(scenario, schedule, tk, xi).money());
+        data[..6].copy_from_slice(&power_stage(scenario, schedule.baseline_at(tk), tk, xi).money());
         data[6] = schedule.soc_ref_at(tk);
         data[7] = schedule.sot_ref_at(tk);
         data[8..].copy_from_slice(&schedule.inputs_at(tk));

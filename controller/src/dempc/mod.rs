@@ -33,7 +33,6 @@ use crate::mpc::{
     CONTROLLER_QP_TOL,
 };
 use crate::problems::{plant_indices, Setup};
-use crate::schedule::Schedule;
 use fast::{stage_bounds, FastObjective};
 use slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA, Y_SP};
 
@@ -129,13 +128,13 @@ pub fn gated_bounds(z: &[i32; NZ]) -> ([f64; NU], [f64; NU]) {
     (b.map(|r| r[0]), b.map(|r| r[1]))
 }
 
-/// The money terms of eq. (5) at time `t` (s since 00:00) with the instruction factor `xi`
-/// held: the instruction `(1 + xi) y_e^b` on the day-ahead baseline, the scenario's prices, and
-/// the compensation `p_cm |xi| y_e^b` (CAD/MWh * kW / 1000 = CAD/h). One construction for the
-/// slow and fast EMPCs, the supervisory upper layer and the benchmark instances.
-pub fn power_stage(scenario: &Scenario, schedule: &Schedule, t: f64, xi: f64) -> PowerStage {
+/// The money terms of eq. (5) at time `t` (s since 00:00) on the baseline `y_b` (kW; the
+/// day-ahead plan's `y_e^b`) with the instruction factor `xi` held: the instruction
+/// `(1 + xi) y_b`, the scenario's prices, and the compensation `p_cm |xi| y_b`
+/// (CAD/MWh * kW / 1000 = CAD/h). One construction for the slow and fast EMPCs, the
+/// supervisory upper layer and the benchmark instances.
+pub fn power_stage(scenario: &Scenario, y_b: f64, t: f64, xi: f64) -> PowerStage {
     let prices = &scenario.prices;
-    let y_b = schedule.baseline_at(t);
     PowerStage {
         p_target: (1.0 + xi) * y_b,
         p_se: prices.p_se(t),
@@ -420,7 +419,12 @@ impl Dempc {
 
     /// Prices and instruction at time `t` with the instruction factor `xi` held.
     fn power_stage(&self, t: f64, xi: f64) -> PowerStage {
-        power_stage(&self.setup.scenario, &self.setup.schedule, t, xi)
+        power_stage(
+            &self.setup.scenario,
+            self.setup.schedule.baseline_at(t),
+            t,
+            xi,
+        )
     }
 
     /// The slow EMPC's solve call at `m` (eq. 11) and the fast-state guesses of its stages.

@@ -375,7 +375,7 @@ impl UpperStage {
         xi: f64,
     ) -> Self {
         let [p_target, p_se, p_mg, p_pn, p_f, c_cm] =
-            crate::dempc::power_stage(scenario, schedule, t, xi).money();
+            crate::dempc::power_stage(scenario, schedule.baseline_at(t), t, xi).money();
         Self {
             z: schedule.z_at(t),
             w: realization.disturbance(t),
