@@ -698,13 +698,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 }
                 self.simulate_from(&w, input)
             }
-            Guess::Point(point) => {
-                let mut w = point.clone();
-                w[..l.nx].copy_from_slice(&input.x0);
-                self.clamp_inputs(&mut w, input);
-                self.fit_slacks(&mut w, input);
-                w
-            }
+            Guess::Point(point) => self.anchored(point.clone(), input),
         }
     }
 
@@ -715,13 +709,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let n = self.ocp.horizon;
         let mut w = vec![0.0; l.n];
         match &self.w {
-            Some(prev) if same_sample => {
-                let mut w = prev.clone();
-                w[..l.nx].copy_from_slice(&input.x0);
-                self.clamp_inputs(&mut w, input);
-                self.fit_slacks(&mut w, input);
-                w
-            }
+            Some(prev) if same_sample => self.anchored(prev.clone(), input),
             Some(prev) => {
                 for k in 0..n {
                     let src = (k + 1).min(n - 1);
@@ -741,10 +729,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 } else {
                     w[l.ix(n)..l.ix(n) + l.nx].copy_from_slice(&prev[l.ix(n)..l.ix(n) + l.nx]);
                 }
-                w[..l.nx].copy_from_slice(&input.x0);
-                self.clamp_inputs(&mut w, input);
-                self.fit_slacks(&mut w, input);
-                w
+                self.anchored(w, input)
             }
             None => {
                 for k in 0..n {
@@ -753,6 +738,15 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 self.simulate_from(&w, input)
             }
         }
+    }
+
+    /// A primal point made a start of this call: the measured stage-0 state, the inputs
+    /// clamped into the call's bounds, the slacks fitted to the soft bounds.
+    fn anchored(&self, mut w: Vec<f64>, input: &StageInput) -> Vec<f64> {
+        w[..self.layout.nx].copy_from_slice(&input.x0);
+        self.clamp_inputs(&mut w, input);
+        self.fit_slacks(&mut w, input);
+        w
     }
 
     fn shifted_multipliers(&self) -> Vec<f64> {
