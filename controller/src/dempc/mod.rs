@@ -27,10 +27,10 @@ use serde::Serialize;
 
 use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
 use crate::mpc::plant::{PlantSubsystem, PowerObjective, PowerStage};
-use crate::mpc::problem::{Constraints, Ocp, ProblemError, RateLimit, Rk4, StageInput};
+use crate::mpc::problem::{Constraints, Ocp, ProblemError, Rk4, StageInput};
 use crate::mpc::{
-    power_agent, HessianOptions, Mode, NextCall, Plan, PowerAgentSpec, Sqp, SqpSettings,
-    CONTROLLER_QP_TOL,
+    power_agent, rate_limits, HessianOptions, Mode, NextCall, Plan, PowerAgentSpec, Sqp,
+    SqpSettings, CONTROLLER_QP_TOL,
 };
 use crate::problems::{plant_indices, Setup};
 use fast::{stage_bounds, FastObjective};
@@ -204,13 +204,8 @@ pub fn slow_ocp(
     let mut u_max: Vec<f64> = INPUTS.iter().map(|v| v.max).collect();
     u_min.push(band_lo);
     u_max.push(band_hi);
-    let rate_limits = (0..NU)
-        .map(|i| RateLimit {
-            index: i,
-            min: -settings.slow_rate_fraction * range(i),
-            max: settings.slow_rate_fraction * range(i),
-        })
-        .collect();
+    let all: Vec<usize> = (0..NU).collect();
+    let rate_limits = rate_limits(&all, settings.slow_rate_fraction);
     let constraints = Constraints {
         u_min,
         u_max,

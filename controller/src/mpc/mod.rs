@@ -25,7 +25,9 @@ pub mod problem;
 pub mod qp;
 pub mod sqp;
 
-pub use plant::{power_agent, PlantSubsystem, PowerAgentSpec, PowerObjective, PowerStage};
+pub use plant::{
+    power_agent, rate_limits, PlantSubsystem, PowerAgentSpec, PowerObjective, PowerStage,
+};
 pub use problem::{
     Constraints, ContinuousDynamics, DiscreteDynamics, Objective, Ocp, ProblemError, RateLimit,
     Rk4, StageInput, StateBound,

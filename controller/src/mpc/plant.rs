@@ -337,6 +337,23 @@ pub struct PowerAgentSpec {
     pub substep_factor: usize,
 }
 
+/// Rate limits `|u_j,k - u_j,k-1| <= fraction (u_max - u_min)` (eq. 11g) for the plant inputs
+/// `inputs`, indexed by their position in that list.
+pub fn rate_limits(inputs: &[usize], fraction: f64) -> Vec<RateLimit> {
+    inputs
+        .iter()
+        .enumerate()
+        .map(|(j, &i)| {
+            let span = fraction * (INPUTS[i].max - INPUTS[i].min);
+            RateLimit {
+                index: j,
+                min: -span,
+                max: span,
+            }
+        })
+        .collect()
+}
+
 /// Builds the optimal control problem of a power agent: the subsystem's prediction model
 /// (RK4 over `dt`), the objective of eq. (12), the input bounds of the plant's variable table
 /// (eq. 13d), rate limits (eq. 13e); weights scaled by the typical magnitudes at `op`.
@@ -371,16 +388,7 @@ pub fn power_agent(
     };
     let u_min: Vec<f64> = spec.inputs.iter().map(|&i| INPUTS[i].min).collect();
     let u_max: Vec<f64> = spec.inputs.iter().map(|&i| INPUTS[i].max).collect();
-    let rate_limits = (0..nu)
-        .map(|j| {
-            let span = spec.rate_fraction * (u_max[j] - u_min[j]);
-            RateLimit {
-                index: j,
-                min: -span,
-                max: span,
-            }
-        })
-        .collect();
+    let rate_limits = rate_limits(&spec.inputs, spec.rate_fraction);
     let constraints = Constraints {
         u_min,
         u_max,

@@ -14,9 +14,9 @@ use plant_model::variables::INPUTS;
 use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
 
 use super::config::SubsystemSpec;
-use super::upper::{bounded_states, input_bounds, rate_limits, UpperPlan};
+use super::upper::{bounded_states, input_bounds, UpperPlan};
 use crate::mpc::{
-    Constraints, Objective, Ocp, PlantSubsystem, ProblemError, Rk4, Scalar, StageInput,
+    rate_limits, Constraints, Objective, Ocp, PlantSubsystem, ProblemError, Rk4, Scalar, StageInput,
 };
 
 /// Least-squares tracking of the subsystem's own states and inputs; stage data

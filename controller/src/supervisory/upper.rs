@@ -29,8 +29,8 @@ use scenario::{Realization, Scenario};
 use crate::dempc::DempcSettings;
 use crate::mpc::plant::P_W;
 use crate::mpc::{
-    Constraints, ContinuousDynamics, Objective, Ocp, PlantSubsystem, ProblemError, RateLimit, Rk4,
-    Scalar, StageInput, StateBound,
+    rate_limits, Constraints, ContinuousDynamics, Objective, Ocp, PlantSubsystem, ProblemError,
+    Rk4, Scalar, StageInput, StateBound,
 };
 use crate::schedule::Schedule;
 
@@ -247,23 +247,6 @@ pub fn upper_ocp(
         constraints,
     )?
     .with_scaling(mag[..NX].to_vec(), u_scale)
-}
-
-/// Rate limits `|u_j,k - u_j,k-1| <= fraction (u_max - u_min)` (eq. 11g) for the plant inputs
-/// `inputs`, indexed by their position in that list.
-pub fn rate_limits(inputs: &[usize], fraction: f64) -> Vec<RateLimit> {
-    inputs
-        .iter()
-        .enumerate()
-        .map(|(j, &i)| {
-            let span = fraction * (INPUTS[i].max - INPUTS[i].min);
-            RateLimit {
-                index: j,
-                min: -span,
-                max: span,
-            }
-        })
-        .collect()
 }
 
 /// Soft bounds on the states that the variable table bounds, except `skip`.
