@@ -219,10 +219,14 @@ impl Default for ClarabelQp {
     }
 }
 
+/// The engine's default QP tolerance (what SQP step tolerances of 1e-10 need).
+pub const ENGINE_QP_TOL: f64 = 1e-9;
+
 impl ClarabelQp {
-    /// The backend with the engine's settings: quiet, presolve off, tolerances 1e-9.
+    /// The backend with the engine's settings: quiet, presolve off, tolerances
+    /// [`ENGINE_QP_TOL`].
     pub fn new() -> Self {
-        Self::with_tolerance(1e-9)
+        Self::with_tolerance(ENGINE_QP_TOL)
     }
 
     /// The engine's settings at tolerance `tol` (duality gap, absolute and relative, and

@@ -41,7 +41,7 @@ use num_dual::HyperDual64;
 
 use super::derivatives::{self, Dual};
 use super::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, StageInput};
-use super::qp::{ClarabelQp, CscMatrix, QpData, QpError, QpSolver, QpStatus};
+use super::qp::{ClarabelQp, CscMatrix, QpData, QpError, QpSolver, QpStatus, ENGINE_QP_TOL};
 
 /// How much work one call does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -106,9 +106,9 @@ pub struct SqpSettings {
     pub qp_tol: f64,
 }
 
-/// The QP tolerance of the controllers' MPCs. The engine's default 1e-9 is what tight SQP
-/// convergence (step tolerances of 1e-10) needs; a closed loop's MPCs stop at 1e-4 to 1e-6, and
-/// at 1e-9 the interior-point method cannot close the gap near a converged iterate or on the
+/// The QP tolerance of the controllers' MPCs. The engine's default [`ENGINE_QP_TOL`] (1e-9) is
+/// what tight SQP convergence (step tolerances of 1e-10) needs; a closed loop's MPCs stop at
+/// 1e-4 to 1e-6, and at 1e-9 the interior-point method cannot close the gap near a converged iterate or on the
 /// whole-plant problems (gas flows of 1e-3 kg/s beside heat contents of 1e5 kJ): it stops at
 /// its iteration limit or with a numerical error.
 pub const CONTROLLER_QP_TOL: f64 = 1e-7;
@@ -124,7 +124,7 @@ impl Default for SqpSettings {
             backtrack: 0.5,
             min_alpha: 1e-6,
             hessian: HessianOptions::default(),
-            qp_tol: 1e-9,
+            qp_tol: ENGINE_QP_TOL,
         }
     }
 }
