@@ -306,76 +306,110 @@ fn exchange_variants_compared() {
 
 #[test]
 fn distributed_cost_is_close_to_the_centralized_optimum() {
-    // Right after a +10 % instruction step (t = 65 s) the prediction bound (13i) holds the
-    // agents near the plans they made before the step, which the centralized problem has no
-    // counterpart of; two minutes later (t = 185 s) the two problems are the same.
-    let at_step = distributed_vs_centralized(13, DempcSettings::default());
-    let settled = distributed_vs_centralized(37, DempcSettings::default());
-
+    // Every 30 s over the five minutes after a +10 % instruction step (t = 60 s). Right after
+    // it the prediction bound (13i) holds the agents near the plans they made before the step,
+    // which the centralized problem has no counterpart of; later the two problems are the same.
+    let checkpoints: Vec<usize> = (13..=73).step_by(6).collect();
+    let gaps = distributed_vs_centralized(&checkpoints, DempcSettings::default());
+    let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
+    let worst = gaps.iter().fold(0.0f64, |m, &g| m.max(g));
     eprintln!(
-        "gap right after the step {:.2} %, two minutes later {:.2} %",
-        100.0 * at_step,
-        100.0 * settled
+        "gaps {:?} %: mean {:.2} %, worst {:.2} %",
+        gaps.iter()
+            .map(|g| (1e4 * g).round() / 1e2)
+            .collect::<Vec<_>>(),
+        100.0 * mean,
+        100.0 * worst
     );
     // What is left is the slow direction of trading battery energy for gas between agents
     // (one agent alone cannot move along it without missing the instruction), which the
-    // iterations stop short of at psi = 5 %.
+    // iterations stop short of: each agent's cost changes by at most psi = 5 % between the last
+    // two iterations, so the plan is within about psi of the optimum on average, and where
+    // the iterations happened to stop early, within twice that.
+    let psi = DempcSettings::default().psi;
     assert!(
-        at_step < 0.08 && settled < 0.08,
-        "distributed cost above the centralized optimum"
+        mean < psi && worst < 2.0 * psi,
+        "distributed cost above the centralized optimum: mean gap {mean}, worst {worst}"
     );
 }
 
-/// Relative gap of the distributed plan's cost to the centralized optimum after `steps` steps.
-fn distributed_vs_centralized(steps: usize, settings: DempcSettings) -> f64 {
-    // A fixed instance of a +10 % instruction step, equal horizons so that the centralized
-    // problem over all fast states and inputs is the same problem.
+/// Relative gaps of the distributed plan's cost to the centralized optimum at the calls after
+/// each of `checkpoints` steps (increasing) of one closed loop.
+fn distributed_vs_centralized(checkpoints: &[usize], settings: DempcSettings) -> Vec<f64> {
+    // A +10 % instruction step, equal horizons so that the centralized problem over all fast
+    // states and inputs is the same problem.
     let (setup, op, _) = nominal_setup(|m| if m >= 1 { 0.1 } else { 0.0 });
     let settings = DempcSettings {
         fast_horizons: vec![10, 10, 10],
         ..settings
     };
     let mut dempc = Dempc::with_settings(&setup, settings.clone()).unwrap();
-    let records = run_on_plant(
-        &setup.plant,
-        &setup.realization,
-        op.x,
-        nominal_action(&op),
-        &mut dempc,
-        0.0,
-        steps,
-        5.0,
-    )
-    .unwrap();
-    let last = records.last().unwrap();
-    let mut x = last.x;
     let mut integ = plant_model::Integrator::for_plant(&setup.plant, 1e-8).unwrap();
-    let w = setup.realization.disturbance(last.t);
-    integ
-        .integrate(
+    let (mut x, mut before, mut t) = (op.x, nominal_action(&op), 0.0);
+    let mut done = 0;
+    let mut gaps = Vec::with_capacity(checkpoints.len());
+    for &steps in checkpoints {
+        let records = run_on_plant(
             &setup.plant,
-            &mut x,
-            &last.action.u,
-            &last.action.z,
-            &w,
-            last.t,
-            last.t + 5.0,
+            &setup.realization,
+            x,
+            before,
+            &mut dempc,
+            t,
+            steps - done,
+            5.0,
         )
         .unwrap();
-    let t = last.t + 5.0;
+        let last = records.last().unwrap();
+        x = last.x;
+        let w = setup.realization.disturbance(last.t);
+        integ
+            .integrate(
+                &setup.plant,
+                &mut x,
+                &last.action.u,
+                &last.action.z,
+                &w,
+                last.t,
+                last.t + 5.0,
+            )
+            .unwrap();
+        t = last.t + 5.0;
+        let (gap, action) = gap_at(&setup, &op, &settings, &mut dempc, x, &last.action, t);
+        gaps.push(gap);
+        // The loop goes on with the call just made: its action over the next step.
+        let w = setup.realization.disturbance(t);
+        integ
+            .integrate(&setup.plant, &mut x, &action.u, &action.z, &w, t, t + 5.0)
+            .unwrap();
+        t += 5.0;
+        before = action;
+        done = steps + 1;
+    }
+    gaps
+}
+
+/// The DEMPC's call at `(t, x)` (after `last` was applied) against the centralized optimum of
+/// the same instance: the relative gap and the call's action.
+fn gap_at(
+    setup: &Setup,
+    op: &plant_model::OperatingPoint,
+    settings: &DempcSettings,
+    dempc: &mut Dempc,
+    x: [f64; plant_model::NX],
+    last: &Action,
+    t: f64,
+) -> (f64, Action) {
     let w = setup.realization.disturbance(t);
     let m = Measurement {
         t,
         x,
-        y: setup
-            .plant
-            .outputs(&x, &last.action.u, &last.action.z, &w)
-            .unwrap(),
+        y: setup.plant.outputs(&x, &last.u, &last.z, &w).unwrap(),
         w,
         xi: setup.realization.xi(t),
     };
     let u_before = dempc.last_u.unwrap();
-    let (_, decision) = dempc.act(&m).unwrap();
+    let (action, decision) = dempc.act(&m).unwrap();
     let slow = dempc.slow_last.clone().unwrap().1;
 
     // The centralized problem: every fast state and input in one agent, the same objective
@@ -385,13 +419,12 @@ fn distributed_vs_centralized(steps: usize, settings: DempcSettings) -> f64 {
     states.sort_unstable();
     inputs.sort_unstable();
     let n = 10;
-    let ocp = fast_ocp(&setup.plant, &op, &settings, &states, &inputs, n).unwrap();
+    let ocp = fast_ocp(&setup.plant, op, settings, &states, &inputs, n).unwrap();
     let model = ocp.objective.power.model.clone();
     let mut central = Sqp::new(
         ocp,
         SqpSettings {
             max_iter: 200,
-            qp_tol: crate::mpc::CONTROLLER_QP_TOL,
             ..SqpSettings::default()
         },
     );
@@ -451,7 +484,7 @@ fn distributed_vs_centralized(steps: usize, settings: DempcSettings) -> f64 {
         decision.iterations
     );
     assert!(gap >= -1e-6, "the centralized solve is not optimal: {gap}");
-    gap
+    (gap, action)
 }
 
 /// Ten minutes of the default day (Case 1) from `t0` on the in-process plant, started at the

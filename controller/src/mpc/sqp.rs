@@ -38,6 +38,7 @@ use std::time::Instant;
 
 use nalgebra::DMatrix;
 use num_dual::HyperDual64;
+use rayon::prelude::*;
 
 use super::derivatives::{self, Dual};
 use super::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, StageInput};
@@ -104,6 +105,11 @@ pub struct SqpSettings {
     /// clarabel backend [`Sqp::new`] makes; a backend given to [`Sqp::with_backend`] keeps its
     /// own.
     pub qp_tol: f64,
+    /// Hand the backend the QP in the problem's typical magnitudes ([`Ocp::with_scaling`]):
+    /// every variable divided by its scale, every row by the scale of its own variable (a
+    /// state's defect by the state's, a bound or rate row by its input's or state's). The
+    /// solution is mapped back; the QP the SQP sees ([`Sqp::last_qp`]) is unchanged.
+    pub scale_qp: bool,
 }
 
 /// The QP tolerance of the controllers' MPCs. The engine's default [`ENGINE_QP_TOL`] (1e-9) is
@@ -125,6 +131,7 @@ impl Default for SqpSettings {
             min_alpha: 1e-6,
             hessian: HessianOptions::default(),
             qp_tol: ENGINE_QP_TOL,
+            scale_qp: true,
         }
     }
 }
@@ -255,6 +262,14 @@ struct Linearization {
     hess: Vec<DMatrix<f64>>,
 }
 
+/// Derivatives of one stage (the parts of a [`Linearization`]).
+struct StageLinearization {
+    f: Vec<f64>,
+    jac: DMatrix<f64>,
+    grad: Vec<f64>,
+    hess: DMatrix<f64>,
+}
+
 /// Collects matrix entries in a fixed order: the first pass records the pattern, later passes
 /// only overwrite values in the same order.
 #[derive(Debug, Default)]
@@ -310,6 +325,11 @@ pub struct Sqp<D, O, S = ClarabelQp> {
     p_slot: Vec<usize>,
     a_slot: Vec<usize>,
     qp: Option<QpData>,
+    /// Scale of each QP row (see [`SqpSettings::scale_qp`]), fixed when the structure is
+    /// recorded.
+    row_scale: Vec<f64>,
+    /// The QP as handed to the backend when it is scaled.
+    scaled: Option<QpData>,
     backend_ready: bool,
     /// Last plan (primal) and dynamics multipliers, for the shifted warm start.
     w: Option<Vec<f64>>,
@@ -380,6 +400,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             p_slot: Vec::new(),
             a_slot: Vec::new(),
             qp: None,
+            row_scale: Vec::new(),
+            scaled: None,
             backend_ready: false,
             w: None,
             lam: vec![0.0; n * nx],
@@ -668,13 +690,34 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
 
     fn solve_qp(&mut self) -> Result<super::qp::QpSolution, QpError> {
         let qp = self.qp.as_ref().ok_or(QpError::NotSetUp)?;
-        if self.backend_ready {
-            self.backend.update(qp)?;
+        let scale = self.settings.scale_qp;
+        if scale {
+            let scaled = self.scaled.get_or_insert_with(|| qp.clone());
+            scale_into(qp, &self.w_scale, &self.row_scale, scaled);
+        }
+        let handed = if scale {
+            self.scaled.as_ref()
         } else {
-            self.backend.setup(qp)?;
+            Some(qp)
+        };
+        let handed = handed.ok_or(QpError::NotSetUp)?;
+        if self.backend_ready {
+            self.backend.update(handed)?;
+        } else {
+            self.backend.setup(handed)?;
             self.backend_ready = true;
         }
-        self.backend.solve()
+        let mut sol = self.backend.solve()?;
+        if scale {
+            // d = S e; y = R^-1 y~ for the rows divided by R.
+            for (x, s) in sol.x.iter_mut().zip(&self.w_scale) {
+                *x *= s;
+            }
+            for (y, r) in sol.y.iter_mut().zip(&self.row_scale) {
+                *y /= r;
+            }
+        }
+        Ok(sol)
     }
 
     /// The warm start: the previous plan shifted by one stage (last input held, last state
@@ -871,17 +914,26 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let l = self.layout;
         let o = &self.ocp.objective;
         let n = self.ocp.horizon;
-        let mut r = vec![0.0; o.n_residuals()];
+        // Stages in parallel, summed in stage order (the result does not depend on threads).
+        let stage_costs: Vec<f64> = (0..n)
+            .into_par_iter()
+            .map(|k| {
+                let (x, u) = (&w[l.ix(k)..l.ix(k) + l.nx], &w[l.iu(k)..l.iu(k) + l.nu]);
+                let mut cost = 0.0;
+                if o.n_residuals() > 0 {
+                    let mut r = vec![0.0; o.n_residuals()];
+                    o.residuals(k, x, u, &input.params[k], &mut r);
+                    cost += r.iter().map(|v| v * v).sum::<f64>();
+                }
+                if o.has_economic() {
+                    cost += o.economic(k, x, u, &input.params[k]);
+                }
+                cost
+            })
+            .collect();
         let mut cost = 0.0;
-        for k in 0..n {
-            let (x, u) = (&w[l.ix(k)..l.ix(k) + l.nx], &w[l.iu(k)..l.iu(k) + l.nu]);
-            if !r.is_empty() {
-                o.residuals(k, x, u, &input.params[k], &mut r);
-                cost += r.iter().map(|v| v * v).sum::<f64>();
-            }
-            if o.has_economic() {
-                cost += o.economic(k, x, u, &input.params[k]);
-            }
+        for c in stage_costs {
+            cost += c;
         }
         let xn = &w[l.ix(n)..l.ix(n) + l.nx];
         let mut rn = vec![0.0; o.n_terminal_residuals()];
@@ -932,26 +984,32 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     fn defect(&self, w: &[f64], input: &StageInput) -> f64 {
         let l = self.layout;
         let xs = &self.ocp.x_scale;
-        let mut xn = vec![0.0; l.nx];
         let mut sum: f64 = w[..l.nx]
             .iter()
             .zip(&input.x0)
             .zip(xs)
             .map(|((a, b), s)| (a - b).abs() / s)
             .sum();
-        for k in 0..self.ocp.horizon {
-            self.ocp.dynamics.step(
-                &w[l.ix(k)..l.ix(k) + l.nx],
-                &w[l.iu(k)..l.iu(k) + l.nu],
-                &input.params[k],
-                &mut xn,
-            );
-            sum += xn
-                .iter()
-                .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
-                .zip(xs)
-                .map(|((a, b), s)| (a - b).abs() / s)
-                .sum::<f64>();
+        let ocp = &self.ocp;
+        let stage_defects: Vec<f64> = (0..ocp.horizon)
+            .into_par_iter()
+            .map(|k| {
+                let mut xn = vec![0.0; l.nx];
+                ocp.dynamics.step(
+                    &w[l.ix(k)..l.ix(k) + l.nx],
+                    &w[l.iu(k)..l.iu(k) + l.nu],
+                    &input.params[k],
+                    &mut xn,
+                );
+                xn.iter()
+                    .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
+                    .zip(xs)
+                    .map(|((a, b), s)| (a - b).abs() / s)
+                    .sum::<f64>()
+            })
+            .collect();
+        for d in stage_defects {
+            sum += d;
         }
         sum
     }
@@ -1002,67 +1060,79 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let obj = &self.ocp.objective;
         let hopt = self.settings.hessian;
         let nr = obj.n_residuals();
+        // The stages are independent: in parallel, collected in stage order.
+        let stages: Vec<StageLinearization> = (0..n)
+            .into_par_iter()
+            .map(|k| {
+                let v = &w[l.ix(k)..l.ix(k) + m];
+                let p = &input.params[k];
+                let mut fk = vec![0.0; nx];
+                let mut jk = DMatrix::zeros(nx, m);
+                derivatives::jacobian(
+                    v,
+                    nx,
+                    |vd, out| dynm.step(&vd[..nx], &vd[nx..], p, out),
+                    &mut fk,
+                    &mut jk,
+                );
+                let mut g = vec![0.0; m];
+                let mut h = DMatrix::zeros(m, m);
+                let mut curvature = DMatrix::zeros(m, m);
+                let mut need_curv = false;
+                if nr > 0 {
+                    add_least_squares(
+                        v,
+                        nr,
+                        |vd, out| obj.residuals(k, &vd[..nx], &vd[nx..], p, out),
+                        &mut g,
+                        &mut h,
+                    );
+                }
+                if obj.has_economic() {
+                    add_gradient(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p), &mut g);
+                    if hopt.economic_exact {
+                        curvature +=
+                            derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
+                        need_curv = true;
+                    }
+                }
+                if hopt.dynamics_exact {
+                    let lk = &lam[k * nx..(k + 1) * nx];
+                    if lk.iter().any(|&x| x != 0.0) {
+                        curvature += derivatives::hessian(v, |vd| {
+                            let mut out = vec![HyperDual64::from(0.0); nx];
+                            dynm.step(&vd[..nx], &vd[nx..], p, &mut out);
+                            out.iter().zip(lk).map(|(o, &y)| *o * y).sum()
+                        });
+                        need_curv = true;
+                    }
+                }
+                if need_curv {
+                    derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
+                    h += curvature;
+                }
+                for i in 0..m {
+                    h[(i, i)] += hopt.regularization;
+                }
+                StageLinearization {
+                    f: fk,
+                    jac: jk,
+                    grad: g,
+                    hess: h,
+                }
+            })
+            .collect();
         let mut lin = Linearization {
             f: Vec::with_capacity(n),
             jac: Vec::with_capacity(n),
             grad: Vec::with_capacity(n + 1),
             hess: Vec::with_capacity(n + 1),
         };
-        for k in 0..n {
-            let v = &w[l.ix(k)..l.ix(k) + m];
-            let p = &input.params[k];
-            let mut fk = vec![0.0; nx];
-            let mut jk = DMatrix::zeros(nx, m);
-            derivatives::jacobian(
-                v,
-                nx,
-                |vd, out| dynm.step(&vd[..nx], &vd[nx..], p, out),
-                &mut fk,
-                &mut jk,
-            );
-            let mut g = vec![0.0; m];
-            let mut h = DMatrix::zeros(m, m);
-            let mut curvature = DMatrix::zeros(m, m);
-            let mut need_curv = false;
-            if nr > 0 {
-                add_least_squares(
-                    v,
-                    nr,
-                    |vd, out| obj.residuals(k, &vd[..nx], &vd[nx..], p, out),
-                    &mut g,
-                    &mut h,
-                );
-            }
-            if obj.has_economic() {
-                add_gradient(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p), &mut g);
-                if hopt.economic_exact {
-                    curvature +=
-                        derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
-                    need_curv = true;
-                }
-            }
-            if hopt.dynamics_exact {
-                let lk = &lam[k * nx..(k + 1) * nx];
-                if lk.iter().any(|&x| x != 0.0) {
-                    curvature += derivatives::hessian(v, |vd| {
-                        let mut out = vec![HyperDual64::from(0.0); nx];
-                        dynm.step(&vd[..nx], &vd[nx..], p, &mut out);
-                        out.iter().zip(lk).map(|(o, &y)| *o * y).sum()
-                    });
-                    need_curv = true;
-                }
-            }
-            if need_curv {
-                derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
-                h += curvature;
-            }
-            for i in 0..m {
-                h[(i, i)] += hopt.regularization;
-            }
-            lin.f.push(fk);
-            lin.jac.push(jk);
-            lin.grad.push(g);
-            lin.hess.push(h);
+        for st in stages {
+            lin.f.push(st.f);
+            lin.jac.push(st.jac);
+            lin.grad.push(st.grad);
+            lin.hess.push(st.hess);
         }
         // Terminal terms.
         let xn = &w[l.ix(n)..l.ix(n) + nx];
@@ -1154,6 +1224,14 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         // Inequalities (step form: coef . d <= rhs - coef . w).
         let mut rows = Vec::new();
         self.for_each_linear_row(input, |row, rhs| rows.push((row.to_vec(), rhs)));
+        if recording {
+            // Equalities in their state's magnitude; an inequality in its first variable's
+            // (the bounded input, state or slack).
+            self.row_scale = (0..n_eq)
+                .map(|r| self.ocp.x_scale[r % nx])
+                .chain(rows.iter().map(|(row, _)| self.w_scale[row[0].0]))
+                .collect();
+        }
         for (row, rhs) in rows {
             let r = b.len();
             let mut lhs = 0.0;
@@ -1191,6 +1269,27 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         }
         self.p_entries = pe;
         self.a_entries = ae;
+    }
+}
+
+/// Writes into `out` (same structure as `qp`) the QP in the variables `e = d / col` with every
+/// row divided by `row`: `P~ = S P S`, `q~ = S q`, `A~ = R^-1 A S`, `b~ = R^-1 b`.
+fn scale_into(qp: &QpData, col: &[f64], row: &[f64], out: &mut QpData) {
+    for (span, &sc) in qp.p.colptr.windows(2).zip(col) {
+        for e in span[0]..span[1] {
+            out.p.nzval[e] = qp.p.nzval[e] * col[qp.p.rowval[e]] * sc;
+        }
+    }
+    for (o, (q, s)) in out.q.iter_mut().zip(qp.q.iter().zip(col)) {
+        *o = q * s;
+    }
+    for (span, &sc) in qp.a.colptr.windows(2).zip(col) {
+        for e in span[0]..span[1] {
+            out.a.nzval[e] = qp.a.nzval[e] * sc / row[qp.a.rowval[e]];
+        }
+    }
+    for (o, (b, r)) in out.b.iter_mut().zip(qp.b.iter().zip(row)) {
+        *o = b / r;
     }
 }
 

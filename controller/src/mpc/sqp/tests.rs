@@ -242,6 +242,52 @@ fn qp_assembly_n2_matches_hand_written_matrices_with_bypass() {
 }
 
 #[test]
+fn the_qp_in_typical_magnitudes_has_the_same_solution_and_multipliers() {
+    // Scales other than 1: the backend solves the scaled QP, and mapped back its step and
+    // multipliers are those of the QP as assembled.
+    let base = linear_sqp(3);
+    let ocp = base.ocp.with_scaling(vec![3.0], vec![0.5]).unwrap();
+    let mut sqp = Sqp::new(ocp, SqpSettings::default());
+    let w = [0.5, 0.2, 0.7, -0.4, 3.4, 0.1, 2.9, 0.0, 0.4, 0.0];
+    let input = StageInput::new(
+        vec![0.5],
+        vec![0.1],
+        vec![vec![0.05], vec![-0.1], vec![0.0], vec![0.02]],
+    );
+    let qp = assemble_at(&mut sqp, &w, &input);
+    let mut plain = ClarabelQp::new();
+    plain.setup(&qp).unwrap();
+    let want = plain.solve().unwrap();
+    assert_eq!(want.status, QpStatus::Solved);
+    let got = sqp.solve_qp().unwrap();
+    assert_eq!(got.status, QpStatus::Solved);
+    // Both are interior-point solutions at the engine's tolerance 1e-9.
+    for (i, (a, b)) in got.x.iter().zip(&want.x).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-6 * (1.0 + b.abs()),
+            "step[{i}]: {a} vs {b}"
+        );
+    }
+    let y_max = want.y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    for (r, (a, b)) in got.y.iter().zip(&want.y).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-6 * y_max,
+            "multiplier of row {r}: {a} vs {b}"
+        );
+    }
+    assert!(
+        want.y.iter().any(|v| v.abs() > 1e-3),
+        "no active row: {:?}",
+        want.y
+    );
+    // The backend saw other numbers than the assembled QP.
+    let handed = sqp.scaled.as_ref().unwrap();
+    assert_ne!(handed.q, qp.q);
+    assert_ne!(handed.a.nzval, qp.a.nzval);
+    assert_eq!(sqp.last_qp().unwrap(), &qp);
+}
+
+#[test]
 fn linear_problem_converges_in_one_full_step_and_matches_kkt() {
     // A convex QP-like NLP: the first SQP step solves it exactly; the second confirms.
     let mut sqp = linear_sqp(3);
