@@ -237,6 +237,9 @@ pub struct InstanceRow {
     pub ipopt_iterations: Option<u64>,
     /// IPOPT's return status.
     pub ipopt_status: Option<String>,
+    /// IPOPT's Hessian setting in these figures (`exact` or `limited-memory`, see
+    /// [`IpoptHessian`]).
+    pub ipopt_hessian: Option<String>,
     /// Our figures in detail.
     pub ours: OursFigures,
 }
@@ -797,12 +800,34 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), BenchError> {
     })
 }
 
+/// IPOPT's Hessian setting for an instance kind (the script's `--hessian`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IpoptHessian {
+    /// The exact Hessian (finite differences of the FMU's directional derivatives), L-BFGS if
+    /// IPOPT does not succeed with it: the whole-plant problems, on which L-BFGS stops at its
+    /// iteration limit from the closed loops' warm starts.
+    Auto,
+    /// Both settings, the faster that succeeds: the fast agents, where L-BFGS converges and is
+    /// often the faster.
+    Fastest,
+}
+
+impl IpoptHessian {
+    fn arg(self) -> &'static str {
+        match self {
+            IpoptHessian::Auto => "auto",
+            IpoptHessian::Fastest => "fastest",
+        }
+    }
+}
+
 /// Runs `tests/bench/casadi_ipopt.py` on the instance files; `Err` is a readable reason.
 fn run_ipopt(
     python: &Path,
     fmu: &Path,
     files: &[PathBuf],
     repeats: usize,
+    hessian: IpoptHessian,
 ) -> Result<Vec<Value>, String> {
     let script = workspace_root()
         .join("tests")
@@ -821,6 +846,8 @@ fn run_ipopt(
         .arg(fmu)
         .arg("--repeats")
         .arg(repeats.to_string())
+        .arg("--hessian")
+        .arg(hessian.arg())
         .output()
         .map_err(|e| format!("could not start {}: {e}", python.display()))?;
     if !out.status.success() {
@@ -1024,20 +1051,21 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
     let mut notes = Vec::new();
     let fmu = fmu_path;
     let python = args.python.clone().unwrap_or_else(default_python);
-    // IPOPT needs seconds (slow EMPC) to minutes (upper layer, N = 12: about 400 s with the
-    // closed-loop runs of others on the machine) per solve of the whole-plant problems: one
-    // solve each, its time is the median and the p95.
-    let ipopt_repeats = |inst: &BenchInstance| match inst.nlp {
-        Nlp::Fast(_) => repeats.min(10),
-        Nlp::Upper(_) | Nlp::Slow(_) => 1,
+    // IPOPT needs about a second (slow EMPC) to a minute (upper layer, N = 12) per solve of
+    // the whole-plant problems: one solve each, its time is the median and the p95.
+    let ipopt_setup = |inst: &BenchInstance| match inst.nlp {
+        Nlp::Fast(_) => (repeats.min(10), IpoptHessian::Fastest),
+        Nlp::Upper(_) | Nlp::Slow(_) => (1, IpoptHessian::Auto),
     };
     let mut ipopt = Vec::new();
     for (inst, file) in instances.iter().zip(&files) {
+        let (ipopt_repeats, hessian) = ipopt_setup(inst);
         match run_ipopt(
             &python,
             &fmu,
             std::slice::from_ref(file),
-            ipopt_repeats(inst),
+            ipopt_repeats,
+            hessian,
         ) {
             Ok(v) => ipopt.extend(v),
             Err(reason) => notes.push(format!("IPOPT figures of {} missing: {reason}", inst.kind)),
@@ -1076,6 +1104,7 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
                 comparable,
                 ipopt_iterations: ip.and_then(|v| v["iterations"].as_u64()),
                 ipopt_status: ip.and_then(|v| v["status"].as_str().map(String::from)),
+                ipopt_hessian: ip.and_then(|v| v["hessian"].as_str().map(String::from)),
                 ours,
             },
         );
@@ -1138,25 +1167,32 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 
 fn print_table(r: &Report) {
     println!(
-        "{:<7} {:>5} {:>10} {:>10} {:>11} {:>8} {:>10} {:>5}  {:>17}",
+        "{:<7} {:>5} {:>10} {:>10} {:>11} {:>7} {:>8} {:>10} {:>5}  {:>17}",
         "kind",
         "vars",
         "ours med",
         "ours p95",
         "IPOPT med",
+        "Hessian",
         "speedup",
         "cost diff",
         "ok",
         "ours QP/lin/other"
     );
     for (kind, row) in &r.instances {
+        let hessian = match row.ipopt_hessian.as_deref() {
+            Some("exact") => "exact",
+            Some("limited-memory") => "L-BFGS",
+            Some(_) | None => "-",
+        };
         println!(
-            "{:<7} {:>5} {:>8.2}ms {:>8.2}ms {:>9}ms {:>7}x {:>10} {:>5}  {:>5.0}%/{:.0}%/{:.0}%",
+            "{:<7} {:>5} {:>8.2}ms {:>8.2}ms {:>9}ms {:>7} {:>7}x {:>10} {:>5}  {:>5.0}%/{:.0}%/{:.0}%",
             kind,
             row.variables,
             row.ours_median_ms,
             row.ours_p95_ms,
             opt(row.ipopt_median_ms, 1),
+            hessian,
             opt(row.speedup_vs_ipopt, 1),
             row.cost_rel_diff
                 .map_or_else(|| "-".into(), |d| format!("{d:.1e}")),

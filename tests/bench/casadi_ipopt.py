@@ -2,7 +2,8 @@
 IPOPT solves it from the same initial guess.
 
 Usage:
-    python casadi_ipopt.py INSTANCE.json --fmu ies.fmu [--repeats R] [--hessian limited-memory|exact]
+    python casadi_ipopt.py INSTANCE.json --fmu ies.fmu [--repeats R]
+        [--hessian auto|fastest|exact|limited-memory]
     (INSTANCE.json may be "-" for stdin; several instances may be given)
 
 The prediction model is not a Python copy of the physics: the plant's right-hand side and
@@ -34,9 +35,29 @@ same optimum; the simultaneous form is chosen because IPOPT then sees the exact 
 Jacobian of the steady-state equations once per iteration instead of nesting a Newton solve
 (with its own FMU Jacobians and convergence failures) in every function evaluation.
 
+IPOPT's Hessian (measured on the instances of `ies bench` at 13:30 of Case 1):
+
+- exact, from CasADi's finite differences of the FMU's directional derivatives. CasADi's
+  default central stencil evaluates the FMU at u + h for an input at its maximum (the storage
+  flow G_stu at 1 kg/s, 2e-5 beyond it); the FMU clamps it with fmi2Warning, which CasADi
+  takes as a failed evaluation (Invalid_Number_Detected). The backward stencil ("fd_method")
+  stays inside from above; from below it leaves the range only at an input converging onto
+  its minimum (the storage flow at 0 at night), and a decision pinned by its bounds (a unit
+  that is off) is a constant of the NLP here, never perturbed. The slow EMPC at N = 12
+  converges in 17 iterations (0.85 s) and the upper layer in 23 (57 s), both to 1e-9 of the
+  engine's cost;
+- limited-memory (L-BFGS): from the closed loops' warm starts the whole-plant problems stop
+  at 1000 iterations 1.5 to 3 % above the optimum; on the fast agents it converges and is the
+  faster setting on two of three (fast2 73 against 283 ms, fast3 89 against 600 ms; fast1
+  1007 against 868 ms).
+
+`--hessian auto` (the default) takes the exact Hessian and falls back to L-BFGS when IPOPT
+does not succeed with it; `--hessian fastest` runs both and reports the faster that succeeds
+(what `ies bench` asks for the fast agents).
+
 Prints one JSON object per instance (the last line of stdout is a JSON list): status, cost,
-iterations, the repeated solve times (ms), median and p95, and the relative cost difference to
-the engine's optimum in the instance.
+iterations, the Hessian used and the other attempts ("tried"), the repeated solve times (ms),
+median and p95, and the relative cost difference to the engine's optimum in the instance.
 """
 import argparse
 import json
@@ -54,7 +75,8 @@ FORMAT = "ies-empc-instance/1"
 
 
 class Plant:
-    """ies.fmu imported once; one CasADi function per combination of integer inputs."""
+    """ies.fmu imported once; one CasADi function per combination of integer inputs (second
+    derivatives by backward differences, see the module documentation)."""
 
     def __init__(self, fmu: pathlib.Path):
         self._dir = tempfile.TemporaryDirectory(prefix="ies_casadi_")
@@ -81,7 +103,8 @@ class Plant:
             for name, value in zip(self.z_names, key):
                 self.dae.set(name, value)
             tag = "".join(str(v) for v in key)
-            self._by_z[key] = self.dae.create(f"ies_z{tag}", ["x", "u"], ["ode", "y"])
+            self._by_z[key] = self.dae.create(
+                f"ies_z{tag}", ["x", "u"], ["ode", "y"], {"fd_method": "backward"})
         return self._by_z[key]
 
 
@@ -189,7 +212,19 @@ class Nlp:
                 terminal = self._signal_fn(key, self.states) if nz else sig
                 funcs[key] = (sig, self._step_fn(sig), terminal)
         X = [ca.MX.sym(f"x{k}", nx) for k in range(n + 1)]
-        V = [ca.MX.sym(f"v{k}", nu + na) for k in range(n)]
+        # A decision pinned by its bounds (the inputs of a unit that is off: 0 <= u <= 0) is a
+        # constant of the NLP, not a variable: CasADi's second derivatives of the FMU would
+        # otherwise step it outside its range (see Plant).
+        self.free = [[lo != hi for lo, hi in zip(inst["u_min"][k], inst["u_max"][k])]
+                     for k in range(n)]
+        Vf = [ca.MX.sym(f"v{k}", sum(f)) for k, f in enumerate(self.free)]
+        V = []
+        for k, free in enumerate(self.free):
+            parts, j = [], 0
+            for i, f in enumerate(free):
+                parts.append(Vf[k][j] if f else ca.MX(inst["u_min"][k][i]))
+                j += f
+            V.append(ca.vertcat(*parts))
         S = [ca.MX.sym(f"s{k}", ns) for k in range(1, n + 1)]
         A = [ca.MX.sym(f"a{k}", nz) for k in range(n)] if nz else []
         cost = 0
@@ -229,6 +264,12 @@ class Nlp:
                 for r in inst["rate_limits"]:
                     i = r["input"]
                     prev = inst["u_prev"][i] if k == 0 else V[k - 1][i]
+                    if not (self.free[k][i] or (k > 0 and self.free[k - 1][i])):
+                        # Both ends pinned: a constant, which must satisfy the limit.
+                        change = inst["u_min"][k][i] - (prev if k == 0 else inst["u_min"][k - 1][i])
+                        if not r["min"] - 1e-12 <= change <= r["max"] + 1e-12:
+                            raise ValueError(f"stage {k}: pinned input {i} breaks its rate limit")
+                        continue
                     g.append(V[k][i] - prev)
                     lbg.append(r["min"])
                     ubg.append(r["max"])
@@ -244,7 +285,7 @@ class Nlp:
                     lbg.append(b["lower"][k - 1])
                     ubg.append(inf)
         cost = cost + inst["slack_weight"] * sum(ca.sum1(s) for s in S) if ns else cost
-        self.w = ca.vertcat(*X, *V, *S, *A)
+        self.w = ca.vertcat(*X, *Vf, *S, *A)
         self.f = cost
         self.g = ca.vertcat(*g)
         self.lbg, self.ubg = lbg, ubg
@@ -252,13 +293,14 @@ class Nlp:
         # algebraic states free.
         self.lbx = list(inst["x0"]) + [-inf] * (nx * n)
         self.ubx = list(inst["x0"]) + [inf] * (nx * n)
-        for k in range(n):
-            self.lbx += inst["u_min"][k]
-            self.ubx += inst["u_max"][k]
+        for k, free in enumerate(self.free):
+            self.lbx += [v for v, f in zip(inst["u_min"][k], free) if f]
+            self.ubx += [v for v, f in zip(inst["u_max"][k], free) if f]
         self.lbx += [0.0] * (ns * n) + [-inf] * (nz * n)
         self.ubx += [inf] * (ns * n) + [inf] * (nz * n)
         guess = inst["guess"]
-        self.w0 = [v for x in guess["x"] for v in x] + [v for u in guess["u"] for v in u]
+        self.w0 = [v for x in guess["x"] for v in x]
+        self.w0 += [v for u, free in zip(guess["u"], self.free) for v, f in zip(u, free) if f]
         self.w0 += [v for s in guess["slack"] for v in s]
         if nz:
             alg = guess.get("algebraic") or []
@@ -282,10 +324,19 @@ class Nlp:
 
     def unpack(self, w):
         """States x_0..x_N and stage decisions v_0..v_{N-1} of an NLP point."""
-        nx, nv, n = self.nx, self.nu + self.na, self.n
+        nx, n = self.nx, self.n
         xs = [list(w[k * nx:(k + 1) * nx]) for k in range(n + 1)]
         off = nx * (n + 1)
-        vs = [list(w[off + k * nv: off + (k + 1) * nv]) for k in range(n)]
+        vs = []
+        for k, free in enumerate(self.free):
+            v = []
+            for i, f in enumerate(free):
+                if f:
+                    v.append(float(w[off]))
+                    off += 1
+                else:
+                    v.append(self.inst["u_min"][k][i])
+            vs.append(v)
         return xs, vs
 
 
@@ -331,15 +382,46 @@ def solve(inst, plant, repeats=5, hessian="limited-memory", tol=1e-8):
     }
 
 
+HESSIANS = ("exact", "limited-memory")
+POLICIES = ("auto", "fastest")
+
+
+def _attempt(r):
+    return {k: r[k] for k in ("hessian", "status", "success", "iterations", "cost", "median_ms")}
+
+
+def solve_with(inst, plant, repeats=5, hessian="auto", tol=1e-8):
+    """`solve` with one Hessian setting, or with a policy over both:
+
+    - "auto": the exact Hessian; if IPOPT does not succeed with it, the limited-memory one;
+    - "fastest": both, the faster of those that succeed (the exact one if neither does).
+
+    The other attempts are listed under "tried"."""
+    if hessian in HESSIANS:
+        return solve(inst, plant, repeats, hessian, tol)
+    if hessian not in POLICIES:
+        raise ValueError(f"unknown Hessian setting {hessian!r}")
+    exact = solve(inst, plant, repeats, "exact", tol)
+    if hessian == "auto" and exact["success"]:
+        exact["tried"] = []
+        return exact
+    lbfgs = solve(inst, plant, repeats, "limited-memory", tol)
+    if hessian == "auto":
+        best = lbfgs
+    else:
+        ok = [r for r in (exact, lbfgs) if r["success"]] or [exact]
+        best = min(ok, key=lambda r: r["median_ms"])
+    best["tried"] = [_attempt(r) for r in (exact, lbfgs) if r is not best]
+    return best
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("instances", nargs="+", help="instance JSON files ('-' for stdin)")
     ap.add_argument("--fmu", required=True, type=pathlib.Path, help="ies.fmu")
     ap.add_argument("--repeats", type=int, default=5)
-    # Exact second derivatives of the FMU come from finite differences of its directional
-    # derivatives and cost about 8x the whole limited-memory solve; L-BFGS is IPOPT's faster
-    # setting here and reaches the same optimum.
-    ap.add_argument("--hessian", default="limited-memory", choices=["exact", "limited-memory"])
+    ap.add_argument("--hessian", default="auto", choices=HESSIANS + POLICIES,
+                    help="IPOPT's Hessian, or a policy over both (see solve_with)")
     ap.add_argument("--tol", type=float, default=1e-8)
     args = ap.parse_args(argv)
     plant = Plant(args.fmu)
@@ -348,7 +430,7 @@ def main(argv=None):
         text = sys.stdin.read() if path == "-" else pathlib.Path(path).read_text()
         docs = json.loads(text)
         for inst in docs if isinstance(docs, list) else [docs]:
-            results.append(solve(inst, plant, args.repeats, args.hessian, args.tol))
+            results.append(solve_with(inst, plant, args.repeats, args.hessian, args.tol))
     # IPOPT may write to stdout; the result is the last line.
     sys.stdout.write("\n" + json.dumps(results) + "\n")
 

@@ -49,6 +49,37 @@ def test_the_comparison_sees_a_different_nlp(instance, plant):
     assert result["cost_rel_diff"] > 1e-4
 
 
+def test_pinned_inputs_are_constants_of_the_nlp(instance, plant):
+    # An input pinned by its bounds (a unit that is off) is not a variable: IPOPT's finite
+    # differences of the FMU's derivatives cannot step it out of range.
+    other = copy.deepcopy(instance)
+    n, i = other["horizon"], 0
+    pinned = [u[i] for u in other["guess"]["u"]]
+    for k in range(n):
+        other["u_min"][k][i] = other["u_max"][k][i] = pinned[k]
+    full, reduced = casadi_ipopt.Nlp(instance, plant), casadi_ipopt.Nlp(other, plant)
+    assert full.w.numel() - reduced.w.numel() == n
+    result = casadi_ipopt.solve_with(other, plant, repeats=1, hessian="exact")
+    assert result["success"], result["status"]
+    assert [u[i] for u in result["u"]] == pinned
+    assert len(result["u"][0]) == len(instance["u_min"][0])
+
+
+def test_the_hessian_policies(instance, plant):
+    auto = casadi_ipopt.solve_with(instance, plant, repeats=1, hessian="auto")
+    assert auto["hessian"] == "exact" and auto["success"] and auto["tried"] == []
+    fastest = casadi_ipopt.solve_with(instance, plant, repeats=1, hessian="fastest")
+    assert fastest["success"]
+    (other,) = fastest["tried"]
+    assert {fastest["hessian"], other["hessian"]} == {"exact", "limited-memory"}
+    if other["success"]:
+        assert fastest["median_ms"] <= other["median_ms"]
+    for r in (auto, fastest):
+        assert r["cost_rel_diff"] < 1e-6, (r["cost"], instance["solution"]["plan"]["cost"])
+    with pytest.raises(ValueError, match="Hessian"):
+        casadi_ipopt.solve_with(instance, plant, repeats=1, hessian="newton")
+
+
 def test_mismatched_variables_are_refused(instance, plant):
     other = copy.deepcopy(instance)
     other["variables"]["x"][0] = "not_a_state"
@@ -85,8 +116,10 @@ def run_instances(ies_bin, ies_fmu, tmp_path_factory):
     return {k: json.loads((out / f"{k}.json").read_text()) for k in ("upper", "slow")}
 
 
+@pytest.mark.parametrize("hessian", ["exact", "limited-memory"])
 @pytest.mark.parametrize("kind", ["upper", "slow"])
-def test_ipopt_from_a_closed_loops_warm_start_reaches_the_engines_optimum(run_instances, plant, kind):
+def test_ipopt_from_a_closed_loops_warm_start_reaches_the_engines_optimum(
+        run_instances, plant, kind, hessian):
     inst = run_instances[kind]
     assert inst["guess_kind"] == "warm start"
     assert inst["solution"]["status"] == "Converged"
@@ -98,7 +131,7 @@ def test_ipopt_from_a_closed_loops_warm_start_reaches_the_engines_optimum(run_in
     nlp = casadi_ipopt.Nlp(inst, plant)
     at = float(casadi_ipopt.ca.Function("f", [nlp.w], [nlp.f])(nlp.w0))
     assert at == pytest.approx(guess["cost"], rel=1e-9)
-    result = casadi_ipopt.solve(inst, plant, repeats=1, tol=1e-8)
+    result = casadi_ipopt.solve(inst, plant, repeats=1, hessian=hessian, tol=1e-8)
     assert result["success"], result["status"]
     assert result["cost_rel_diff"] < 1e-6, (result["cost"], inst["solution"]["plan"]["cost"])
 
