@@ -222,14 +222,6 @@ impl Default for ClarabelQp {
 /// The engine's default QP tolerance (what SQP step tolerances of 1e-10 need).
 pub const ENGINE_QP_TOL: f64 = 1e-9;
 
-/// Tolerances below this keep clarabel's iterative refinement of the KKT solves. At the
-/// controllers' 1e-7 (`CONTROLLER_QP_TOL`), on QPs in the problems' typical magnitudes
-/// (`SqpSettings::scale_qp`), the interior-point method needs as many iterations without it and
-/// reaches the same SQP optima (the five `ies bench` kinds: equal QP iteration counts, costs
-/// within 2e-10 relative), while the refinement's extra solves and residuals were a fifth of
-/// a P1 closed loop's time.
-pub const REFINE_BELOW_TOL: f64 = 1e-8;
-
 impl ClarabelQp {
     /// The backend with the engine's settings: quiet, presolve off, tolerances
     /// [`ENGINE_QP_TOL`].
@@ -238,7 +230,7 @@ impl ClarabelQp {
     }
 
     /// The engine's settings at tolerance `tol` (duality gap, absolute and relative, and
-    /// feasibility), with iterative refinement only below [`REFINE_BELOW_TOL`].
+    /// feasibility).
     pub fn with_tolerance(tol: f64) -> Self {
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
@@ -248,7 +240,6 @@ impl ClarabelQp {
             .tol_gap_rel(tol)
             .tol_feas(tol)
             .max_iter(100)
-            .iterative_refinement_enable(tol < REFINE_BELOW_TOL)
             .build();
         // The builder fails only on invalid settings (a tolerance that is not positive): then
         // clarabel's own defaults.
