@@ -167,6 +167,16 @@ pub fn agent_sqp_settings(iterations: usize) -> SqpSettings {
     }
 }
 
+/// [`agent_sqp_settings`] for the whole-plant problems (the slow EMPC and the supervisory upper
+/// layer), which run alone: their stages are linearized and evaluated in parallel
+/// ([`SqpSettings::parallel_stages`]).
+pub fn whole_plant_sqp_settings(iterations: usize) -> SqpSettings {
+    SqpSettings {
+        parallel_stages: true,
+        ..agent_sqp_settings(iterations)
+    }
+}
+
 /// The slow EMPC's problem (eqs. 10 and 11) over the plant's `slow_states`: the model with the
 /// other states at steady state (11c), the objective J1 to J4, all seven inputs and `y_sp,t` as
 /// decisions (nominal bounds; the per-stage z gating and comfort band are set per solve), rate
@@ -359,7 +369,7 @@ impl Dempc {
         }
         let ocp =
             slow_ocp(plant, &op, &slow_states, &settings).map_err(problem_error("slow EMPC"))?;
-        let slow = Sqp::new(ocp, agent_sqp_settings(settings.slow_sqp_iterations));
+        let slow = Sqp::new(ocp, whole_plant_sqp_settings(settings.slow_sqp_iterations));
 
         // Fast agents.
         let mut agents = Vec::with_capacity(fast_subs.len());

@@ -110,6 +110,11 @@ pub struct SqpSettings {
     /// state's defect by the state's, a bound or rate row by its input's or state's). The
     /// solution is mapped back; the QP the SQP sees ([`Sqp::last_qp`]) is unchanged.
     pub scale_qp: bool,
+    /// Linearize and evaluate the stages on rayon's threads (results summed in stage order, so
+    /// they do not depend on the thread count). Worth it for the whole-plant problems, whose
+    /// stages cost a steady-state solve or an RK4 step of 23 states each; for small subsystems
+    /// solved side by side (the fast agents) the scheduling costs more than it saves.
+    pub parallel_stages: bool,
 }
 
 /// The QP tolerance of the controllers' MPCs. The engine's default [`ENGINE_QP_TOL`] (1e-9) is
@@ -132,6 +137,7 @@ impl Default for SqpSettings {
             hessian: HessianOptions::default(),
             qp_tol: ENGINE_QP_TOL,
             scale_qp: true,
+            parallel_stages: false,
         }
     }
 }
@@ -260,6 +266,15 @@ struct Linearization {
     grad: Vec<Vec<f64>>,
     /// Hessian blocks (stages and terminal).
     hess: Vec<DMatrix<f64>>,
+}
+
+/// `f(0), .., f(n - 1)` in order, on rayon's threads if `parallel`.
+fn per_stage<T: Send>(parallel: bool, n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+    if parallel {
+        (0..n).into_par_iter().map(f).collect()
+    } else {
+        (0..n).map(f).collect()
+    }
 }
 
 /// Derivatives of one stage (the parts of a [`Linearization`]).
@@ -914,23 +929,20 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let l = self.layout;
         let o = &self.ocp.objective;
         let n = self.ocp.horizon;
-        // Stages in parallel, summed in stage order (the result does not depend on threads).
-        let stage_costs: Vec<f64> = (0..n)
-            .into_par_iter()
-            .map(|k| {
-                let (x, u) = (&w[l.ix(k)..l.ix(k) + l.nx], &w[l.iu(k)..l.iu(k) + l.nu]);
-                let mut cost = 0.0;
-                if o.n_residuals() > 0 {
-                    let mut r = vec![0.0; o.n_residuals()];
-                    o.residuals(k, x, u, &input.params[k], &mut r);
-                    cost += r.iter().map(|v| v * v).sum::<f64>();
-                }
-                if o.has_economic() {
-                    cost += o.economic(k, x, u, &input.params[k]);
-                }
-                cost
-            })
-            .collect();
+        // Summed in stage order (the result does not depend on threads).
+        let stage_costs: Vec<f64> = per_stage(self.settings.parallel_stages, n, |k| {
+            let (x, u) = (&w[l.ix(k)..l.ix(k) + l.nx], &w[l.iu(k)..l.iu(k) + l.nu]);
+            let mut cost = 0.0;
+            if o.n_residuals() > 0 {
+                let mut r = vec![0.0; o.n_residuals()];
+                o.residuals(k, x, u, &input.params[k], &mut r);
+                cost += r.iter().map(|v| v * v).sum::<f64>();
+            }
+            if o.has_economic() {
+                cost += o.economic(k, x, u, &input.params[k]);
+            }
+            cost
+        });
         let mut cost = 0.0;
         for c in stage_costs {
             cost += c;
@@ -991,23 +1003,20 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             .map(|((a, b), s)| (a - b).abs() / s)
             .sum();
         let ocp = &self.ocp;
-        let stage_defects: Vec<f64> = (0..ocp.horizon)
-            .into_par_iter()
-            .map(|k| {
-                let mut xn = vec![0.0; l.nx];
-                ocp.dynamics.step(
-                    &w[l.ix(k)..l.ix(k) + l.nx],
-                    &w[l.iu(k)..l.iu(k) + l.nu],
-                    &input.params[k],
-                    &mut xn,
-                );
-                xn.iter()
-                    .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
-                    .zip(xs)
-                    .map(|((a, b), s)| (a - b).abs() / s)
-                    .sum::<f64>()
-            })
-            .collect();
+        let stage_defects: Vec<f64> = per_stage(self.settings.parallel_stages, ocp.horizon, |k| {
+            let mut xn = vec![0.0; l.nx];
+            ocp.dynamics.step(
+                &w[l.ix(k)..l.ix(k) + l.nx],
+                &w[l.iu(k)..l.iu(k) + l.nu],
+                &input.params[k],
+                &mut xn,
+            );
+            xn.iter()
+                .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
+                .zip(xs)
+                .map(|((a, b), s)| (a - b).abs() / s)
+                .sum::<f64>()
+        });
         for d in stage_defects {
             sum += d;
         }
@@ -1060,68 +1069,65 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let obj = &self.ocp.objective;
         let hopt = self.settings.hessian;
         let nr = obj.n_residuals();
-        // The stages are independent: in parallel, collected in stage order.
-        let stages: Vec<StageLinearization> = (0..n)
-            .into_par_iter()
-            .map(|k| {
-                let v = &w[l.ix(k)..l.ix(k) + m];
-                let p = &input.params[k];
-                let mut fk = vec![0.0; nx];
-                let mut jk = DMatrix::zeros(nx, m);
-                derivatives::jacobian(
+        // The stages are independent (see `SqpSettings::parallel_stages`).
+        let stages: Vec<StageLinearization> = per_stage(self.settings.parallel_stages, n, |k| {
+            let v = &w[l.ix(k)..l.ix(k) + m];
+            let p = &input.params[k];
+            let mut fk = vec![0.0; nx];
+            let mut jk = DMatrix::zeros(nx, m);
+            derivatives::jacobian(
+                v,
+                nx,
+                |vd, out| dynm.step(&vd[..nx], &vd[nx..], p, out),
+                &mut fk,
+                &mut jk,
+            );
+            let mut g = vec![0.0; m];
+            let mut h = DMatrix::zeros(m, m);
+            let mut curvature = DMatrix::zeros(m, m);
+            let mut need_curv = false;
+            if nr > 0 {
+                add_least_squares(
                     v,
-                    nx,
-                    |vd, out| dynm.step(&vd[..nx], &vd[nx..], p, out),
-                    &mut fk,
-                    &mut jk,
+                    nr,
+                    |vd, out| obj.residuals(k, &vd[..nx], &vd[nx..], p, out),
+                    &mut g,
+                    &mut h,
                 );
-                let mut g = vec![0.0; m];
-                let mut h = DMatrix::zeros(m, m);
-                let mut curvature = DMatrix::zeros(m, m);
-                let mut need_curv = false;
-                if nr > 0 {
-                    add_least_squares(
-                        v,
-                        nr,
-                        |vd, out| obj.residuals(k, &vd[..nx], &vd[nx..], p, out),
-                        &mut g,
-                        &mut h,
-                    );
+            }
+            if obj.has_economic() {
+                add_gradient(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p), &mut g);
+                if hopt.economic_exact {
+                    curvature +=
+                        derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
+                    need_curv = true;
                 }
-                if obj.has_economic() {
-                    add_gradient(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p), &mut g);
-                    if hopt.economic_exact {
-                        curvature +=
-                            derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
-                        need_curv = true;
-                    }
+            }
+            if hopt.dynamics_exact {
+                let lk = &lam[k * nx..(k + 1) * nx];
+                if lk.iter().any(|&x| x != 0.0) {
+                    curvature += derivatives::hessian(v, |vd| {
+                        let mut out = vec![HyperDual64::from(0.0); nx];
+                        dynm.step(&vd[..nx], &vd[nx..], p, &mut out);
+                        out.iter().zip(lk).map(|(o, &y)| *o * y).sum()
+                    });
+                    need_curv = true;
                 }
-                if hopt.dynamics_exact {
-                    let lk = &lam[k * nx..(k + 1) * nx];
-                    if lk.iter().any(|&x| x != 0.0) {
-                        curvature += derivatives::hessian(v, |vd| {
-                            let mut out = vec![HyperDual64::from(0.0); nx];
-                            dynm.step(&vd[..nx], &vd[nx..], p, &mut out);
-                            out.iter().zip(lk).map(|(o, &y)| *o * y).sum()
-                        });
-                        need_curv = true;
-                    }
-                }
-                if need_curv {
-                    derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
-                    h += curvature;
-                }
-                for i in 0..m {
-                    h[(i, i)] += hopt.regularization;
-                }
-                StageLinearization {
-                    f: fk,
-                    jac: jk,
-                    grad: g,
-                    hess: h,
-                }
-            })
-            .collect();
+            }
+            if need_curv {
+                derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
+                h += curvature;
+            }
+            for i in 0..m {
+                h[(i, i)] += hopt.regularization;
+            }
+            StageLinearization {
+                f: fk,
+                jac: jk,
+                grad: g,
+                hess: h,
+            }
+        });
         let mut lin = Linearization {
             f: Vec::with_capacity(n),
             jac: Vec::with_capacity(n),

@@ -76,7 +76,7 @@ impl Default for SupervisorySettings {
             // shifted plan, no curvature from the economic terms). Measured on Case 1,
             // 09:00-13:00, P2: one real-time iteration with the exact Hessian (the settings
             // before) gave E_glb 4199 against 2127 with these, at the same weights.
-            upper_sqp: crate::dempc::agent_sqp_settings(
+            upper_sqp: crate::dempc::whole_plant_sqp_settings(
                 DempcSettings::default().slow_sqp_iterations,
             ),
             lower: LowerSettings::default(),
