@@ -1,11 +1,14 @@
 //! Exact derivatives by forward-mode automatic differentiation (`num-dual`).
 //!
 //! First derivatives use vector duals with [`CHUNK`] directions per pass, so a Jacobian with `m`
-//! columns costs `ceil(m / CHUNK)` evaluations of the function (the integrator included).
+//! columns costs `ceil(m / CHUNK)` evaluations of the function (the integrator included);
+//! [`jacobian_of`] picks the width from `m`, so that the MPCs' stage Jacobians take one pass.
 //! Second derivatives use hyper-dual numbers, one pass per entry of the upper triangle.
 
 use nalgebra::{Const, DMatrix, SymmetricEigen, U1};
 use num_dual::{DualSVec64, HyperDual64};
+
+use plant_model::Scalar;
 
 /// Directions propagated per forward pass of a Jacobian.
 pub const CHUNK: usize = 8;
@@ -22,15 +25,60 @@ pub fn jacobian(
     value: &mut [f64],
     jac: &mut DMatrix<f64>,
 ) {
+    chunked::<CHUNK>(v, nout, g, value, jac);
+}
+
+/// A function `R^m -> R^nout` written once for every scalar type (numbers, dual numbers), so
+/// that [`jacobian_of`] can choose the dual numbers' width.
+pub trait VectorFn {
+    /// `out = g(v)`.
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]);
+}
+
+/// [`jacobian`] of a [`VectorFn`] with as many directions per pass as `v` has entries, up to
+/// 13 (the fast agents' and the slow EMPC's stages: one pass instead of two of [`CHUNK`]);
+/// wider inputs go by [`CHUNK`].
+pub fn jacobian_of(
+    v: &[f64],
+    nout: usize,
+    g: &impl VectorFn,
+    value: &mut [f64],
+    jac: &mut DMatrix<f64>,
+) {
+    fn pass<const W: usize>(
+        v: &[f64],
+        nout: usize,
+        g: &impl VectorFn,
+        value: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) {
+        chunked::<W>(v, nout, |vd, out| g.eval(vd, out), value, jac);
+    }
+    match v.len() {
+        0..=8 => pass::<8>(v, nout, g, value, jac),
+        9..=10 => pass::<10>(v, nout, g, value, jac),
+        11..=13 => pass::<13>(v, nout, g, value, jac),
+        _ => pass::<CHUNK>(v, nout, g, value, jac),
+    }
+}
+
+/// The forward passes with `W` directions each.
+fn chunked<const W: usize>(
+    v: &[f64],
+    nout: usize,
+    g: impl Fn(&[DualSVec64<W>], &mut [DualSVec64<W>]),
+    value: &mut [f64],
+    jac: &mut DMatrix<f64>,
+) {
     let m = v.len();
     debug_assert_eq!(jac.shape(), (nout, m));
-    let mut vd: Vec<Dual> = v.iter().map(|&x| Dual::from_re(x)).collect();
-    let mut out = vec![Dual::from_re(0.0); nout];
+    let mut vd: Vec<DualSVec64<W>> = v.iter().map(|&x| DualSVec64::from_re(x)).collect();
+    let mut out = vec![DualSVec64::<W>::from_re(0.0); nout];
     let mut c0 = 0;
     loop {
-        let c1 = (c0 + CHUNK).min(m);
+        let c1 = (c0 + W).min(m);
         for (i, d) in vd.iter_mut().enumerate() {
-            *d = Dual::from_re(v[i]);
+            *d = DualSVec64::from_re(v[i]);
             if (c0..c1).contains(&i) {
                 *d = d.derivative(i - c0);
             }
@@ -40,7 +88,7 @@ pub fn jacobian(
             if c0 == 0 {
                 value[r] = o.re;
             }
-            let eps = o.eps.unwrap_generic(Const::<CHUNK>, U1);
+            let eps = o.eps.unwrap_generic(Const::<W>, U1);
             for c in c0..c1 {
                 jac[(r, c)] = eps[c - c0];
             }
@@ -125,6 +173,30 @@ mod tests {
                 _ => 0.0,
             };
             assert!((jac[(0, c)] - d0).abs() < 1e-14 && (jac[(1, c)] - d1).abs() < 1e-14);
+        }
+    }
+
+    struct G;
+    impl VectorFn for G {
+        fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+            let s: T = v.iter().copied().sum();
+            out[0] = v[0].sin() * v[v.len() - 1] + s * s;
+            out[1] = (v[1] * v[v.len() / 2]).exp() - v[v.len() - 2].powi(3);
+        }
+    }
+
+    #[test]
+    fn every_width_gives_the_same_jacobian() {
+        // Widths 8, 10 and 13 in one pass, and 31 inputs in chunks.
+        for m in [3, 8, 9, 10, 12, 13, 31] {
+            let v: Vec<f64> = (0..m).map(|i| 0.05 * i as f64 - 0.4).collect();
+            let (mut want_val, mut got_val) = ([0.0; 2], [0.0; 2]);
+            let (mut want, mut got) = (DMatrix::zeros(2, m), DMatrix::zeros(2, m));
+            jacobian(&v, 2, |vd, out| G.eval(vd, out), &mut want_val, &mut want);
+            jacobian_of(&v, 2, &G, &mut got_val, &mut got);
+            assert_eq!(got_val, want_val, "m = {m}");
+            assert_eq!(got, want, "m = {m}");
+            assert!(got.row(0).iter().all(|d| *d != 0.0), "m = {m}: {got}");
         }
     }
 

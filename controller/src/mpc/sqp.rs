@@ -40,9 +40,10 @@ use nalgebra::DMatrix;
 use num_dual::HyperDual64;
 use rayon::prelude::*;
 
-use super::derivatives::{self, Dual};
+use super::derivatives::{self, VectorFn};
 use super::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, StageInput};
 use super::qp::{ClarabelQp, CscMatrix, QpData, QpError, QpSolver, QpStatus, ENGINE_QP_TOL};
+use super::Scalar;
 
 /// How much work one call does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -266,6 +267,73 @@ struct Linearization {
     grad: Vec<Vec<f64>>,
     /// Hessian blocks (stages and terminal).
     hess: Vec<DMatrix<f64>>,
+}
+
+/// One stage's discrete dynamics `F(x, u; p)` of `v = [x; u]`.
+struct StepOf<'a, D> {
+    dynm: &'a D,
+    p: &'a [f64],
+    nx: usize,
+}
+
+impl<D: DiscreteDynamics> VectorFn for StepOf<'_, D> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        self.dynm.step(&v[..self.nx], &v[self.nx..], self.p, out);
+    }
+}
+
+/// Stage `k`'s least-squares residuals of `v = [x; u]`.
+struct ResidualsOf<'a, O> {
+    obj: &'a O,
+    k: usize,
+    p: &'a [f64],
+    nx: usize,
+}
+
+impl<O: Objective> VectorFn for ResidualsOf<'_, O> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        let nx = self.nx;
+        self.obj.residuals(self.k, &v[..nx], &v[nx..], self.p, out);
+    }
+}
+
+/// Stage `k`'s economic term of `v = [x; u]`.
+struct EconomicOf<'a, O> {
+    obj: &'a O,
+    k: usize,
+    p: &'a [f64],
+    nx: usize,
+}
+
+impl<O: Objective> VectorFn for EconomicOf<'_, O> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        let nx = self.nx;
+        out[0] = self.obj.economic(self.k, &v[..nx], &v[nx..], self.p);
+    }
+}
+
+/// The terminal residuals of `x_N`.
+struct TerminalResidualsOf<'a, O> {
+    obj: &'a O,
+    p: &'a [f64],
+}
+
+impl<O: Objective> VectorFn for TerminalResidualsOf<'_, O> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        self.obj.terminal_residuals(v, self.p, out);
+    }
+}
+
+/// The terminal economic term of `x_N`.
+struct TerminalEconomicOf<'a, O> {
+    obj: &'a O,
+    p: &'a [f64],
+}
+
+impl<O: Objective> VectorFn for TerminalEconomicOf<'_, O> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        out[0] = self.obj.terminal_economic(v, self.p);
+    }
 }
 
 /// `f(0), .., f(n - 1)` in order, on rayon's threads if `parallel`.
@@ -1075,28 +1143,16 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             let p = &input.params[k];
             let mut fk = vec![0.0; nx];
             let mut jk = DMatrix::zeros(nx, m);
-            derivatives::jacobian(
-                v,
-                nx,
-                |vd, out| dynm.step(&vd[..nx], &vd[nx..], p, out),
-                &mut fk,
-                &mut jk,
-            );
+            derivatives::jacobian_of(v, nx, &StepOf { dynm, p, nx }, &mut fk, &mut jk);
             let mut g = vec![0.0; m];
             let mut h = DMatrix::zeros(m, m);
             let mut curvature = DMatrix::zeros(m, m);
             let mut need_curv = false;
             if nr > 0 {
-                add_least_squares(
-                    v,
-                    nr,
-                    |vd, out| obj.residuals(k, &vd[..nx], &vd[nx..], p, out),
-                    &mut g,
-                    &mut h,
-                );
+                add_least_squares(v, nr, &ResidualsOf { obj, k, p, nx }, &mut g, &mut h);
             }
             if obj.has_economic() {
-                add_gradient(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p), &mut g);
+                add_gradient(v, &EconomicOf { obj, k, p, nx }, &mut g);
                 if hopt.economic_exact {
                     curvature +=
                         derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
@@ -1147,15 +1203,9 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let mut h = DMatrix::zeros(nx, nx);
         let nrt = obj.n_terminal_residuals();
         if nrt > 0 {
-            add_least_squares(
-                xn,
-                nrt,
-                |vd, out| obj.terminal_residuals(vd, p, out),
-                &mut g,
-                &mut h,
-            );
+            add_least_squares(xn, nrt, &TerminalResidualsOf { obj, p }, &mut g, &mut h);
         }
-        if add_gradient(xn, |vd| obj.terminal_economic(vd, p), &mut g) && hopt.economic_exact {
+        if add_gradient(xn, &TerminalEconomicOf { obj, p }, &mut g) && hopt.economic_exact {
             let mut c = derivatives::hessian(xn, |vd| obj.terminal_economic(vd, p));
             derivatives::clip_eigenvalues(&mut c, hopt.eig_floor);
             h += c;
@@ -1303,23 +1353,24 @@ fn scale_into(qp: &QpData, col: &[f64], row: &[f64], out: &mut QpData) {
 fn add_least_squares(
     v: &[f64],
     nr: usize,
-    residuals: impl Fn(&[Dual], &mut [Dual]),
+    residuals: &impl VectorFn,
     g: &mut [f64],
     h: &mut DMatrix<f64>,
 ) {
     let mut r = vec![0.0; nr];
     let mut jr = DMatrix::zeros(nr, v.len());
-    derivatives::jacobian(v, nr, residuals, &mut r, &mut jr);
+    derivatives::jacobian_of(v, nr, residuals, &mut r, &mut jr);
     let gr = jr.transpose() * nalgebra::DVector::from_column_slice(&r) * 2.0;
     g.iter_mut().zip(gr.iter()).for_each(|(a, b)| *a += b);
     *h += jr.transpose() * &jr * 2.0;
 }
 
-/// Adds the gradient of a scalar term; returns whether it is non-zero.
-fn add_gradient(v: &[f64], term: impl Fn(&[Dual]) -> Dual, g: &mut [f64]) -> bool {
+/// Adds the gradient of a scalar term (a [`VectorFn`] with one output); returns whether it is
+/// non-zero.
+fn add_gradient(v: &[f64], term: &impl VectorFn, g: &mut [f64]) -> bool {
     let mut e = [0.0];
     let mut je = DMatrix::zeros(1, v.len());
-    derivatives::jacobian(v, 1, |vd, out| out[0] = term(vd), &mut e, &mut je);
+    derivatives::jacobian_of(v, 1, term, &mut e, &mut je);
     g.iter_mut().zip(je.iter()).for_each(|(a, b)| *a += b);
     je.iter().any(|&d| d != 0.0)
 }
