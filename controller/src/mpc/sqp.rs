@@ -282,33 +282,31 @@ impl<D: DiscreteDynamics> VectorFn for StepOf<'_, D> {
     }
 }
 
-/// Stage `k`'s least-squares residuals of `v = [x; u]`.
-struct ResidualsOf<'a, O> {
+/// Stage `k` of an objective, as a function of `v = [x; u]`.
+struct StageOf<'a, O> {
     obj: &'a O,
     k: usize,
     p: &'a [f64],
     nx: usize,
 }
+
+/// The stage's least-squares residuals.
+struct ResidualsOf<'a, O>(StageOf<'a, O>);
 
 impl<O: Objective> VectorFn for ResidualsOf<'_, O> {
     fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        let nx = self.nx;
-        self.obj.residuals(self.k, &v[..nx], &v[nx..], self.p, out);
+        let s = &self.0;
+        s.obj.residuals(s.k, &v[..s.nx], &v[s.nx..], s.p, out);
     }
 }
 
-/// Stage `k`'s economic term of `v = [x; u]`.
-struct EconomicOf<'a, O> {
-    obj: &'a O,
-    k: usize,
-    p: &'a [f64],
-    nx: usize,
-}
+/// The stage's economic term.
+struct EconomicOf<'a, O>(StageOf<'a, O>);
 
 impl<O: Objective> VectorFn for EconomicOf<'_, O> {
     fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        let nx = self.nx;
-        out[0] = self.obj.economic(self.k, &v[..nx], &v[nx..], self.p);
+        let s = &self.0;
+        out[0] = s.obj.economic(s.k, &v[..s.nx], &v[s.nx..], s.p);
     }
 }
 
@@ -1149,10 +1147,16 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             let mut curvature = DMatrix::zeros(m, m);
             let mut need_curv = false;
             if nr > 0 {
-                add_least_squares(v, nr, &ResidualsOf { obj, k, p, nx }, &mut g, &mut h);
+                add_least_squares(
+                    v,
+                    nr,
+                    &ResidualsOf(StageOf { obj, k, p, nx }),
+                    &mut g,
+                    &mut h,
+                );
             }
             if obj.has_economic() {
-                add_gradient(v, &EconomicOf { obj, k, p, nx }, &mut g);
+                add_gradient(v, &EconomicOf(StageOf { obj, k, p, nx }), &mut g);
                 if hopt.economic_exact {
                     curvature +=
                         derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
