@@ -116,6 +116,12 @@ def substitute(held, own, values):
     return ca.vertcat(*parts)
 
 
+def with_pinned(free, pinned, values):
+    """A stage's decision vector: `values` in order where `free`, the pinned value elsewhere."""
+    it = iter(values)
+    return [next(it) if f else p for f, p in zip(free, pinned)]
+
+
 MODELS = ("subsystem_rk4", "steady_state_rk4")
 
 
@@ -218,13 +224,9 @@ class Nlp:
         self.free = [[lo != hi for lo, hi in zip(inst["u_min"][k], inst["u_max"][k])]
                      for k in range(n)]
         Vf = [ca.MX.sym(f"v{k}", sum(f)) for k, f in enumerate(self.free)]
-        V = []
-        for k, free in enumerate(self.free):
-            parts, j = [], 0
-            for i, f in enumerate(free):
-                parts.append(Vf[k][j] if f else ca.MX(inst["u_min"][k][i]))
-                j += f
-            V.append(ca.vertcat(*parts))
+        V = [ca.vertcat(*with_pinned(free, [ca.MX(p) for p in inst["u_min"][k]],
+                                     ca.vertsplit(Vf[k])))
+             for k, free in enumerate(self.free)]
         S = [ca.MX.sym(f"s{k}", ns) for k in range(1, n + 1)]
         A = [ca.MX.sym(f"a{k}", nz) for k in range(n)] if nz else []
         cost = 0
@@ -329,14 +331,9 @@ class Nlp:
         off = nx * (n + 1)
         vs = []
         for k, free in enumerate(self.free):
-            v = []
-            for i, f in enumerate(free):
-                if f:
-                    v.append(float(w[off]))
-                    off += 1
-                else:
-                    v.append(self.inst["u_min"][k][i])
-            vs.append(v)
+            nf = sum(free)
+            vs.append(with_pinned(free, self.inst["u_min"][k], [float(v) for v in w[off:off + nf]]))
+            off += nf
         return xs, vs
 
 

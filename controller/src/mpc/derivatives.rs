@@ -10,23 +10,9 @@ use num_dual::{DualSVec64, HyperDual64};
 
 use plant_model::Scalar;
 
-/// Directions propagated per forward pass of a Jacobian.
+/// Directions per forward pass of a Jacobian whose input is wider than one pass of
+/// [`jacobian_of`] takes.
 pub const CHUNK: usize = 8;
-
-/// The vector dual number of the Jacobian passes.
-pub type Dual = DualSVec64<CHUNK>;
-
-/// Value and Jacobian of `g: R^m -> R^nout` at `v`: `value` gets `g(v)`, `jac` (`nout x m`)
-/// gets `dg/dv`.
-pub fn jacobian(
-    v: &[f64],
-    nout: usize,
-    g: impl Fn(&[Dual], &mut [Dual]),
-    value: &mut [f64],
-    jac: &mut DMatrix<f64>,
-) {
-    chunked::<CHUNK>(v, nout, g, value, jac);
-}
 
 /// A function `R^m -> R^nout` written once for every scalar type (numbers, dual numbers), so
 /// that [`jacobian_of`] can choose the dual numbers' width.
@@ -35,9 +21,9 @@ pub trait VectorFn {
     fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]);
 }
 
-/// [`jacobian`] of a [`VectorFn`] with as many directions per pass as `v` has entries, up to
-/// 13 (the fast agents' and the slow EMPC's stages: one pass instead of two of [`CHUNK`]);
-/// wider inputs go by [`CHUNK`].
+/// Value and Jacobian of `g: R^m -> R^nout` at `v`: `value` gets `g(v)`, `jac` (`nout x m`)
+/// gets `dg/dv`. As many directions per pass as `v` has entries, up to 13 (the fast agents' and
+/// the slow EMPC's stages: one pass instead of two of [`CHUNK`]); wider inputs go by [`CHUNK`].
 pub fn jacobian_of(
     v: &[f64],
     nout: usize,
@@ -141,7 +127,7 @@ mod tests {
     use num_dual::DualNum;
 
     fn g<T: Scalar>(v: &[T], out: &mut [T]) {
-        // 10 inputs so that two chunks are needed.
+        // 10 inputs so that two chunks of CHUNK are needed.
         let s: T = v.iter().copied().sum();
         out[0] = v[0].sin() * v[9] + s * s;
         out[1] = (v[3] * v[8]).exp() - v[5].powi(3);
@@ -152,7 +138,7 @@ mod tests {
         let v: Vec<f64> = (0..10).map(|i| 0.1 * i as f64 - 0.3).collect();
         let mut val = [0.0; 2];
         let mut jac = DMatrix::zeros(2, 10);
-        jacobian(&v, 2, g, &mut val, &mut jac);
+        chunked::<CHUNK>(&v, 2, g, &mut val, &mut jac);
         let mut f = [0.0; 2];
         g(&v, &mut f);
         assert_eq!(val, f);
@@ -192,7 +178,7 @@ mod tests {
             let v: Vec<f64> = (0..m).map(|i| 0.05 * i as f64 - 0.4).collect();
             let (mut want_val, mut got_val) = ([0.0; 2], [0.0; 2]);
             let (mut want, mut got) = (DMatrix::zeros(2, m), DMatrix::zeros(2, m));
-            jacobian(&v, 2, |vd, out| G.eval(vd, out), &mut want_val, &mut want);
+            chunked::<CHUNK>(&v, 2, |vd, out| G.eval(vd, out), &mut want_val, &mut want);
             jacobian_of(&v, 2, &G, &mut got_val, &mut got);
             assert_eq!(got_val, want_val, "m = {m}");
             assert_eq!(got, want, "m = {m}");

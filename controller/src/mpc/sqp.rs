@@ -772,16 +772,13 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     fn solve_qp(&mut self) -> Result<super::qp::QpSolution, QpError> {
         let qp = self.qp.as_ref().ok_or(QpError::NotSetUp)?;
         let scale = self.settings.scale_qp;
-        if scale {
+        let handed = if scale {
             let scaled = self.scaled.get_or_insert_with(|| qp.clone());
             scale_into(qp, &self.w_scale, &self.row_scale, scaled);
-        }
-        let handed = if scale {
-            self.scaled.as_ref()
+            &*scaled
         } else {
-            Some(qp)
+            qp
         };
-        let handed = handed.ok_or(QpError::NotSetUp)?;
         if self.backend_ready {
             self.backend.update(handed)?;
         } else {
@@ -1009,10 +1006,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             }
             cost
         });
-        let mut cost = 0.0;
-        for c in stage_costs {
-            cost += c;
-        }
+        let mut cost: f64 = stage_costs.iter().sum();
         let xn = &w[l.ix(n)..l.ix(n) + l.nx];
         let mut rn = vec![0.0; o.n_terminal_residuals()];
         if !rn.is_empty() {

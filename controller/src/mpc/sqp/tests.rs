@@ -455,13 +455,12 @@ fn reactor_sensitivities_match_central_differences() {
     let v = [0.37, 0.21, 1.3];
     let mut f = [0.0; 2];
     let mut j = DMatrix::zeros(2, 3);
-    derivatives::jacobian(
-        &v,
-        2,
-        |vd, out| ocp.dynamics.step(&vd[..2], &vd[2..], &[1.0], out),
-        &mut f,
-        &mut j,
-    );
+    let step = StepOf {
+        dynm: &ocp.dynamics,
+        p: &[1.0],
+        nx: 2,
+    };
+    derivatives::jacobian_of(&v, 2, &step, &mut f, &mut j);
     for c in 0..3 {
         let h = 1e-6;
         let (mut vp, mut vm) = (v, v);
