@@ -23,6 +23,11 @@ pub(crate) struct Factorization {
     normals: DMatrix<f64>,
     /// `|n_c|^2` for every constraint.
     pub norm2: Vec<f64>,
+    /// The non-zeros of `A` by rows (`row_start[r]..row_start[r + 1]` index `cols`, `vals`):
+    /// constraint values `a_r^T x` cost one pass over them.
+    row_start: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
 }
 
 fn check_finite(what: &'static str, m: &DMatrix<f64>) -> Result<(), QpError> {
@@ -94,7 +99,21 @@ impl Factorization {
         let norm2 = (0..n + m)
             .map(|c| normals.column(c).norm_squared())
             .collect();
+        let mut row_start = vec![0];
+        let (mut cols, mut vals) = (Vec::new(), Vec::new());
+        for r in 0..m {
+            for (j, &v) in a.row(r).iter().enumerate() {
+                if v != 0.0 {
+                    cols.push(j);
+                    vals.push(v);
+                }
+            }
+            row_start.push(cols.len());
+        }
         Ok(Self {
+            row_start,
+            cols,
+            vals,
             n,
             m,
             h: h.clone(),
@@ -126,10 +145,30 @@ impl Factorization {
         dot(&self.normal(c)[s..], &self.normal(d)[s..])
     }
 
-    /// `n_c^T u`.
+    /// `n_c^T u` (the solver evaluates all constraints at once with [`Self::values`]).
+    #[cfg(test)]
     pub fn apply(&self, c: usize, u: &[f64]) -> f64 {
         let s = self.start(c);
         dot(&self.normal(c)[s..], &u[s..])
+    }
+
+    /// `a_c^T x` of every constraint `c` (bounds, then rows) into `out`.
+    pub fn values(&self, x: &[f64], out: &mut [f64]) {
+        out[..self.n].copy_from_slice(x);
+        for (r, o) in out[self.n..].iter_mut().enumerate() {
+            let span = self.row_start[r]..self.row_start[r + 1];
+            *o = self.cols[span.clone()]
+                .iter()
+                .zip(&self.vals[span])
+                .map(|(&j, v)| v * x[j])
+                .sum();
+        }
+    }
+
+    /// `L^{-T} u` into `out` (`a_c^T L^{-T} u = n_c^T u`).
+    pub fn back(&self, u: &[f64], out: &mut DVector<f64>) {
+        out.as_mut_slice().copy_from_slice(u);
+        self.l.tr_solve_lower_triangular_mut(out);
     }
 
     /// `L^{-1} f`.

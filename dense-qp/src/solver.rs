@@ -47,6 +47,9 @@ struct Work {
     r: Vec<f64>,
     /// Transformed primal point.
     u: Vec<f64>,
+    /// `L^{-T} u`, and every constraint's value `n_c^T u` at it.
+    xt: DVector<f64>,
+    values: Vec<f64>,
     /// Bounds of every constraint in the transformed variables.
     lo: Vec<f64>,
     up: Vec<f64>,
@@ -145,7 +148,7 @@ impl Solver {
         let fz = self.factor.as_ref().ok_or(QpError::NotSetUp)?;
         let (n, m) = (fz.n, fz.m);
         v.check(n, m)?;
-        let mut start: Vec<ActiveConstraint> = match warm {
+        let start: Vec<ActiveConstraint> = match warm {
             WarmStart::Cold => Vec::new(),
             WarmStart::Previous => std::mem::take(&mut self.previous),
             WarmStart::ActiveSet(set) => {
@@ -162,7 +165,7 @@ impl Solver {
         let settings = self.settings;
         let work = &mut self.work;
         let solution = match &fz.prox {
-            None => work.solve_once(fz, &settings, v, v.f, &start, settings.max_iter),
+            None => work.solve_once(fz, &settings, v, v.f, Start::Set(&start), settings.max_iter),
             Some(prox) => {
                 let tol =
                     settings.proximal_tol * (1.0 + v.f.iter().fold(0.0f64, |a, b| a.max(b.abs())));
@@ -177,7 +180,12 @@ impl Solver {
                         *s = f - p * c;
                     }
                     let budget = settings.max_iter - iterations.min(settings.max_iter);
-                    let mut s = work.solve_once(fz, &settings, v, &shifted, &start, budget.max(1));
+                    let from = if outer == 0 {
+                        Start::Set(&start)
+                    } else {
+                        Start::Resume
+                    };
+                    let mut s = work.solve_once(fz, &settings, v, &shifted, from, budget.max(1));
                     iterations += s.iterations;
                     outer += 1;
                     let change =
@@ -194,7 +202,6 @@ impl Solver {
                         break s;
                     }
                     centre.copy_from_slice(&s.x);
-                    start.clone_from(&s.active_set);
                 }
             }
         };
@@ -215,6 +222,16 @@ fn index_of(c: Constraint, n: usize, m: usize) -> Option<usize> {
 /// A constraint whose lower bound exceeds its upper one.
 struct Crossed;
 
+/// Where one dual active-set solve starts.
+#[derive(Clone, Copy)]
+enum Start<'a> {
+    /// Equalities and then the given constraints enter an empty working set.
+    Set(&'a [ActiveConstraint]),
+    /// The working set, factorization and multipliers of the solve before (the same matrices and
+    /// bounds, another linear cost: a proximal iteration).
+    Resume,
+}
+
 impl Work {
     /// One dual active-set solve with linear cost `f` (the vectors' own, or a proximal shift of
     /// it) from the working set `start`.
@@ -224,13 +241,22 @@ impl Work {
         settings: &Settings,
         v: &Vectors<'_>,
         f: &[f64],
-        start: &[ActiveConstraint],
+        start: Start<'_>,
         max_iter: usize,
     ) -> Solution {
         let w = fz.forward(f);
-        let (status, iterations) = match self.prepare(fz, v, &w) {
-            Err(Crossed) => (Status::PrimalInfeasible, 0),
-            Ok(()) => run(fz, settings, max_iter, self, start),
+        let (status, iterations) = match start {
+            Start::Set(set) => match self.prepare(fz, v, &w) {
+                Err(Crossed) => (Status::PrimalInfeasible, 0),
+                Ok(()) => match self.enter(fz, settings, set) {
+                    Ok(()) => iterate(fz, settings, max_iter, self),
+                    Err(status) => (status, 0),
+                },
+            },
+            Start::Resume => {
+                self.set_bounds(fz, v, &w);
+                iterate(fz, settings, max_iter, self)
+            }
         };
         self.solution(fz, v, &w, status, iterations)
     }
@@ -252,8 +278,8 @@ impl Work {
             buf.clear();
             buf.resize(n, 0.0);
         }
-        self.lo.resize(total, 0.0);
-        self.up.resize(total, 0.0);
+        self.xt = DVector::zeros(n);
+        self.values.resize(total, 0.0);
         self.equality.resize(total, false);
         self.member.clear();
         self.member.resize(total, false);
@@ -261,15 +287,28 @@ impl Work {
         for c in 0..total {
             let (l, u) = v.bounds_of(c);
             crossed |= l > u;
-            let shift = fz.apply(c, w.as_slice());
-            self.lo[c] = l + shift;
-            self.up[c] = u + shift;
             self.equality[c] = l == u && l.is_finite();
         }
+        self.set_bounds(fz, v, w);
         if crossed {
             Err(Crossed)
         } else {
             Ok(())
+        }
+    }
+
+    /// The bounds in the transformed variables for linear cost `f` (`w = L^{-1} f`): the
+    /// shift `n_c^T w = a_c^T L^{-T} w` of every constraint.
+    fn set_bounds(&mut self, fz: &Factorization, v: &Vectors<'_>, w: &DVector<f64>) {
+        let total = fz.n + fz.m;
+        self.lo.resize(total, 0.0);
+        self.up.resize(total, 0.0);
+        fz.back(w.as_slice(), &mut self.xt);
+        fz.values(self.xt.as_slice(), &mut self.values);
+        for c in 0..total {
+            let (l, u) = v.bounds_of(c);
+            self.lo[c] = l + self.values[c];
+            self.up[c] = u + self.values[c];
         }
     }
 
@@ -333,14 +372,16 @@ impl Work {
     }
 
     /// The most violated constraint outside the working set, if any exceeds `tol`.
-    fn most_violated(&self, fz: &Factorization, tol: f64) -> Option<(usize, Side)> {
+    fn most_violated(&mut self, fz: &Factorization, tol: f64) -> Option<(usize, Side)> {
         let mut best = None;
         let mut worst = tol;
+        fz.back(&self.u, &mut self.xt);
+        fz.values(self.xt.as_slice(), &mut self.values);
         for c in 0..self.lo.len() {
             if self.member[c] {
                 continue;
             }
-            let s = fz.apply(c, &self.u);
+            let s = self.values[c];
             if s - self.up[c] > worst {
                 worst = s - self.up[c];
                 best = Some((c, Side::Upper));
@@ -396,44 +437,56 @@ impl Work {
     }
 }
 
-/// The iteration: equalities and the warm-start set in, then dual active-set steps until
-/// optimal, infeasible or out of iterations.
-fn run(
+impl Work {
+    /// Equalities and the warm-start set into the working set (zero multipliers); an inconsistent
+    /// equality makes the problem infeasible.
+    fn enter(
+        &mut self,
+        fz: &Factorization,
+        settings: &Settings,
+        start: &[ActiveConstraint],
+    ) -> Result<(), Status> {
+        let work = self;
+        let (n, m) = (fz.n, fz.m);
+        let pivot_tol = settings.pivot_tol;
+        // Equalities first: they never leave. A dependent one is redundant when consistent with the
+        // ones before it, otherwise the problem is infeasible.
+        for c in 0..n + m {
+            if !work.equality[c] || work.try_add(fz, c, 1.0, true, 0.0, pivot_tol) {
+                continue;
+            }
+            let k = work.entries.len();
+            let combined: f64 = (0..k).map(|i| work.r[i] * work.rhs(&work.entries[i])).sum();
+            if (work.up[c] - combined).abs() > settings.primal_tol {
+                return Err(Status::PrimalInfeasible);
+            }
+            work.member[c] = true;
+        }
+        for a in start {
+            let Some(c) = index_of(a.constraint, n, m) else {
+                continue;
+            };
+            let bound = match a.side {
+                Side::Upper => work.up[c],
+                Side::Lower => work.lo[c],
+            };
+            if work.member[c] || work.equality[c] || !bound.is_finite() {
+                continue;
+            }
+            work.try_add(fz, c, a.side.sign(), false, 0.0, pivot_tol);
+        }
+        Ok(())
+    }
+}
+
+/// Dual active-set steps until optimal, infeasible or out of iterations.
+fn iterate(
     fz: &Factorization,
     settings: &Settings,
     max_iter: usize,
     work: &mut Work,
-    start: &[ActiveConstraint],
 ) -> (Status, usize) {
-    let (n, m) = (fz.n, fz.m);
     let pivot_tol = settings.pivot_tol;
-    // Equalities first: they never leave. A dependent one is redundant when consistent with the
-    // ones before it, otherwise the problem is infeasible.
-    for c in 0..n + m {
-        if !work.equality[c] || work.try_add(fz, c, 1.0, true, 0.0, pivot_tol) {
-            continue;
-        }
-        let k = work.entries.len();
-        let combined: f64 = (0..k).map(|i| work.r[i] * work.rhs(&work.entries[i])).sum();
-        if (work.up[c] - combined).abs() > settings.primal_tol {
-            return (Status::PrimalInfeasible, 0);
-        }
-        work.member[c] = true;
-    }
-    for a in start {
-        let Some(c) = index_of(a.constraint, n, m) else {
-            continue;
-        };
-        let bound = match a.side {
-            Side::Upper => work.up[c],
-            Side::Lower => work.lo[c],
-        };
-        if work.member[c] || work.equality[c] || !bound.is_finite() {
-            continue;
-        }
-        work.try_add(fz, c, a.side.sign(), false, 0.0, pivot_tol);
-    }
-
     let mut iterations = 0;
     loop {
         if iterations >= max_iter {

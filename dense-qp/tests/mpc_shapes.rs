@@ -253,7 +253,14 @@ fn closed_loop(nx: usize, nu: usize, n: usize, steps: usize, x_tol: f64) {
             assert_eq!(warm.status, cold.status, "{what}: warm status");
             if cold.status == Status::Optimal {
                 assert!(rel_diff(&warm.x, &cold.x) < 1e-9, "{what}: warm x");
-                assert!(rel_diff(&warm.row_multipliers, &cold.row_multipliers) < 1e-8);
+                let dy = rel_diff(&warm.row_multipliers, &cold.row_multipliers);
+                // Where the point is only weakly determined (the whole plant, see its test) the
+                // multipliers need not be unique: there the warm solve's own KKT conditions.
+                if x_tol < 1e-5 {
+                    assert!(dy < 1e-8, "{what}: warm multipliers differ by {dy:e}");
+                } else {
+                    common::assert_kkt(&qp, &warm, 1e-7, &what);
+                }
             }
             it_warm += warm.iterations;
             it_cold += cold.iterations;
