@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ies" guid="{394992b3-fe65-8b37-ba15-6a066f6d22ab}" description="Grid-connected integrated energy system plant (PV, SOFC, microturbine + absorption chiller, electric chiller, battery, cold water storage, building): 23 states, after Wu, Yin, Pan, Liu (distributed economic MPC of integrated energy systems)" generationTool="ies xtask fmu (fmu-plant 0.1.0)" version="0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ies" guid="{4750a72d-4928-872d-b7b6-9bcf16f01f67}" description="Grid-connected integrated energy system plant (PV, SOFC, microturbine + absorption chiller, electric chiller, battery, cold water storage, building): 23 states, after Wu, Yin, Pan, Liu (distributed economic MPC of integrated energy systems)" generationTool="ies xtask fmu (fmu-plant 0.1.0)" version="0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="ies" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="ies" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -122,20 +122,20 @@
       <Real unit="kW" min="-40" max="40" start="0"/>
     </ScalarVariable>
     <!-- index 8 -->
-    <ScalarVariable name="t_a" valueReference="7" description="Ambient temperature (disturbance)" causality="input" variability="continuous">
-      <Real unit="degC" start="30"/>
+    <ScalarVariable name="t_a" valueReference="7" description="Ambient temperature (disturbance; outside the physical range: fmi2Error)" causality="input" variability="continuous">
+      <Real unit="degC" min="-70" max="60" start="30"/>
     </ScalarVariable>
     <!-- index 9 -->
-    <ScalarVariable name="S_ra" valueReference="8" description="Solar radiation (disturbance)" causality="input" variability="continuous">
-      <Real unit="W/m2" min="0" start="995.2"/>
+    <ScalarVariable name="S_ra" valueReference="8" description="Solar radiation (disturbance; outside the physical range: fmi2Error)" causality="input" variability="continuous">
+      <Real unit="W/m2" min="0" max="1500" start="995.2"/>
     </ScalarVariable>
     <!-- index 10 -->
-    <ScalarVariable name="P_d" valueReference="9" description="Electric loads in microgrid (disturbance)" causality="input" variability="continuous">
-      <Real unit="kW" start="57.5"/>
+    <ScalarVariable name="P_d" valueReference="9" description="Electric loads in microgrid (disturbance; outside the physical range: fmi2Error)" causality="input" variability="continuous">
+      <Real unit="kW" min="0" max="2000" start="57.5"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="Q_o" valueReference="10" description="Other cooling loads (disturbance)" causality="input" variability="continuous">
-      <Real unit="kW" start="65"/>
+    <ScalarVariable name="Q_o" valueReference="10" description="Other cooling loads (disturbance; outside the physical range: fmi2Error)" causality="input" variability="continuous">
+      <Real unit="kW" min="0" max="2000" start="65"/>
     </ScalarVariable>
     <!-- index 12 -->
     <ScalarVariable name="z_fc" valueReference="11" description="FC switched on (1) or off (0)" causality="input" variability="discrete">
@@ -155,99 +155,99 @@
     </ScalarVariable>
     <!-- index 16 -->
     <ScalarVariable name="I_f" valueReference="100" description="State x1: Inside current in FC" causality="output" variability="continuous" initial="exact">
-      <Real unit="A" start="300.4656121987454"/>
+      <Real unit="A" min="0" max="800" start="300.4656121987454"/>
     </ScalarVariable>
     <!-- index 17 -->
     <ScalarVariable name="G_H2" valueReference="101" description="State x2: Molar flow rate of hydrogen in FC" causality="output" variability="continuous" initial="exact">
-      <Real unit="mol/s" start="0.28210239493860245"/>
+      <Real unit="mol/s" min="0" max="1" start="0.28210239493860245"/>
     </ScalarVariable>
     <!-- index 18 -->
     <ScalarVariable name="p_O2" valueReference="102" description="State x3: Partial pressure of oxygen in FC" causality="output" variability="continuous" initial="exact">
-      <Real unit="atm" start="0.1251543546340698"/>
+      <Real unit="atm" min="0" max="10" start="0.1251543546340698"/>
     </ScalarVariable>
     <!-- index 19 -->
     <ScalarVariable name="p_H2O" valueReference="103" description="State x4: Partial pressure of vapor in FC" causality="output" variability="continuous" initial="exact">
-      <Real unit="atm" start="2.1277954824596716"/>
+      <Real unit="atm" min="0" max="10" start="2.1277954824596716"/>
     </ScalarVariable>
     <!-- index 20 -->
     <ScalarVariable name="p_H2" valueReference="104" description="State x5: Partial pressure of hydrogen in FC" causality="output" variability="continuous" initial="exact">
-      <Real unit="atm" start="0.12516444014468664"/>
+      <Real unit="atm" min="0" max="10" start="0.12516444014468664"/>
     </ScalarVariable>
     <!-- index 21 -->
     <ScalarVariable name="P_mtf" valueReference="105" description="State x6: Electrical power increment due to fuel flow rate change in MT" causality="output" variability="continuous" initial="exact">
-      <Real unit="kW" start="0"/>
+      <Real unit="kW" min="-200" max="200" start="0"/>
     </ScalarVariable>
     <!-- index 22 -->
     <ScalarVariable name="t_abf" valueReference="106" description="State x7: Chilled water temperature increment due to MT exhaust variation in AB" causality="output" variability="continuous" initial="exact">
-      <Real unit="K" start="1.8711587108124726e-31"/>
+      <Real unit="K" min="-50" max="50" start="1.8711587108124726e-31"/>
     </ScalarVariable>
     <!-- index 23 -->
     <ScalarVariable name="t_abw" valueReference="107" description="State x8: Chilled water temperature increment due to return flow rate change in AB" causality="output" variability="continuous" initial="exact">
-      <Real unit="K" start="0"/>
+      <Real unit="K" min="-50" max="50" start="0"/>
     </ScalarVariable>
     <!-- index 24 -->
     <ScalarVariable name="t_abt" valueReference="108" description="State x9: Chilled water temperature increment due to return temperature change in AB" causality="output" variability="continuous" initial="exact">
-      <Real unit="K" start="-2.610393183824442e-10"/>
+      <Real unit="K" min="-50" max="50" start="-2.610393183824442e-10"/>
     </ScalarVariable>
     <!-- index 25 -->
     <ScalarVariable name="t_c" valueReference="109" description="State x10: Condensing temperature in EC" causality="output" variability="continuous" initial="exact">
-      <Real unit="degC" start="37.086679426464"/>
+      <Real unit="degC" min="-60" max="150" start="37.086679426464"/>
     </ScalarVariable>
     <!-- index 26 -->
     <ScalarVariable name="t_cs" valueReference="110" description="State x11: Condenser shell temperature in EC" causality="output" variability="continuous" initial="exact">
-      <Real unit="degC" start="35.00001275961281"/>
+      <Real unit="degC" min="-60" max="150" start="35.00001275961281"/>
     </ScalarVariable>
     <!-- index 27 -->
     <ScalarVariable name="t_cwm" valueReference="111" description="State x12: Mean temperature of cooling water in EC" causality="output" variability="continuous" initial="exact">
-      <Real unit="degC" start="32.49601275939138"/>
+      <Real unit="degC" min="-60" max="150" start="32.49601275939138"/>
     </ScalarVariable>
     <!-- index 28 -->
     <ScalarVariable name="t_e" valueReference="112" description="State x13: Evaporating temperature in EC (operating range [0.5, inf])" causality="output" variability="continuous" initial="exact">
-      <Real unit="degC" start="3.66666666589975"/>
+      <Real unit="degC" min="-60" max="150" start="3.66666666589975"/>
     </ScalarVariable>
     <!-- index 29 -->
     <ScalarVariable name="t_es" valueReference="113" description="State x14: Evaporator shell temperature in EC" causality="output" variability="continuous" initial="exact">
-      <Real unit="degC" start="6.166666666031936"/>
+      <Real unit="degC" min="-60" max="150" start="6.166666666031936"/>
     </ScalarVariable>
     <!-- index 30 -->
     <ScalarVariable name="t_ewm" valueReference="114" description="State x15: Mean temperature of chilled water in EC" causality="output" variability="continuous" initial="exact">
-      <Real unit="degC" start="9.499999999541515"/>
+      <Real unit="degC" min="-60" max="150" start="9.499999999541515"/>
     </ScalarVariable>
     <!-- index 31 -->
     <ScalarVariable name="v_cap" valueReference="115" description="State x16: Capacitor voltage in BA (RC branch, per cell)" causality="output" variability="continuous" initial="exact">
-      <Real unit="V" start="0"/>
+      <Real unit="V" min="-1" max="1" start="0"/>
     </ScalarVariable>
     <!-- index 32 -->
     <ScalarVariable name="C_soc" valueReference="116" description="State x17: Capacity state in BA (state of charge) (operating range [0.2, 0.9])" causality="output" variability="continuous" initial="exact">
-      <Real start="0.5"/>
+      <Real min="0" max="1" start="0.5"/>
     </ScalarVariable>
     <!-- index 33 -->
     <ScalarVariable name="I_ba" valueReference="117" description="State x18: Through current in BA (positive when discharging)" causality="output" variability="continuous" initial="exact">
-      <Real unit="A" start="0"/>
+      <Real unit="A" min="-2000" max="2000" start="0"/>
     </ScalarVariable>
     <!-- index 34 -->
     <ScalarVariable name="C_sot" valueReference="118" description="State x19: Capacity state in CS (fraction of water in the cold tank) (operating range [0.1, 0.9])" causality="output" variability="continuous" initial="exact">
-      <Real start="0.5"/>
+      <Real min="0" max="1" start="0.5"/>
     </ScalarVariable>
     <!-- index 35 -->
     <ScalarVariable name="C_stc" valueReference="119" description="State x20: Heat capacity (enthalpy above 0 degC) of water in cold tank in CS" causality="output" variability="continuous" initial="exact">
-      <Real unit="kJ" start="263340"/>
+      <Real unit="kJ" min="-4514400" max="11286000" start="263340"/>
     </ScalarVariable>
     <!-- index 36 -->
     <ScalarVariable name="C_sth" valueReference="120" description="State x21: Heat capacity (enthalpy above 0 degC) of water in hot tank in CS" causality="output" variability="continuous" initial="exact">
-      <Real unit="kJ" start="451440"/>
+      <Real unit="kJ" min="-4514400" max="11286000" start="451440"/>
     </ScalarVariable>
     <!-- index 37 -->
     <ScalarVariable name="t_re" valueReference="121" description="State x22: Return water temperature in fan coil unit" causality="output" variability="continuous" initial="exact">
-      <Real unit="degC" start="11.999999999673701"/>
+      <Real unit="degC" min="-60" max="150" start="11.999999999673701"/>
     </ScalarVariable>
     <!-- index 38 -->
     <ScalarVariable name="t_br" valueReference="122" description="State x23: Building temperature (operating range [22, 26]) (also the controlled output y2)" causality="output" variability="continuous" initial="exact">
-      <Real unit="degC" start="23.99999999983352"/>
+      <Real unit="degC" min="-60" max="150" start="23.99999999983352"/>
     </ScalarVariable>
     <!-- index 39 -->
     <ScalarVariable name="P_sl" valueReference="200" description="Output y1: Electricity delivered to the utility grid (paper eq. 14)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="-2500" max="500"/>
     </ScalarVariable>
     <!-- index 40 -->
     <ScalarVariable name="P_pv" valueReference="300" description="PV array power at the maximum power point (paper eq. 1)" causality="output" variability="continuous" initial="calculated">

@@ -1,4 +1,7 @@
 //! The importer's error type: every way opening, loading or calling an FMU can fail.
+//!
+//! A variant with a `#[source]` does not repeat the source in its own message: a caller that
+//! prints the error and then its chain of causes shows each once.
 
 use std::path::PathBuf;
 
@@ -15,7 +18,7 @@ pub enum Error {
         path: PathBuf,
     },
     /// Reading a file or creating the extraction folder failed.
-    #[error("I/O error on {path}: {source}")]
+    #[error("I/O error on {path}")]
     Io {
         /// The file or folder concerned.
         path: PathBuf,
@@ -24,7 +27,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// The file is not a readable zip archive.
-    #[error("{path} is not a valid FMU archive (zip): {source}")]
+    #[error("{path} is not a valid FMU archive (zip)")]
     NotAZip {
         /// The FMU path.
         path: PathBuf,
@@ -57,7 +60,7 @@ pub enum Error {
         expected: PathBuf,
     },
     /// The shared library exists but the dynamic loader refused it.
-    #[error("cannot load {path}: {source}")]
+    #[error("cannot load {path}")]
     Load {
         /// The shared library.
         path: PathBuf,
@@ -112,6 +115,21 @@ pub enum Error {
     /// A value could not be converted for the FMU (e.g. a string with an interior NUL byte).
     #[error("invalid value: {0}")]
     InvalidValue(String),
+    /// An input column drives an Integer or Boolean variable with a value that is not a whole
+    /// number (FMPy would truncate it; this importer refuses).
+    #[error("input column \"{name}\" (an {kind} variable), row {row} (t = {time} s): {value} is not a whole number")]
+    FractionalInput {
+        /// The variable.
+        name: String,
+        /// `Integer` or `Boolean`.
+        kind: &'static str,
+        /// Row of the input table, 0-based.
+        row: usize,
+        /// Time of that row, s.
+        time: f64,
+        /// The value.
+        value: f64,
+    },
     /// The value references and values given have different lengths.
     #[error("{references} value references but {values} values")]
     LengthMismatch {

@@ -905,7 +905,9 @@ impl Drop for Instance {
             log::warn!("instance {} dropped after fmi2Fatal: not freed", self.name);
             return;
         }
-        if matches!(self.phase, Phase::Initialization | Phase::StepComplete) {
+        // FMI 2.0.5 §4.2.4: fmi2Terminate is allowed while stepping, not in initialization
+        // mode (calling it there only produced an "illegal call sequence" error).
+        if self.phase == Phase::StepComplete {
             if let Err(e) = self.terminate() {
                 log::warn!("instance {}: {e}", self.name);
             }

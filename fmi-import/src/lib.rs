@@ -23,6 +23,8 @@
 //! - The loaded library lives in an `Arc` shared by the [`Fmu`] and all its [`Instance`]s, so it
 //!   is unloaded only after the last instance was freed.
 //! - [`Instance`] is `Send`: FMI 2.0.5 §2.1 allows moving an instance between threads.
+//! - A program interrupted by SIGINT/SIGTERM runs no destructor: its signal handler calls
+//!   [`remove_extraction_folders`] before it exits, so no `fmi-import-*` folder is left behind.
 //! - The FMU's variadic logger is a small C shim (`src/logger_shim.c`) that formats with
 //!   `vsnprintf` and forwards to the `log` crate, target [`LOG_TARGET`].
 //! - Every failure is an [`Error`]; nothing here panics on user input or FMU behaviour.
@@ -39,7 +41,7 @@ pub mod simulation;
 
 pub use error::{Error, Result};
 pub use ffi::Status;
-pub use fmu::Fmu;
+pub use fmu::{extraction_folders, remove_extraction_folders, Fmu};
 pub use instance::{CommunicationGrid, Instance, Phase, StateHandle};
 pub use logging::LOG_TARGET;
 pub use model_description::{

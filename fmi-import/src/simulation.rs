@@ -154,6 +154,32 @@ fn interpolate(time: f64, t: &[f64], y: &[f64], discrete: bool, after_event: boo
     w0 * y[a] + w1 * y[b]
 }
 
+/// Refuses values of an Integer or Boolean column that are not whole numbers in `i32`.
+fn whole_numbers(name: &str, ty: VarType, time: &[f64], values: &[f64]) -> Result<()> {
+    let bad = values
+        .iter()
+        .position(|&v| !(v.fract() == 0.0 && v >= f64::from(i32::MIN) && v <= f64::from(i32::MAX)));
+    match bad {
+        None => Ok(()),
+        Some(row) => Err(Error::FractionalInput {
+            name: name.to_owned(),
+            kind: ty.name(),
+            row,
+            time: time[row],
+            value: values[row],
+        }),
+    }
+}
+
+/// Checks that `table` can drive `md`'s variables (whole numbers for Integer and Boolean
+/// columns), as [`simulate`] does before it starts.
+///
+/// # Errors
+/// [`Error::FractionalInput`], [`Error::InvalidValue`] for a String variable.
+pub fn check_inputs(md: &ModelDescription, table: &InputTable) -> Result<()> {
+    Inputs::new(md, Some(table)).map(drop)
+}
+
 struct InputSignal<'a> {
     vr: u32,
     ty: VarType,
@@ -194,6 +220,9 @@ impl<'a> Inputs<'a> {
                     "String variable \"{}\" cannot be driven by a numeric input column",
                     v.name
                 )));
+            }
+            if matches!(ty, VarType::Integer | VarType::Boolean) {
+                whole_numbers(&v.name, ty, &table.time, values)?;
             }
             let continuous = ty == VarType::Real
                 && !matches!(v.variability, Variability::Discrete | Variability::Tunable);
@@ -243,7 +272,7 @@ impl<'a> Inputs<'a> {
             let v = interpolate(time, self.t, s.values, !s.continuous, after_event);
             match s.ty {
                 VarType::Real => inst.set_real(&[s.vr], &[v])?,
-                // NumPy's float → int32 cast truncates toward zero.
+                // Whole numbers (checked in `Inputs::new`): the cast is exact.
                 VarType::Integer => inst.set_integer(&[s.vr], &[v as i32])?,
                 VarType::Boolean => inst.set_boolean(&[s.vr], &[v as i32 != 0])?,
                 VarType::String => {}
@@ -477,6 +506,16 @@ pub fn simulate(
             Ok((v, parse_value(v, text)?))
         })
         .collect::<Result<Vec<_>>>()?;
+    // Refused before anything is instantiated, so that no clean-up call can fail first.
+    if let Some((v, _)) = start_values
+        .iter()
+        .find(|(v, _)| !settable_in_instantiated(v) && !settable_in_initialization_mode(v))
+    {
+        return Err(Error::InvalidValue(format!(
+            "the start value of \"{}\" cannot be set (causality {:?}, variability {:?})",
+            v.name, v.causality, v.variability
+        )));
+    }
     let inputs = Inputs::new(md, options.input.as_ref())?;
     let can_vary = md.co_simulation.can_handle_variable_communication_step_size;
 
@@ -497,12 +536,6 @@ pub fn simulate(
     apply(&mut inst, settable_in_instantiated)?;
     inst.enter_initialization_mode()?;
     apply(&mut inst, settable_in_initialization_mode)?;
-    if let Some((v, _)) = start_values.first() {
-        return Err(Error::InvalidValue(format!(
-            "the start value of \"{}\" cannot be set (causality {:?}, variability {:?})",
-            v.name, v.causality, v.variability
-        )));
-    }
     let mut time = start_time;
     inputs.apply(&mut inst, time, false)?;
     inst.exit_initialization_mode()?;

@@ -12,9 +12,11 @@ use std::collections::BTreeSet;
 use num_dual::Dual64;
 use plant_model::{Evaluation, Integrator, Plant, NU, NW, NX, NZ};
 
+use crate::fault::{Fault, FaultKind};
 use crate::logger::Logger;
 use crate::model_description;
 use crate::snapshot::{self, Snapshot};
+use crate::state_check;
 use crate::state_machine::ModelState;
 use crate::types::{InterfaceType, Status};
 use crate::variables::{self, name_of, role_of, FmuVariable, RangePolicy, Role, PARAMETERS};
@@ -24,6 +26,12 @@ pub const ROUNDING_TOL: f64 = 1e-9;
 
 /// Relative tolerance of `fmi2DoStep` when `fmi2SetupExperiment` defines none.
 pub const DEFAULT_RTOL: f64 = 1e-9;
+
+/// Longest communication step `fmi2DoStep` accepts, s (one hour; longer steps are refused with
+/// fmi2Error). The explicit integrator's steps are held to about 2.5 s by the plant's fastest
+/// eigenvalue (-1.32 1/s), so an hour is about 1500 integrator steps, well inside
+/// `plant_model::integrate::MAX_STEPS_PER_CALL`, and takes milliseconds.
+pub const MAX_COMMUNICATION_STEP: f64 = 3600.0;
 
 /// Relative tolerance used to compare a communication point with the FMU's time
 /// (`fmi-notes.md` §2.5: fmpy sends `0.30000000000000004` for 0.3).
@@ -77,6 +85,10 @@ pub struct PlantInstance {
     /// boundary checks membership before it dereferences an `fmi2FMUstate`, and
     /// `fmi2FreeInstance` frees whatever is left.
     owned_states: BTreeSet<usize>,
+    /// A fault to inject (test builds and in-process tests only; see [`crate::fault`]).
+    fault: Option<Fault>,
+    /// Whether a [`FaultKind::Stall`] already stalled a step (it stalls once).
+    stalled: bool,
 }
 
 /// Why instantiation was refused.
@@ -149,7 +161,22 @@ impl PlantInstance {
             table,
             cache: None,
             owned_states: BTreeSet::new(),
+            fault: None,
+            stalled: false,
         })
+    }
+
+    /// Injects `fault` (for tests of importers; see [`crate::fault`]). It survives
+    /// `fmi2Reset` and FMU-state restores.
+    pub fn inject_fault(&mut self, fault: Option<Fault>) {
+        self.fault = fault;
+        self.stalled = false;
+    }
+
+    /// The injected fault, if any.
+    #[must_use]
+    pub const fn fault(&self) -> Option<Fault> {
+        self.fault
     }
 
     /// The logger.
@@ -297,7 +324,15 @@ impl PlantInstance {
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
         let ev = self.evaluation();
         let q = ev.q.values();
+        let nan_fault = self
+            .fault
+            .is_some_and(|f| f.kind == FaultKind::Nan && f.strikes_output(self.core.time));
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
+            if nan_fault && vr == variables::vr::P_SL {
+                // Injected fault: a NaN with fmi2OK, as a broken FMU would return it.
+                *out = f64::NAN;
+                continue;
+            }
             let value = match role_of(vr) {
                 None => return self.error(&format!("fmi2GetReal: unknown value reference {vr}")),
                 Some(Role::IntegerInput(i)) => {
@@ -562,15 +597,25 @@ impl PlantInstance {
                 self.interface
             ));
         }
+        if let Err(e) =
+            state_check::check_core(snapshot.core(), self.interface, &self.table, &self.nominals)
+        {
+            return self.error(&format!("fmi2SetFMUstate: invalid FMU state: {e}"));
+        }
         self.core = snapshot.core().clone();
         self.cache = None;
         Status::Ok
     }
 
-    /// `fmi2DeSerializeFMUstate`.
+    /// `fmi2DeSerializeFMUstate`: parses the bytes, re-derives the integrator and checks the
+    /// result as `fmi2SetFMUstate` does.
     pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot, Status> {
-        snapshot::deserialize(bytes, &self.initial)
-            .map_err(|e| self.error(&format!("fmi2DeSerializeFMUstate: {e}")))
+        const F: &str = "fmi2DeSerializeFMUstate";
+        let snap = snapshot::deserialize(bytes, &self.initial, &self.core)
+            .map_err(|e| self.error(&format!("{F}: {e}")))?;
+        state_check::check_core(snap.core(), snap.interface(), &self.table, &self.nominals)
+            .map_err(|e| self.error(&format!("{F}: invalid FMU state: {e}")))?;
+        Ok(snap)
     }
 
     // ----- directional derivatives -------------------------------------------------------
@@ -641,16 +686,23 @@ impl PlantInstance {
 
     /// `fmi2DoStep`: integrates from the current time to `t_c + h` with the inputs held.
     ///
-    /// `t_c` must equal the FMU's time to a relative [`TIME_TOLERANCE`]; `h` must be positive
-    /// and the step must not pass `stopTime`. If the integrator fails (the state leaves the
-    /// model's domain, or the step size collapses), the state is left at `t_c` and the call
-    /// returns `fmi2Discard`.
+    /// `t_c` must equal the FMU's time to a relative [`TIME_TOLERANCE`]; `h` must be positive,
+    /// at most [`MAX_COMMUNICATION_STEP`], and the step must not pass `stopTime` (else
+    /// fmi2Error). If the integrator fails (the state leaves the model's domain, the step size
+    /// collapses, the step needs more than `plant_model::integrate::MAX_STEPS_PER_CALL`
+    /// integrator steps) or a state ends outside its physical range, the state is left at `t_c`
+    /// and the call returns `fmi2Discard` with a message naming the cause.
     pub fn do_step(&mut self, t_c: f64, h: f64) -> Status {
         const F: &str = "fmi2DoStep";
         let time = self.core.time;
         if !t_c.is_finite() || !h.is_finite() || h <= 0.0 {
             return self.error(&format!(
                 "{F}: currentCommunicationPoint = {t_c} and communicationStepSize = {h} must be finite with a positive step"
+            ));
+        }
+        if h > MAX_COMMUNICATION_STEP {
+            return self.error(&format!(
+                "{F}: communicationStepSize = {h} s is longer than this FMU's limit of {MAX_COMMUNICATION_STEP} s; split it into shorter steps"
             ));
         }
         let tol = TIME_TOLERANCE * time.abs().max(1.0);
@@ -669,10 +721,24 @@ impl PlantInstance {
                 ));
             }
         }
+        if let Some(status) = self.inject_step_fault(time, t_end) {
+            return status;
+        }
         let c = &mut self.core;
+        let before = c.x;
         let result = c
             .integrator
-            .integrate(&c.plant, &mut c.x, &c.u, &c.z, &c.w, time, t_end);
+            .integrate(&c.plant, &mut c.x, &c.u, &c.z, &c.w, time, t_end)
+            .map_err(|e| e.to_string())
+            .and_then(
+                |_| match state_check::state_out_of_range(&c.x, &self.nominals) {
+                    None => Ok(()),
+                    Some(bad) => {
+                        c.x = before;
+                        Err(format!("{bad} at t = {t_end} s"))
+                    }
+                },
+            );
         self.cache = None;
         match result {
             Ok(_) => {
@@ -690,6 +756,29 @@ impl PlantInstance {
                     ),
                 )
             }
+        }
+    }
+
+    /// The injected fault of a step from `time` to `t_end`: `Some(status)` ends the step.
+    fn inject_step_fault(&mut self, time: f64, t_end: f64) -> Option<Status> {
+        let fault = self.fault.filter(|f| f.strikes_step(t_end))?;
+        let what = format!(
+            "fmi2DoStep: injected fault {:?} at t = {} s (step from {time} s to {t_end} s)",
+            fault.kind, fault.time
+        );
+        match fault.kind {
+            FaultKind::Discard => {
+                self.core.state = ModelState::StepFailed;
+                Some(self.report(Status::Discard, &what))
+            }
+            FaultKind::Error => Some(self.error(&what)),
+            FaultKind::Panic => std::panic::panic_any(what),
+            FaultKind::Stall(pause) if !self.stalled => {
+                self.stalled = true;
+                std::thread::sleep(pause);
+                None
+            }
+            FaultKind::Stall(_) | FaultKind::Nan => None,
         }
     }
 

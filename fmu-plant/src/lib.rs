@@ -4,7 +4,8 @@
 //! the physics is plant-model's, never copied here. Layers, outermost first:
 //!
 //! 1. [`ffi`]: the `extern "C"` shims (the only unsafe code besides the logger call): pointer and
-//!    length checks, `catch_unwind`, the state-machine guard ([`state_machine`]).
+//!    length checks, panics caught and logged ([`panic_hook`]), the state-machine guard
+//!    ([`state_machine`]).
 //! 2. [`instance::PlantInstance`]: safe methods, one per FMI function, with the bad-input policy
 //!    (clamp with `fmi2Warning` or reject with `fmi2Error`, per variable; see
 //!    `documentation/index.html`) and FMU state snapshots ([`snapshot`]).
@@ -15,13 +16,16 @@
 //! GUID, which the binary recomputes at `fmi2Instantiate`.
 #![deny(unsafe_code)]
 
+pub mod fault;
 #[allow(unsafe_code)]
 pub mod ffi;
 pub mod instance;
 #[allow(unsafe_code)]
 pub mod logger;
 pub mod model_description;
+pub mod panic_hook;
 pub mod snapshot;
+pub mod state_check;
 pub mod state_machine;
 pub mod types;
 pub mod variables;

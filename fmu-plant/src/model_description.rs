@@ -66,10 +66,47 @@ pub fn real(v: f64) -> String {
     }
 }
 
-/// The GUID of the interface described by `table`.
+/// Which binary a model description describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Build {
+    /// `ies.fmu`.
+    Production,
+    /// `ies-fault-injection.fmu`, the cargo feature `fault-injection` (see [`crate::fault`]):
+    /// its own GUID, so that neither binary accepts the other's description.
+    FaultInjection,
+}
+
+impl Build {
+    /// The build this code was compiled as.
+    pub const CURRENT: Self = if cfg!(feature = "fault-injection") {
+        Self::FaultInjection
+    } else {
+        Self::Production
+    };
+
+    /// File stem of the packed FMU.
+    #[must_use]
+    pub const fn fmu_stem(self) -> &'static str {
+        match self {
+            Self::Production => "ies",
+            Self::FaultInjection => "ies-fault-injection",
+        }
+    }
+}
+
+/// The GUID of the interface described by `table`, for the build this code was compiled as.
 #[must_use]
 pub fn guid(table: &[FmuVariable]) -> String {
+    guid_for(table, Build::CURRENT)
+}
+
+/// The GUID of the interface described by `table` in `build`.
+#[must_use]
+pub fn guid_for(table: &[FmuVariable], build: Build) -> String {
     let mut text = format!("ies FMI 2.0 interface v1; modelIdentifier {MODEL_IDENTIFIER}\n");
+    if build == Build::FaultInjection {
+        text.push_str("fault-injection test build\n");
+    }
     for v in table {
         let _ = writeln!(
             text,
@@ -295,6 +332,8 @@ fn unknown(
 /// Everything the generator needs, computed once.
 #[derive(Debug, Clone)]
 pub struct Interface {
+    /// The binary described.
+    pub build: Build,
     /// The variable table.
     pub table: Vec<FmuVariable>,
     /// The GUID.
@@ -306,12 +345,18 @@ pub struct Interface {
 impl Interface {
     /// The interface of the default (calibrated) plant at its nominal equilibrium.
     pub fn default_plant() -> Result<Self, DescriptionError> {
+        Self::for_build(Build::Production)
+    }
+
+    /// [`Self::default_plant`] for the binary `build`.
+    pub fn for_build(build: Build) -> Result<Self, DescriptionError> {
         let plant = Plant::default();
         let op = plant.nominal()?;
         let table = variables::table(&op, &plant.params);
-        let guid = guid(&table);
+        let guid = guid_for(&table, build);
         let structure = structure(&plant, &op, &table);
         Ok(Self {
+            build,
             table,
             guid,
             structure,
@@ -340,10 +385,15 @@ pub fn model_description_xml(iface: &Interface) -> Result<String, DescriptionErr
     root.push_attribute(("fmiVersion", "2.0"));
     root.push_attribute(("modelName", "ies"));
     root.push_attribute(("guid", iface.guid.as_str()));
-    root.push_attribute((
-        "description",
-        "Grid-connected integrated energy system plant (PV, SOFC, microturbine + absorption chiller, electric chiller, battery, cold water storage, building): 23 states, after Wu, Yin, Pan, Liu (distributed economic MPC of integrated energy systems)",
-    ));
+    let description = "Grid-connected integrated energy system plant (PV, SOFC, microturbine + absorption chiller, electric chiller, battery, cold water storage, building): 23 states, after Wu, Yin, Pan, Liu (distributed economic MPC of integrated energy systems)";
+    let description = match iface.build {
+        Build::Production => description.to_owned(),
+        Build::FaultInjection => format!(
+            "TEST BUILD WITH FAULT INJECTION (environment variable {}, see documentation/index.html); not for studies. {description}",
+            crate::fault::ENV
+        ),
+    };
+    root.push_attribute(("description", description.as_str()));
     root.push_attribute((
         "generationTool",
         concat!("ies xtask fmu (fmu-plant ", env!("CARGO_PKG_VERSION"), ")"),
@@ -570,10 +620,15 @@ no asynchronous steps (<code>fmi2CancelStep</code> always returns fmi2Error).</l
 <h2>Bad-input policy</h2>
 <ul>
 <li>NaN or infinite value for any variable, seed or time: <b>fmi2Error</b>, value rejected.</li>
-<li>Continuous inputs u and disturbances w outside [min, max] of the table below: <b>clamped</b> to the bound,
+<li>Continuous inputs u outside [min, max] of the table below: <b>clamped</b> to the bound,
 <b>fmi2Warning</b> naming the variable; an excess within 1e-9 &middot; (1 + |bound|) of the bound (rounding) is
 taken as the bound with fmi2OK. The accepted range of u is the hull of 0 (unit off) and the operating range
 z&middot;[u_min, u_max]; staying within the operating range is the controller's job.</li>
+<li>Disturbances w (t_a, S_ra, P_d, Q_o) outside their physical range [min, max]: <b>fmi2Error</b>, value
+rejected (bad data, never clamped; the same rounding allowance).</li>
+<li>States have a physical range [min, max] (beyond any climate or circuit the model represents). Set outside it:
+<b>fmi2Error</b>. A step whose end state lies outside it (beyond a slack of {slack:e} times the state's typical
+magnitude): <b>fmi2Discard</b> naming the state, and the state stays at the communication point.</li>
 <li>Integer inputs z other than 0 or 1: <b>fmi2Error</b>, value rejected.</li>
 <li>States (settable before <code>fmi2ExitInitializationMode</code>; in Model Exchange also in event and
 continuous-time mode, like <code>fmi2SetContinuousStates</code>) and parameters (fixed: settable before
@@ -584,9 +639,16 @@ The initial point must satisfy 0 &lt; C_sot &lt; 1 (checked at <code>fmi2ExitIni
 other interface, NULL pointers, wrong array lengths: <b>fmi2Error</b> with "illegal call sequence" or the reason.</li>
 <li><code>fmi2Instantiate</code> with an empty name, an unknown fmuType or a GUID other than the one above: NULL, logged.</li>
 <li><code>fmi2DoStep</code> whose currentCommunicationPoint differs from the FMU's time by more than
-1e-9&middot;max(1, |t|), a step size that is not positive, or a step past stopTime: <b>fmi2Error</b>. If the
-integrator cannot complete a step (the state leaves the model's domain), <b>fmi2Discard</b> and the state stays at the
-communication point (<code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> tells where).</li>
+1e-9&middot;max(1, |t|), a step size that is not positive or longer than {max_h} s, or a step past stopTime:
+<b>fmi2Error</b>. If the integrator cannot complete a step (the state leaves the model's domain, the step size falls
+below its minimum or stops advancing the time, more than {max_steps} integrator steps), <b>fmi2Discard</b> with the
+cause and the state stays at the communication point (<code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> tells
+where).</li>
+<li>An FMU state restored by <code>fmi2SetFMUstate</code> or <code>fmi2DeSerializeFMUstate</code> passes the same
+checks as the live calls (inputs and disturbances within [min, max], states within their physical range, z in {{0, 1}},
+tolerance in (0, 1), ordered finite times, parameters finite and positive); the serialized form stores no
+integrator settings: tolerances and step limits are re-derived from the tolerance and the parameters. Otherwise
+<b>fmi2Error</b> naming the field.</li>
 <li>An FMU state belongs to the instance that created it (another instance's, a freed or a foreign pointer:
 <b>fmi2Error</b>, never dereferenced); move states between instances in serialized form. States not freed by the
 importer are freed by <code>fmi2FreeInstance</code>.</li>
@@ -602,7 +664,10 @@ importers treat the message as a printf format.</li>
 <table><tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>unit</th><th>min</th><th>max</th><th>start</th><th>out-of-range policy</th><th>description</th></tr>
 "#,
         guid = iface.guid,
-        rtol = DEFAULT_RTOL
+        rtol = DEFAULT_RTOL,
+        slack = crate::state_check::STATE_SLACK,
+        max_h = crate::instance::MAX_COMMUNICATION_STEP,
+        max_steps = plant_model::integrate::MAX_STEPS_PER_CALL,
     );
     for v in &iface.table {
         let bound = |x: f64| {
@@ -639,6 +704,19 @@ importers treat the message as a printf format.</li>
             html_escape(&v.description)
         );
     }
-    h.push_str("</table>\n</body></html>\n");
+    h.push_str("</table>\n");
+    if iface.build == Build::FaultInjection {
+        let _ = write!(
+            h,
+            "<h2>Fault injection (this test build only)</h2>\n<p>At <code>fmi2Instantiate</code> this binary reads the \
+environment variable <code>{env}</code>: <code>discard@T</code> (the step passing t = T s returns fmi2Discard), \
+<code>error@T</code> (fmi2Error), <code>nan@T</code> (from t = T s P_sl reads NaN with fmi2OK), <code>stall@T[:S]</code> \
+(that step sleeps S s, default {stall} s, once), <code>panic@T</code> (that step panics; reported as fmi2Error). \
+Unset or empty: no fault. Anything else: fmi2Instantiate fails. <code>ies.fmu</code> never reads it.</p>\n",
+            env = crate::fault::ENV,
+            stall = crate::fault::DEFAULT_STALL_S,
+        );
+    }
+    h.push_str("</body></html>\n");
     h
 }

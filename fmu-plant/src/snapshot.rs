@@ -6,21 +6,28 @@
 //! makes a restored run repeat itself bit for bit; OpenModelica #12260 shows what happens
 //! otherwise).
 //!
-//! Byte format, little endian, fixed length for this build:
+//! The serialized form stores only what the live calls can set (time and experiment setup,
+//! x, u, z, w, parameters) plus the step-size memory and counters; the integrator's
+//! tolerances and step limits are re-derived on restore from the tolerance and the
+//! parameters, exactly as `fmi2ExitInitializationMode` derives them, so edited bytes cannot
+//! install a zero tolerance or a step size that never advances. Every restored state then
+//! passes [`crate::state_check::check_core`].
+//!
+//! Byte format (version 2), little endian, fixed length for this build:
 //! `b"IESFMUS\0"`, `u32` format version, `u32` NX, `u32` number of parameters, `u32` interface
 //! (0 ME, 1 CS), `u32` state bit, then `f64`s: time, start time, stop flag, stop time, tolerance
-//! flag, tolerance, last successful time, rtol, atol\[NX\], max step, min step, step hint; `u64`
-//! accepted, rejected, evaluations; `f64` x\[NX\], u\[NU\]; `i32` z\[NZ\]; `f64` w\[NW\], parameters.
+//! flag, tolerance, last successful time, step hint; `u64` accepted, rejected, evaluations;
+//! `f64` x\[NX\], u\[NU\]; `i32` z\[NZ\]; `f64` w\[NW\], parameters.
 
-use plant_model::{Plant, NU, NW, NX, NZ};
+use plant_model::{Integrator, Plant, NU, NW, NX, NZ};
 
-use crate::instance::Core;
+use crate::instance::{Core, DEFAULT_RTOL};
 use crate::state_machine::ModelState;
 use crate::types::InterfaceType;
 use crate::variables::PARAMETERS;
 
 const MAGIC: &[u8; 8] = b"IESFMUS\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 /// Marks a live snapshot allocated by this FMU (best-effort check of foreign pointers).
 const LIVE: u64 = 0x01E5_F55A_9500_0001;
 
@@ -103,16 +110,7 @@ impl Snapshot {
     /// Length of [`Snapshot::serialize`]'s output.
     #[must_use]
     pub const fn serialized_size() -> usize {
-        8 + 4 * 5
-            + 8 * 8
-            + 8 * NX
-            + 8 * 3
-            + 8 * 3
-            + 8 * NX
-            + 8 * NU
-            + 4 * NZ
-            + 8 * NW
-            + 8 * PARAMETERS.len()
+        8 + 4 * 5 + 8 * 8 + 8 * 3 + 8 * NX + 8 * NU + 4 * NZ + 8 * NW + 8 * PARAMETERS.len()
     }
 
     /// The bytes of the format described in the module docs.
@@ -137,7 +135,7 @@ impl Snapshot {
         let flag = |o: Option<f64>| (if o.is_some() { 1.0 } else { 0.0 }, o.unwrap_or(0.0));
         let (stop_flag, stop) = flag(c.stop_time);
         let (tol_flag, tol) = flag(c.tolerance);
-        let mut f64s = vec![
+        let f64s = [
             c.time,
             c.start_time,
             stop_flag,
@@ -145,14 +143,8 @@ impl Snapshot {
             tol_flag,
             tol,
             c.last_successful_time,
-            c.integrator.rtol,
-        ];
-        f64s.extend_from_slice(&c.integrator.atol);
-        f64s.extend_from_slice(&[
-            c.integrator.max_step,
-            c.integrator.min_step,
             c.integrator.step_hint,
-        ]);
+        ];
         for v in f64s {
             b.extend_from_slice(&v.to_le_bytes());
         }
@@ -206,9 +198,46 @@ impl Reader<'_> {
     }
 }
 
-/// Parses bytes written by [`Snapshot::serialize`]; `template` supplies what the format does
-/// not store (the parameters that are not FMU parameters).
-pub fn deserialize(bytes: &[u8], template: &Core) -> Result<Snapshot, SnapshotError> {
+/// The integrator an instance would have in `core`'s state: the one of `fmi2Instantiate`
+/// (`template`'s) before the end of initialization, else the one `fmi2ExitInitializationMode`
+/// builds for the tolerance and parameters, taken from `template` or `current` when they have
+/// the same (building it solves for the nominal point).
+fn integrator_for(
+    core: &Core,
+    template: &Core,
+    current: &Core,
+) -> Result<Integrator, SnapshotError> {
+    let before_init = |c: &Core| {
+        matches!(
+            c.state,
+            ModelState::Instantiated | ModelState::InitializationMode
+        )
+    };
+    if before_init(core) {
+        return Ok(template.integrator.clone());
+    }
+    let rtol = core.tolerance.unwrap_or(DEFAULT_RTOL);
+    let built_for_core = |c: &Core| {
+        c.plant == core.plant
+            && c.integrator.rtol == rtol
+            && (!before_init(c) || c.plant == template.plant)
+    };
+    if let Some(c) = [current, template].into_iter().find(|c| built_for_core(c)) {
+        return Ok(c.integrator.clone());
+    }
+    Integrator::for_plant(&core.plant, rtol)
+        .map_err(|_| SnapshotError::Field("tolerance or parameters (no integrator for them)"))
+}
+
+/// Parses bytes written by [`Snapshot::serialize`]; `template` (the instance right after
+/// `fmi2Instantiate`) supplies what the format does not store (the parameters that are not FMU
+/// parameters), `template` or `current` (the instance now) the integrator when it was built
+/// for the same tolerance and parameters.
+pub fn deserialize(
+    bytes: &[u8],
+    template: &Core,
+    current: &Core,
+) -> Result<Snapshot, SnapshotError> {
     let expected = Snapshot::serialized_size();
     if bytes.len() != expected {
         return Err(SnapshotError::Size {
@@ -248,14 +277,12 @@ pub fn deserialize(bytes: &[u8], template: &Core) -> Result<Snapshot, SnapshotEr
     let tol = r.f64();
     core.tolerance = (tol_flag != 0.0).then_some(tol);
     core.last_successful_time = r.f64();
-    core.integrator.rtol = r.f64();
-    core.integrator.atol = r.f64s();
-    core.integrator.max_step = r.f64();
-    core.integrator.min_step = r.f64();
-    core.integrator.step_hint = r.f64();
-    core.integrator.stats.accepted = r.u64();
-    core.integrator.stats.rejected = r.u64();
-    core.integrator.stats.evaluations = r.u64();
+    let step_hint = r.f64();
+    let stats = plant_model::integrate::Stats {
+        accepted: r.u64(),
+        rejected: r.u64(),
+        evaluations: r.u64(),
+    };
     core.x = r.f64s();
     core.u = r.f64s();
     core.z = std::array::from_fn(|_| r.i32());
@@ -269,6 +296,14 @@ pub fn deserialize(bytes: &[u8], template: &Core) -> Result<Snapshot, SnapshotEr
         (p.set)(&mut params, v);
     }
     core.plant = Plant::new(params);
+    if let Some(tol) = core.tolerance {
+        if !(tol > 0.0 && tol < 1.0) {
+            return Err(SnapshotError::Field("tolerance (not in (0, 1))"));
+        }
+    }
+    core.integrator = integrator_for(&core, template, current)?;
+    core.integrator.step_hint = step_hint;
+    core.integrator.stats = stats;
     let finite = [
         core.time,
         core.start_time,
@@ -280,13 +315,7 @@ pub fn deserialize(bytes: &[u8], template: &Core) -> Result<Snapshot, SnapshotEr
     .chain(core.x)
     .chain(core.u)
     .chain(core.w)
-    .chain(core.integrator.atol)
-    .chain([
-        core.integrator.rtol,
-        core.integrator.max_step,
-        core.integrator.min_step,
-        core.integrator.step_hint,
-    ])
+    .chain([step_hint])
     .all(f64::is_finite);
     if !finite {
         return Err(SnapshotError::Field("real value (not finite)"));

@@ -289,14 +289,14 @@ pub fn table(op: &OperatingPoint, params: &Params) -> Vec<FmuVariable> {
     let mut v = Vec::with_capacity(NU + NW + NZ + 2 * NX + 1 + QUANTITIES.len() + PARAMETERS.len());
     let offset = |start: u32, i: usize| start + i as u32;
     for (i, spec) in INPUTS.iter().enumerate() {
-        // The unit may be switched off (z = 0 with u = 0), so the accepted range is the hull of
-        // 0 and the operating range z_r [u_min, u_max] (spec section 1).
+        // The unit may be switched off (z = 0 with u = 0), so the accepted (physical) range is
+        // the hull of 0 and the operating range z_r [u_min, u_max] (spec section 1).
         let description = format!("{}{}", spec.description, operating_range(spec));
         v.push(FmuVariable {
             causality: Causality::Input,
             initial: None,
-            min: spec.min.min(0.0),
-            max: spec.max,
+            min: spec.physical_min,
+            max: spec.physical_max,
             range_policy: RangePolicy::Clamp,
             start: Some(Start::Real(op.u[i])),
             ..calculated(
@@ -309,13 +309,18 @@ pub fn table(op: &OperatingPoint, params: &Params) -> Vec<FmuVariable> {
         });
     }
     for (i, spec) in DISTURBANCES.iter().enumerate() {
-        let description = format!("{} (disturbance)", spec.description);
+        // A disturbance outside its physical range is bad data, not a control action near a
+        // bound: it is refused (fmi2Error), never clamped.
+        let description = format!(
+            "{} (disturbance; outside the physical range: fmi2Error)",
+            spec.description
+        );
         v.push(FmuVariable {
             causality: Causality::Input,
             initial: None,
-            min: spec.min,
-            max: spec.max,
-            range_policy: RangePolicy::Clamp,
+            min: spec.physical_min,
+            max: spec.physical_max,
+            range_policy: RangePolicy::Reject,
             start: Some(Start::Real(op.w[i])),
             ..calculated(
                 spec.name.to_owned(),
@@ -359,6 +364,8 @@ pub fn table(op: &OperatingPoint, params: &Params) -> Vec<FmuVariable> {
         );
         v.push(FmuVariable {
             initial: Some(Initial::Exact),
+            min: spec.physical_min,
+            max: spec.physical_max,
             start: Some(Start::Real(op.x[i])),
             ..calculated(
                 spec.name.to_owned(),
@@ -371,13 +378,17 @@ pub fn table(op: &OperatingPoint, params: &Params) -> Vec<FmuVariable> {
     }
     let p_sl = &OUTPUTS[0];
     let description = format!("Output y1: {}", p_sl.description);
-    v.push(calculated(
-        p_sl.name.to_owned(),
-        vr::P_SL,
-        Role::Output(0),
-        unit_of(p_sl),
-        description,
-    ));
+    v.push(FmuVariable {
+        min: p_sl.physical_min,
+        max: p_sl.physical_max,
+        ..calculated(
+            p_sl.name.to_owned(),
+            vr::P_SL,
+            Role::Output(0),
+            unit_of(p_sl),
+            description,
+        )
+    });
     for (i, spec) in QUANTITIES.iter().enumerate() {
         let role = Role::Quantity(i);
         v.push(calculated(

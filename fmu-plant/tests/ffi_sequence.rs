@@ -196,8 +196,6 @@ fn bad_values_are_rejected_or_clamped_with_the_variable_named() {
         inst.log.dump()
     );
     assert_eq!(inst.get(&[vr::G_FF]).1[0], 0.0018);
-    assert_eq!(inst.set(&[vr::S_RA], &[-3.0]), WARNING);
-    assert_eq!(inst.get(&[vr::S_RA]).1[0], 0.0);
     // A rounding-level excess is the bound itself, without a warning; a small real one warns.
     let warnings = inst.log.dump().matches("clamped").count();
     assert_eq!(inst.set(&[vr::G_FF], &[0.0018 * (1.0 + 1e-12)]), OK);
@@ -205,7 +203,7 @@ fn bad_values_are_rejected_or_clamped_with_the_variable_named() {
     assert_eq!(inst.set(&[vr::S_RA], &[-1e-11]), OK);
     assert_eq!(inst.get(&[vr::S_RA]).1[0], 0.0);
     assert_eq!(inst.log.dump().matches("clamped").count(), warnings);
-    assert_eq!(inst.set(&[vr::S_RA], &[-1e-6]), WARNING);
+    assert_eq!(inst.set(&[vr::G_FF], &[0.0018 + 1e-7]), WARNING);
     assert_eq!(inst.step(0.0, 5.0), OK);
     // NaN: rejected, error state.
     assert_eq!(inst.set(&[vr::T_A], &[f64::NAN]), ERROR);
@@ -281,8 +279,18 @@ fn states_and_parameters_are_settable_before_initialization() {
     // Parameters must be positive; a cold-tank fraction outside (0, 1) fails at init.
     let inst = Instance::cs(&fmu);
     assert_eq!(inst.set(&[vr::PARAM0 + 3], &[-1.0]), ERROR);
+    // A state outside its physical range is refused when set; at its edge it is accepted,
+    // and the model's stricter domain 0 < C_sot < 1 fails at init.
     let inst = Instance::cs(&fmu);
-    assert_eq!(inst.set(&[vr::STATE0 + 18], &[1.5]), OK);
+    assert_eq!(inst.set(&[vr::STATE0 + 18], &[1.5]), ERROR);
+    assert!(
+        inst.log
+            .contains(ERROR, "C_sot = 1.5 is above the maximum 1; value rejected"),
+        "{}",
+        inst.log.dump()
+    );
+    let inst = Instance::cs(&fmu);
+    assert_eq!(inst.set(&[vr::STATE0 + 18], &[1.0]), OK);
     // SAFETY: live instance.
     unsafe {
         assert_eq!((fmu.enter_init)(inst.c), OK);
@@ -290,7 +298,7 @@ fn states_and_parameters_are_settable_before_initialization() {
     }
     assert!(
         inst.log
-            .contains(ERROR, "C_sot = 1.5 is outside the model's domain"),
+            .contains(ERROR, "C_sot = 1 is outside the model's domain"),
         "{}",
         inst.log.dump()
     );

@@ -50,7 +50,7 @@ pub enum Error {
     #[error(transparent)]
     Fmi(#[from] fmi_import::Error),
     /// Reading the input or writing the output failed.
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Io {
         /// The file.
         path: PathBuf,
@@ -113,6 +113,14 @@ pub fn run(args: &Args) -> Result<(), Error> {
         })
         .collect::<Result<Vec<_>, _>>()?;
     let input = args.input.as_deref().map(read_input).transpose()?;
+    let fmu = Fmu::open(&args.fmu)?;
+    let input = match (input, args.input.as_deref()) {
+        (Some((table, lines)), Some(path)) => {
+            check_input_types(&fmu, &table, &lines, path)?;
+            Some(table)
+        }
+        _ => None,
+    };
     let options = SimulationOptions {
         start_time: args.start,
         stop_time: args.stop,
@@ -121,7 +129,6 @@ pub fn run(args: &Args) -> Result<(), Error> {
         input,
         debug_logging: args.debug_logging,
     };
-    let fmu = Fmu::open(&args.fmu)?;
     let grid = TimeGrid::resolve(fmu.model_description(), &options)?;
     let steps = grid.regular_steps();
     // A bar only for long runs; indicatif draws nothing when stderr is not a terminal.
@@ -165,9 +172,35 @@ pub fn run(args: &Args) -> Result<(), Error> {
     Ok(())
 }
 
+/// Refuses a fractional value in a column of an Integer or Boolean variable, naming its line
+/// of the CSV file (`lines[row]`).
+fn check_input_types(
+    fmu: &Fmu,
+    table: &InputTable,
+    lines: &[u64],
+    path: &Path,
+) -> Result<(), Error> {
+    match fmi_import::simulation::check_inputs(fmu.model_description(), table) {
+        Err(fmi_import::Error::FractionalInput {
+            name,
+            kind,
+            row,
+            value,
+            ..
+        }) => Err(Error::Input {
+            path: path.to_path_buf(),
+            message: format!(
+                "line {}: column {name:?}: {value} is not a whole number ({name} is an {kind} variable)",
+                lines.get(row).copied().unwrap_or(row as u64 + 2)
+            ),
+        }),
+        other => other.map_err(Error::from),
+    }
+}
+
 /// Reads an input CSV: a header row, the first column time (s), the others numeric (booleans
-/// as 0/1), as `fmpy.util.read_csv` reads it.
-fn read_input(path: &Path) -> Result<InputTable, Error> {
+/// as 0/1), as `fmpy.util.read_csv` reads it. Also returns the line of each row.
+fn read_input(path: &Path) -> Result<(InputTable, Vec<u64>), Error> {
     let err = |message: String| Error::Input {
         path: path.to_path_buf(),
         message,
@@ -186,14 +219,18 @@ fn read_input(path: &Path) -> Result<InputTable, Error> {
         return Err(err("no columns".into()));
     }
     let mut time = Vec::new();
+    let mut lines = Vec::new();
     let mut columns = vec![Vec::new(); headers.len() - 1];
     for (row, record) in reader.records().enumerate() {
         let record = record.map_err(|e| err(e.to_string()))?;
+        let line = record
+            .position()
+            .map_or(row as u64 + 2, csv::Position::line);
+        lines.push(line);
         for (j, field) in record.iter().enumerate() {
             let v: f64 = field.parse().map_err(|_| {
                 err(format!(
-                    "line {}: column {:?}: {field:?} is not a number",
-                    row + 2,
+                    "line {line}: column {:?}: {field:?} is not a number",
                     headers[j]
                 ))
             })?;
@@ -204,7 +241,9 @@ fn read_input(path: &Path) -> Result<InputTable, Error> {
             }
         }
     }
-    InputTable::new(time, headers[1..].to_vec(), columns).map_err(|e| err(e.to_string()))
+    let table =
+        InputTable::new(time, headers[1..].to_vec(), columns).map_err(|e| err(e.to_string()))?;
+    Ok((table, lines))
 }
 
 /// Writes the result as `fmpy.util.write_csv` does.
@@ -256,7 +295,8 @@ mod tests {
         let path =
             std::env::temp_dir().join(format!("ies-simulate-input-{}.csv", std::process::id()));
         std::fs::write(&path, "\"time\",\"u\",\"on\"\n0,1.5,1\n1, 2.5 ,0\n").unwrap();
-        let table = read_input(&path).unwrap();
+        let (table, lines) = read_input(&path).unwrap();
+        assert_eq!(lines, vec![2, 3]);
         assert_eq!(table.time, vec![0.0, 1.0]);
         assert_eq!(table.names, vec!["u", "on"]);
         assert_eq!(table.columns, vec![vec![1.5, 2.5], vec![1.0, 0.0]]);

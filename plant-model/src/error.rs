@@ -63,6 +63,18 @@ pub enum ModelError {
         /// Step size, s.
         step: f64,
     },
+    /// The integrator needed more steps than one call may take.
+    #[error("integration took more than {limit} steps between t = {from} s and {to} s (reached t = {time} s)")]
+    TooManySteps {
+        /// The limit, accepted plus rejected steps.
+        limit: u64,
+        /// Start of the interval, s.
+        from: f64,
+        /// End of the interval, s.
+        to: f64,
+        /// Time reached, s.
+        time: f64,
+    },
     /// An argument to an integrator or solver is invalid.
     #[error("invalid argument: {0}")]
     InvalidArgument(String),

@@ -39,6 +39,20 @@ const E5: f64 = -17253.0 / 339200.0;
 const E6: f64 = 22.0 / 525.0;
 const E7: f64 = -1.0 / 40.0;
 
+/// Most steps (accepted plus rejected) one [`Integrator::integrate`] call may take; then it
+/// fails with [`ModelError::TooManySteps`]. Stability holds the plant's steps to about 2.5 s
+/// (fastest eigenvalue -1.32 1/s), so an hour takes about 1500 steps; a call that needs this
+/// many is stuck (a collapsing step size), and the limit keeps it to well under a second.
+pub const MAX_STEPS_PER_CALL: u64 = 20_000;
+
+/// Largest step size an integrator accepts, s (the plant's slowest time constants are hours,
+/// its fastest about a second).
+pub const MAX_STEP: f64 = 60.0;
+
+/// Smallest `min_step` an integrator accepts, s: a step below it cannot make progress against
+/// the rounding of any time the FMU reaches.
+pub const MIN_STEP_FLOOR: f64 = 1e-12;
+
 /// Counters of one or more integration calls.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -84,14 +98,55 @@ impl Integrator {
         Ok(Self {
             rtol,
             atol: std::array::from_fn(|i| rtol * typical[i]),
-            max_step: 60.0,
+            max_step: MAX_STEP,
             min_step: 1e-9,
             step_hint: 0.5,
             stats: Stats::default(),
         })
     }
 
+    /// Checks the settings and the step-size memory: `rtol` in (0, 1), every `atol` finite and
+    /// positive, [`MIN_STEP_FLOOR`] <= `min_step` <= `max_step` <= [`MAX_STEP`] and `step_hint`
+    /// finite and positive. [`Self::integrate`] refuses to run otherwise, so that no setting
+    /// (restored from an FMU state, say) can make it loop without progress.
+    pub fn check(&self) -> Result<(), ModelError> {
+        let bad = |what: String| Err(ModelError::InvalidArgument(what));
+        if !(self.rtol > 0.0 && self.rtol < 1.0) {
+            return bad(format!(
+                "relative tolerance must be in (0, 1), got {}",
+                self.rtol
+            ));
+        }
+        if let Some(i) = self.atol.iter().position(|a| !(a.is_finite() && *a > 0.0)) {
+            return bad(format!(
+                "absolute tolerance of {} must be finite and positive, got {}",
+                crate::variables::STATES[i].name,
+                self.atol[i]
+            ));
+        }
+        let ordered = MIN_STEP_FLOOR <= self.min_step
+            && self.min_step <= self.max_step
+            && self.max_step <= MAX_STEP;
+        if !ordered {
+            return bad(format!(
+                "step limits must satisfy {MIN_STEP_FLOOR:e} <= min_step <= max_step <= {MAX_STEP} s, got min_step = {:e} s, max_step = {} s",
+                self.min_step, self.max_step
+            ));
+        }
+        if !(self.step_hint.is_finite() && self.step_hint > 0.0) {
+            return bad(format!(
+                "step-size memory must be finite and positive, got {}",
+                self.step_hint
+            ));
+        }
+        Ok(())
+    }
+
     /// Integrates x from `t0` to `t1` with inputs held constant; on error `x` is unchanged.
+    ///
+    /// Fails (never loops) when the settings do not pass [`Self::check`], when the step size
+    /// falls below `min_step` or no longer advances the time, and after
+    /// [`MAX_STEPS_PER_CALL`] steps.
     pub fn integrate(
         &mut self,
         plant: &Plant,
@@ -107,6 +162,7 @@ impl Integrator {
                 "integration interval [{t0}, {t1}] is not a finite forward interval"
             )));
         }
+        self.check()?;
         plant.validate(x, u, z, w)?;
         let mut stats = Stats::default();
         let p = &plant.params;
@@ -130,6 +186,19 @@ impl Integrator {
         let mut h = self.step_hint.clamp(self.min_step, self.max_step);
         let span = t1 - t0;
         while t1 - t > 1e-12 * span.max(1.0) {
+            if stats.accepted + stats.rejected >= MAX_STEPS_PER_CALL {
+                self.add(stats);
+                return Err(ModelError::TooManySteps {
+                    limit: MAX_STEPS_PER_CALL,
+                    from: t0,
+                    to: t1,
+                    time: t,
+                });
+            }
+            if h < self.min_step || t + h <= t {
+                self.add(stats);
+                return Err(ModelError::StepSizeTooSmall { time: t, step: h });
+            }
             let last = t + h >= t1;
             if last {
                 h = t1 - t;
@@ -162,10 +231,6 @@ impl Integrator {
                     0.1
                 };
                 h *= factor;
-                if h < self.min_step {
-                    self.add(stats);
-                    return Err(ModelError::StepSizeTooSmall { time: t, step: h });
-                }
             }
         }
         *x = y;

@@ -20,7 +20,7 @@ macro_rules! quantities {
 
         /// Metadata of the [`Quantities`] fields, in field order.
         pub const QUANTITIES: [VarSpec; [$($name),*].len()] = [
-            $( VarSpec { name: $name, unit: $unit, description: $desc, min: f64::NEG_INFINITY, max: f64::INFINITY, typical: None }, )*
+            $( VarSpec::unbounded($name, $unit, $desc), )*
         ];
 
         impl<T: Copy> Quantities<T> {

@@ -22,9 +22,35 @@ pub struct VarSpec {
     /// Typical magnitude for variables whose nominal value is zero (used to scale Jacobian
     /// columns and integrator tolerances, spec section 6.1); `None` means "use |nominal|".
     pub typical: Option<f64>,
+    /// Lower end of the physical range: below it the value is no longer physics (a
+    /// temperature below any climate, a negative load). The FMU declares it as `min`, refuses
+    /// settings outside it and ends a step whose state leaves it with fmi2Discard; -inf for
+    /// variables without one (the unit quantities).
+    pub physical_min: f64,
+    /// Upper end of the physical range, or +inf.
+    pub physical_max: f64,
 }
 
 const INF: f64 = f64::INFINITY;
+
+/// The temperatures of air, water and refrigerant the model represents, degC: wider than any
+/// climate and any chilled- or cooling-water circuit; a state beyond them has left physics.
+const T_MIN: f64 = -60.0;
+/// See [`T_MIN`].
+const T_MAX: f64 = 150.0;
+/// Ambient temperature range, degC (the records of inhabited places are -68 and +57 degC).
+const T_AMBIENT_MIN: f64 = -70.0;
+/// See [`T_AMBIENT_MIN`].
+const T_AMBIENT_MAX: f64 = 60.0;
+/// Irradiance, W/m2: the solar constant is 1361 W/m2; cloud-edge enhancement briefly
+/// reaches about 1.4 times clear-sky values at the ground.
+const S_RA_MAX: f64 = 1500.0;
+/// Microgrid electric load and other cooling load, kW: twenty times the nominal values
+/// (57.5 and 65 kW) and twice the largest a scenario file may give (1000 kW, `scenario`).
+const LOAD_MAX: f64 = 2000.0;
+/// Heat capacity of the cold storage's water at the default `M_st` = 18 000 kg, kJ/K: the
+/// tanks' enthalpies (above 0 degC) are bounded by it times [`T_MIN`] and [`T_MAX`].
+const TANK_KJ_PER_K: f64 = 18_000.0 * 4.18;
 
 const fn v(
     name: &'static str,
@@ -41,12 +67,39 @@ const fn v(
         min,
         max,
         typical,
+        physical_min: min,
+        physical_max: max,
+    }
+}
+
+impl VarSpec {
+    /// A variable without bounds (the unit quantities of `model::QUANTITIES`).
+    pub const fn unbounded(
+        name: &'static str,
+        unit: &'static str,
+        description: &'static str,
+    ) -> Self {
+        v(name, unit, description, -INF, INF, None)
+    }
+
+    /// The same variable with physical range `[min, max]`.
+    pub const fn physical(self, min: f64, max: f64) -> Self {
+        Self {
+            physical_min: min,
+            physical_max: max,
+            ..self
+        }
+    }
+
+    /// Whether `value` lies in the physical range, `slack` (>= 0) beyond either end allowed.
+    pub fn physically_possible(&self, value: f64, slack: f64) -> bool {
+        value >= self.physical_min - slack && value <= self.physical_max + slack
     }
 }
 
 /// The 23 states x1..x23.
 pub const STATES: [VarSpec; crate::NX] = [
-    v("I_f", "A", "Inside current in FC", -INF, INF, None),
+    v("I_f", "A", "Inside current in FC", -INF, INF, None).physical(0.0, 800.0),
     v(
         "G_H2",
         "mol/s",
@@ -54,7 +107,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(0.0, 1.0),
     v(
         "p_O2",
         "atm",
@@ -62,7 +116,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(0.0, 10.0),
     v(
         "p_H2O",
         "atm",
@@ -70,7 +125,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(0.0, 10.0),
     v(
         "p_H2",
         "atm",
@@ -78,7 +134,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(0.0, 10.0),
     v(
         "P_mtf",
         "kW",
@@ -86,7 +143,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         Some(10.0),
-    ),
+    )
+    .physical(-200.0, 200.0),
     v(
         "t_abf",
         "K",
@@ -94,7 +152,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         Some(1.0),
-    ),
+    )
+    .physical(-50.0, 50.0),
     v(
         "t_abw",
         "K",
@@ -102,7 +161,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         Some(1.0),
-    ),
+    )
+    .physical(-50.0, 50.0),
     v(
         "t_abt",
         "K",
@@ -110,7 +170,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         Some(1.0),
-    ),
+    )
+    .physical(-50.0, 50.0),
     v(
         "t_c",
         "degC",
@@ -118,7 +179,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(T_MIN, T_MAX),
     v(
         "t_cs",
         "degC",
@@ -126,7 +188,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(T_MIN, T_MAX),
     v(
         "t_cwm",
         "degC",
@@ -134,7 +197,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(T_MIN, T_MAX),
     v(
         "t_e",
         "degC",
@@ -142,7 +206,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         0.5,
         INF,
         None,
-    ),
+    )
+    .physical(T_MIN, T_MAX),
     v(
         "t_es",
         "degC",
@@ -150,7 +215,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(T_MIN, T_MAX),
     v(
         "t_ewm",
         "degC",
@@ -158,7 +224,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(T_MIN, T_MAX),
     v(
         "v_cap",
         "V",
@@ -166,7 +233,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         Some(0.01),
-    ),
+    )
+    .physical(-1.0, 1.0),
     v(
         "C_soc",
         "1",
@@ -174,7 +242,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         0.2,
         0.9,
         None,
-    ),
+    )
+    .physical(0.0, 1.0),
     v(
         "I_ba",
         "A",
@@ -182,7 +251,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         Some(50.0),
-    ),
+    )
+    .physical(-2000.0, 2000.0),
     v(
         "C_sot",
         "1",
@@ -190,7 +260,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         0.1,
         0.9,
         None,
-    ),
+    )
+    .physical(0.0, 1.0),
     v(
         "C_stc",
         "kJ",
@@ -198,7 +269,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(TANK_KJ_PER_K * T_MIN, TANK_KJ_PER_K * T_MAX),
     v(
         "C_sth",
         "kJ",
@@ -206,7 +278,8 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
+    )
+    .physical(TANK_KJ_PER_K * T_MIN, TANK_KJ_PER_K * T_MAX),
     v(
         "t_re",
         "degC",
@@ -214,8 +287,9 @@ pub const STATES: [VarSpec; crate::NX] = [
         -INF,
         INF,
         None,
-    ),
-    v("t_br", "degC", "Building temperature", 22.0, 26.0, None),
+    )
+    .physical(T_MIN, T_MAX),
+    v("t_br", "degC", "Building temperature", 22.0, 26.0, None).physical(T_MIN, T_MAX),
 ];
 
 /// The 7 continuous inputs u1..u7. Bounds are those with the unit switched on (spec section 1).
@@ -227,7 +301,8 @@ pub const INPUTS: [VarSpec; crate::NU] = [
         0.75e-3,
         1.80e-3,
         None,
-    ),
+    )
+    .physical(0.0, 1.80e-3),
     v(
         "G_fm",
         "kg/s",
@@ -235,7 +310,8 @@ pub const INPUTS: [VarSpec; crate::NU] = [
         2.857e-3,
         6.857e-3,
         None,
-    ),
+    )
+    .physical(0.0, 6.857e-3),
     v(
         "G_ab",
         "kg/s",
@@ -243,7 +319,8 @@ pub const INPUTS: [VarSpec; crate::NU] = [
         1.79,
         4.31,
         None,
-    ),
+    )
+    .physical(0.0, 4.31),
     v(
         "N_ec",
         "rpm",
@@ -251,7 +328,8 @@ pub const INPUTS: [VarSpec; crate::NU] = [
         1450.0,
         3600.0,
         None,
-    ),
+    )
+    .physical(0.0, 3600.0),
     v(
         "G_ec",
         "kg/s",
@@ -259,7 +337,8 @@ pub const INPUTS: [VarSpec; crate::NU] = [
         1.20,
         2.87,
         None,
-    ),
+    )
+    .physical(0.0, 2.87),
     v(
         "G_stu",
         "kg/s",
@@ -267,7 +346,8 @@ pub const INPUTS: [VarSpec; crate::NU] = [
         0.0,
         1.0,
         Some(1.0),
-    ),
+    )
+    .physical(0.0, 1.0),
     v(
         "P_bar",
         "kW",
@@ -275,12 +355,13 @@ pub const INPUTS: [VarSpec; crate::NU] = [
         -40.0,
         40.0,
         Some(40.0),
-    ),
+    )
+    .physical(-40.0, 40.0),
 ];
 
 /// The 4 integer inputs z1..z4.
 pub const INTEGER_INPUTS: [VarSpec; crate::NZ] = [
-    v("z_fc", "1", "FC switched on (1) or off (0)", 0.0, 1.0, None),
+    v("z_fc", "1", "FC switched on (1) or off (0)", 0.0, 1.0, None).physical(0.0, 1.0),
     v(
         "z_ma",
         "1",
@@ -288,8 +369,9 @@ pub const INTEGER_INPUTS: [VarSpec; crate::NZ] = [
         0.0,
         1.0,
         None,
-    ),
-    v("z_ec", "1", "EC switched on (1) or off (0)", 0.0, 1.0, None),
+    )
+    .physical(0.0, 1.0),
+    v("z_ec", "1", "EC switched on (1) or off (0)", 0.0, 1.0, None).physical(0.0, 1.0),
     v(
         "z_st",
         "1",
@@ -297,15 +379,16 @@ pub const INTEGER_INPUTS: [VarSpec; crate::NZ] = [
         0.0,
         1.0,
         None,
-    ),
+    )
+    .physical(0.0, 1.0),
 ];
 
 /// The 4 disturbances w1..w4.
 pub const DISTURBANCES: [VarSpec; crate::NW] = [
-    v("t_a", "degC", "Ambient temperature", -INF, INF, None),
-    v("S_ra", "W/m2", "Solar radiation", 0.0, INF, None),
-    v("P_d", "kW", "Electric loads in microgrid", -INF, INF, None),
-    v("Q_o", "kW", "Other cooling loads", -INF, INF, None),
+    v("t_a", "degC", "Ambient temperature", -INF, INF, None).physical(T_AMBIENT_MIN, T_AMBIENT_MAX),
+    v("S_ra", "W/m2", "Solar radiation", 0.0, INF, None).physical(0.0, S_RA_MAX),
+    v("P_d", "kW", "Electric loads in microgrid", -INF, INF, None).physical(0.0, LOAD_MAX),
+    v("Q_o", "kW", "Other cooling loads", -INF, INF, None).physical(0.0, LOAD_MAX),
 ];
 
 /// The 2 controlled outputs y1, y2.
@@ -317,8 +400,9 @@ pub const OUTPUTS: [VarSpec; crate::NY] = [
         -INF,
         INF,
         None,
-    ),
-    v("t_br", "degC", "Building temperature", 22.0, 26.0, None),
+    )
+    .physical(-(LOAD_MAX + 500.0), 500.0),
+    v("t_br", "degC", "Building temperature", 22.0, 26.0, None).physical(T_MIN, T_MAX),
 ];
 
 /// Indices of the states whose dynamics are pure integrators (energy and water stores).

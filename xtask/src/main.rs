@@ -3,7 +3,9 @@
 //! * `cargo xtask fmu` builds the `fmu-plant` cdylib in release mode and packs
 //!   `<target>/fmu/ies.fmu` (`binaries/linux64/ies.so`, `modelDescription.xml`,
 //!   `documentation/index.html`); it also writes the committed copy
-//!   `modelDescription/modelDescription.xml`. Prints the path of the FMU.
+//!   `modelDescription/modelDescription.xml`. Prints the path of the FMU. With
+//!   `--fault-injection` it builds the test binary instead (cargo feature `fault-injection` of
+//!   fmu-plant, see `fmu-plant/src/fault.rs`) and packs `<target>/fmu/ies-fault-injection.fmu`.
 //! * `cargo xtask bench-fmu` builds the FMU, then times a 24 h simulation at 5 s communication
 //!   steps driven in-process through the C ABI (libloading) and, if the project's Python
 //!   environment exists, driven by fmpy (`tests/fmu/bench_fmpy.py`). Prints the wall times.
@@ -12,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use clap::{Parser, Subcommand};
+use ies::model_description::Build;
 
 mod bench;
 mod pack;
@@ -26,7 +29,11 @@ struct Cli {
 #[derive(Subcommand)]
 enum Cmd {
     /// Build the cdylib (release) and pack target/fmu/ies.fmu; regenerate modelDescription/.
-    Fmu,
+    Fmu {
+        /// Build the fault-injection test FMU target/fmu/ies-fault-injection.fmu instead.
+        #[arg(long)]
+        fault_injection: bool,
+    },
     /// Build the FMU and time a 24 h simulation at 5 s steps (Rust in-process and fmpy).
     BenchFmu {
         /// Simulated time, s.
@@ -100,9 +107,16 @@ pub fn cargo() -> Command {
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Cmd::Fmu => pack::build_fmu().map(|fmu| println!("{}", fmu.display())),
+        Cmd::Fmu { fault_injection } => {
+            let build = if fault_injection {
+                Build::FaultInjection
+            } else {
+                Build::Production
+            };
+            pack::build_fmu(build).map(|fmu| println!("{}", fmu.display()))
+        }
         Cmd::BenchFmu { stop_time, step } => {
-            pack::build_fmu().and_then(|fmu| bench::run(&fmu, stop_time, step))
+            pack::build_fmu(Build::Production).and_then(|fmu| bench::run(&fmu, stop_time, step))
         }
     };
     match result {

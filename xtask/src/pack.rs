@@ -4,36 +4,40 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use ies::model_description::{
-    documentation_html, model_description_xml, Interface, MODEL_IDENTIFIER,
+    documentation_html, model_description_xml, Build, Interface, MODEL_IDENTIFIER,
 };
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
 
 use crate::{cargo, io_at, workspace_root, XtaskError};
 
-/// Builds `fmu-plant` in release mode and returns the path of the shared library.
-pub fn build_cdylib() -> Result<PathBuf, XtaskError> {
-    let command =
-        "cargo build --release -p fmu-plant --lib --message-format=json-render-diagnostics";
+/// Builds `fmu-plant` in release mode (with the feature `fault-injection` for that build)
+/// and returns the path of the shared library.
+pub fn build_cdylib(build: Build) -> Result<PathBuf, XtaskError> {
+    let mut args = vec![
+        "build",
+        "--release",
+        "-p",
+        "fmu-plant",
+        "--lib",
+        "--message-format=json-render-diagnostics",
+    ];
+    if build == Build::FaultInjection {
+        args.extend(["--features", "fault-injection"]);
+    }
+    let command = format!("cargo {}", args.join(" "));
     let output = cargo()
-        .args([
-            "build",
-            "--release",
-            "-p",
-            "fmu-plant",
-            "--lib",
-            "--message-format=json-render-diagnostics",
-        ])
+        .args(&args)
         .current_dir(workspace_root())
         .stderr(std::process::Stdio::inherit())
         .output()
         .map_err(|e| XtaskError::Command {
-            command: command.to_owned(),
+            command: command.clone(),
             detail: e.to_string(),
         })?;
     if !output.status.success() {
         return Err(XtaskError::Command {
-            command: command.to_owned(),
+            command: command.clone(),
             detail: format!("exit status {}", output.status),
         });
     }
@@ -61,7 +65,7 @@ pub fn build_cdylib() -> Result<PathBuf, XtaskError> {
         }
     }
     Err(XtaskError::Command {
-        command: command.to_owned(),
+        command,
         detail: "cargo reported no cdylib (.so) artifact".to_owned(),
     })
 }
@@ -74,25 +78,28 @@ fn fmu_dir(so: &Path) -> PathBuf {
         .join("fmu")
 }
 
-/// `cargo xtask fmu`.
-pub fn build_fmu() -> Result<PathBuf, XtaskError> {
-    let so = build_cdylib()?;
-    let iface = Interface::default_plant()?;
+/// `cargo xtask fmu [--fault-injection]`: packs `<target>/fmu/ies.fmu` (and regenerates the
+/// committed `modelDescription/`), or the test build `<target>/fmu/ies-fault-injection.fmu`.
+pub fn build_fmu(build: Build) -> Result<PathBuf, XtaskError> {
+    let so = build_cdylib(build)?;
+    let iface = Interface::for_build(build)?;
     let xml = model_description_xml(&iface)?;
     let html = documentation_html(&iface);
 
-    let committed = workspace_root()
-        .join("modelDescription")
-        .join("modelDescription.xml");
-    if let Some(dir) = committed.parent() {
-        std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+    if build == Build::Production {
+        let committed = workspace_root()
+            .join("modelDescription")
+            .join("modelDescription.xml");
+        if let Some(dir) = committed.parent() {
+            std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+        }
+        std::fs::write(&committed, &xml).map_err(io_at(&committed))?;
     }
-    std::fs::write(&committed, &xml).map_err(io_at(&committed))?;
 
     let binary = std::fs::read(&so).map_err(io_at(&so))?;
     let dir = fmu_dir(&so);
     std::fs::create_dir_all(&dir).map_err(io_at(&dir))?;
-    let fmu = dir.join(format!("{MODEL_IDENTIFIER}.fmu"));
+    let fmu = dir.join(format!("{}.fmu", build.fmu_stem()));
     let file = std::fs::File::create(&fmu).map_err(io_at(&fmu))?;
     let mut zip = ZipWriter::new(file);
     // Fixed timestamps: the archive depends only on its contents.
