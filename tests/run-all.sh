@@ -15,6 +15,7 @@ if [[ ! -x "$venv/bin/python" ]]; then
     python3 -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/requirements.txt
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps -r tests/requirements-boptest.txt
 export IES_PYTHON="$venv/bin/python"
 export PATH="$venv/bin:$PATH"
 

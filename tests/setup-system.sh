@@ -7,7 +7,7 @@ set -euo pipefail
 # System packages: cmake and libclang build HiGHS (highs-sys) and the `fmi` crate's bindings;
 # pkg-config, fontconfig and a font let plotters draw the text of the PNG figures of `ies run`.
 missing=()
-for pkg in cmake libclang-dev pkg-config libfontconfig1-dev fontconfig fonts-dejavu-core; do
+for pkg in cmake libclang-dev pkg-config libfontconfig1-dev fontconfig fonts-dejavu-core npm chromium; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if (( ${#missing[@]} )); then
@@ -16,3 +16,6 @@ if (( ${#missing[@]} )); then
     "${sudo_cmd[@]}" apt-get update -qq
     DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq "${missing[@]}"
 fi
+
+# The results page's plotly.js and its browser test's playwright-core (web/package.json).
+(cd "$(dirname "$0")/../web" && npm install --silent --no-audit --no-fund)

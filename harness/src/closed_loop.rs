@@ -76,7 +76,8 @@ impl PlantIo {
         self.quantities.iter().map(|(n, _)| *n).collect()
     }
 
-    fn measure(&self, fmu: &mut Instance) -> Result<([f64; NX], f64, Vec<f64>), RunError> {
+    /// Reads the states, P_sl and the unit quantities.
+    pub fn measure(&self, fmu: &mut Instance) -> Result<([f64; NX], f64, Vec<f64>), RunError> {
         let mut x = [0.0; NX];
         fmu.get_real(&self.x, &mut x)?;
         let mut p_sl = [0.0];
@@ -87,7 +88,8 @@ impl PlantIo {
         Ok((x, p_sl[0], q))
     }
 
-    fn apply(&self, fmu: &mut Instance, a: &Action, w: &[f64; NW]) -> Result<(), RunError> {
+    /// Sets the inputs, modes and disturbances.
+    pub fn apply(&self, fmu: &mut Instance, a: &Action, w: &[f64; NW]) -> Result<(), RunError> {
         fmu.set_real(&self.u, &a.u)?;
         fmu.set_integer(&self.z, &a.z)?;
         fmu.set_real(&self.w, w)?;

@@ -4,7 +4,9 @@
 pub mod bench;
 pub mod closed_loop;
 pub mod kpi;
+pub mod page;
 pub mod plots;
 pub mod report;
 pub mod run;
 pub mod tables;
+pub mod testcase;

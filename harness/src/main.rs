@@ -9,6 +9,8 @@ use clap::{Parser, Subcommand};
 
 mod decompose;
 mod model;
+mod serve_bench;
+mod serve_cmd;
 mod simulate;
 
 /// Distributed economic MPC of a grid-connected integrated energy system.
@@ -34,6 +36,8 @@ enum Command {
     /// Benchmarks: our MPC solves against CasADi + IPOPT on the same NLPs, FMU throughput,
     /// closed-loop wall times, peak memory.
     Bench(harness::bench::Args),
+    /// The IES as a BOPTEST test case over HTTP (BOPTEST's API, sessions, KPIs, results page).
+    Serve(serve_cmd::Args),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +48,7 @@ fn main() -> ExitCode {
         Command::Decompose(args) => decompose::run(&args).map_err(Into::into),
         Command::Run(args) => harness::run::main(&args).map_err(Into::into),
         Command::Bench(args) => harness::bench::run(&args).map_err(Into::into),
+        Command::Serve(args) => serve_cmd::run(&args).map_err(Into::into),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -821,6 +821,7 @@ fn write_capacity(
             }
         })?;
     }
+    crate::page::write_capacity(dir, summary, runs, &cs.setup.scenario)?;
     Ok(())
 }
 
@@ -850,6 +851,7 @@ fn write_sweep(study: &Study, out: &[CapacityResult]) -> Result<(), StudyError> 
         &study.out.join("tables.md"),
         tables::sweep_table(&summaries).as_bytes(),
     )?;
+    crate::page::write_sweep(&study.out, &summaries)?;
     plots::sweep_figure(&study.out.join("kpis_vs_capacity.png"), &summaries).map_err(|e| {
         StudyError::Output {
             path: study.out.clone(),
