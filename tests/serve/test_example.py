@@ -7,7 +7,7 @@ import sys
 def test_the_python_example_prints_kpis_beside_p1(server, workspace_root):
     out = subprocess.run(
         [sys.executable, str(workspace_root / "examples" / "boptest_client.py"),
-         "--url", server.url, "--hours", "0.05"],
+         "--url", server.url, "--hours", "0.25"],
         capture_output=True, text=True, timeout=900, check=True,
     ).stdout
     lines = out.strip().splitlines()

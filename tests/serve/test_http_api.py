@@ -217,6 +217,7 @@ def test_cors_and_openapi(server, workspace_root):
             if (method, path) in {("post", "/testcases/{testcase}/select"),
                                   ("put", "/stop/{testid}")}:
                 continue
-            r = requests.request(method.upper(), f"{url}{concrete}", json={}, timeout=TIMEOUT)
+            body = None if method == "get" else {}
+            r = requests.request(method.upper(), f"{url}{concrete}", json=body, timeout=TIMEOUT)
             assert r.status_code != 404 or "no such path" not in r.text, (method, path)
             assert r.status_code != 405, (method, path, r.text)
