@@ -233,3 +233,29 @@ def test_ies_fmu_matches_fmpy(ies_bin, ies_fmu, tmp_path):
     assert len(head) == 1 + sum(1 for v in md.modelVariables
                                 if v.causality == "output" and v.type in ("Real", "Integer", "Boolean", "Enumeration"))
     assert rows[0][1:] != rows[-1][1:], "the plant moved"
+
+
+def test_ies_simulate_reports_each_error_once_and_no_clean_up_error(ies_bin, ies_fmu, tmp_path):
+    """`--set` of a calculated output fails before anything is instantiated (no spurious
+    "fmi2Terminate: illegal call sequence" first); a fractional value for an Integer input is
+    refused with its line (it was truncated to 0); every message is printed once."""
+    env = dict(os.environ)
+    proc = run_ies(ies_bin, env, ies_fmu, "--set", "P_sl=3", "--stop", 10, check=False)
+    assert proc.returncode != 0
+    assert 'the start value of "P_sl" cannot be set' in proc.stderr, proc.stderr
+    assert "fmi2Terminate" not in proc.stderr and "illegal call sequence" not in proc.stderr, proc.stderr
+    assert proc.stderr.count("cannot be set") == 1, proc.stderr
+
+    inputs = tmp_path / "z.csv"
+    inputs.write_text("time,z_fc\n0,1\n5,0.5\n10,1\n")
+    proc = run_ies(ies_bin, env, ies_fmu, "--input", inputs, "--stop", 10, "--step", 5,
+                   check=False)
+    assert proc.returncode != 0
+    assert 'line 3: column "z_fc": 0.5 is not a whole number' in proc.stderr, proc.stderr
+
+    # An error with a cause: the cause appears once, as the cause.
+    missing = tmp_path / "missing.csv"
+    proc = run_ies(ies_bin, env, ies_fmu, "--input", missing, check=False)
+    assert proc.returncode != 0
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == len(set(lines)), proc.stderr
