@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod closed_loop;
+pub mod federate;
 pub mod kpi;
 pub mod page;
 pub mod plots;

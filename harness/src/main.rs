@@ -38,6 +38,9 @@ enum Command {
     Bench(harness::bench::Args),
     /// The IES as a BOPTEST test case over HTTP (BOPTEST's API, sessions, KPIs, results page).
     Serve(serve_cmd::Args),
+    /// The plant and every DEMPC agent as HELICS federates (one per process; --local runs
+    /// them all on this machine with a broker on 127.0.0.1).
+    Federate(harness::federate::Args),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Run(args) => harness::run::main(&args).map_err(Into::into),
         Command::Bench(args) => harness::bench::run(&args).map_err(Into::into),
         Command::Serve(args) => serve_cmd::run(&args).map_err(Into::into),
+        Command::Federate(args) => harness::federate::main(&args).map_err(Into::into),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

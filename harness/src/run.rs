@@ -489,16 +489,34 @@ pub fn parse_kinds(list: &str) -> Result<Vec<Kind>, StudyError> {
     Ok(kinds)
 }
 
+/// Builds the controller of a kind on a capacity's set-up ([`build_controller`] for `ies run`;
+/// `ies federate` hands the plant a proxy of the agents in other processes).
+pub type ControllerFactory =
+    dyn Fn(Kind, &Setup) -> Result<Box<dyn Controller>, ControlError> + Sync;
+
+/// The controller of `kind` built in this process.
+pub fn build_controller(kind: Kind, setup: &Setup) -> Result<Box<dyn Controller>, ControlError> {
+    Ok(match kind {
+        Kind::Schedule => Box::new(SchedulePlayback::new((*setup.schedule).clone())),
+        Kind::Problem(p) => problems::build(p, setup)?,
+    })
+}
+
 /// Runs `study` and writes its results.
 pub fn execute(study: &Study) -> Result<StudyOutput, StudyError> {
+    execute_with(study, &build_controller)
+}
+
+/// [`execute`] with the controllers built by `factory`.
+pub fn execute_with(study: &Study, factory: &ControllerFactory) -> Result<StudyOutput, StudyError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(study.jobs.unwrap_or(0))
         .build()
         .map_err(|e| StudyError::Usage(format!("thread pool: {e}")))?;
-    pool.install(|| execute_in_pool(study))
+    pool.install(|| execute_in_pool(study, factory))
 }
 
-fn execute_in_pool(study: &Study) -> Result<StudyOutput, StudyError> {
+fn execute_in_pool(study: &Study, factory: &ControllerFactory) -> Result<StudyOutput, StudyError> {
     let plant = Plant::default();
     let scenario = Arc::new(Scenario::default_day()?);
     let guid = Fmu::open(&study.fmu)
@@ -562,7 +580,7 @@ fn execute_in_pool(study: &Study) -> Result<StudyOutput, StudyError> {
     let results: Vec<(usize, Kind, JobResult)> = jobs
         .into_par_iter()
         .map(|(i, kind, bar)| {
-            let r = run_one(&study.fmu, &setups[i].setup, kind, &settings, &bar);
+            let r = run_one(&study.fmu, &setups[i].setup, kind, &settings, &bar, factory);
             match &r {
                 Ok((o, _)) => bar.finish_with_message(format!("done, {}", kpi_text(o))),
                 Err(e) => bar.abandon_with_message(format!("failed: {e}")),
@@ -645,12 +663,10 @@ fn run_one(
     kind: Kind,
     settings: &RunSettings,
     bar: &ProgressBar,
+    factory: &ControllerFactory,
 ) -> Result<(RunOutput, Duration), RunError> {
     let fmu = Fmu::open(fmu_path)?;
-    let mut controller: Box<dyn Controller> = match kind {
-        Kind::Schedule => Box::new(SchedulePlayback::new((*setup.schedule).clone())),
-        Kind::Problem(p) => problems::build(p, setup)?,
-    };
+    let mut controller = factory(kind, setup)?;
     let start = Instant::now();
     let out = closed_loop::run(
         &fmu,

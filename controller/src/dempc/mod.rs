@@ -307,16 +307,83 @@ struct FastAgent {
 }
 
 /// What the slow EMPC hands to the fast agents (held until its next sample).
-#[derive(Debug, Clone)]
-struct SlowDecision {
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlowDecision {
     /// Full input vector of the first stage (u_s applied; u_f^s as references).
-    u: [f64; NU],
+    pub u: [f64; NU],
     /// Full state with the fast states at steady state (x_f^s), slow states measured.
-    x: [f64; NX],
+    pub x: [f64; NX],
     /// y_sp,t of the first stage, degC.
-    y_sp: f64,
+    pub y_sp: f64,
     /// Planned P_sl of the first stage, kW.
-    p_sl: f64,
+    pub p_sl: f64,
+}
+
+/// The figures of a slow EMPC solve that the sample's [`Decision`] reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlowSolve {
+    /// Solve time, s.
+    pub solve_time: f64,
+    /// The solve fell back to the shifted previous plan.
+    pub fallback: bool,
+    /// The plan's cost.
+    pub cost: f64,
+}
+
+/// One fast agent's outcome of one coordination round (section 4.2, steps b to d): its new
+/// trajectory after the exchange step, what the other agents receive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentRound {
+    /// The agent's trajectory after the exchange step (its own states and inputs).
+    pub plan: Plan,
+    /// The solve's cost.
+    pub cost: f64,
+    /// The relative cost change is at most `psi` (step d).
+    pub settled: bool,
+    /// Solve time, s.
+    pub solve_time: f64,
+    /// The solve fell back to the shifted previous plan.
+    pub fallback: bool,
+}
+
+/// The fast agents' iterate within one sample: every agent's latest trajectory and cost, and
+/// the sample's running figures. Each agent's round reads the others' entries
+/// ([`Dempc::agent_round`]) and its result is [`Iterate::record`]ed, in one process or in many.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Iterate {
+    /// Latest trajectory of every agent.
+    pub plans: Vec<Plan>,
+    /// Latest cost of every agent (NaN before the first round).
+    pub costs: Vec<f64>,
+    /// Solve time of every agent summed over the rounds, s.
+    pub solve_times: Vec<f64>,
+    /// Fallbacks of the rounds (solves that fell back, messages that came late).
+    pub fallbacks: u32,
+    /// Rounds run.
+    pub rounds: u32,
+}
+
+impl Iterate {
+    /// Takes agent `j`'s round.
+    pub fn record(&mut self, j: usize, round: AgentRound) {
+        self.costs[j] = round.cost;
+        self.solve_times[j] += round.solve_time;
+        if round.fallback {
+            self.fallbacks += 1;
+        }
+        self.plans[j] = round.plan;
+    }
+}
+
+/// Shape of a fast agent's trajectories: horizon, own states, own inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AgentShape {
+    /// Horizon N (N + 1 states, N inputs).
+    pub horizon: usize,
+    /// Own states.
+    pub states: usize,
+    /// Own inputs.
+    pub inputs: usize,
 }
 
 /// The DEMPC controller (P1).
@@ -508,26 +575,18 @@ impl Dempc {
     }
 
     /// The slow EMPC at a slow sample (eq. 11).
-    fn solve_slow(
-        &mut self,
-        m: &Measurement,
-        decision: &mut Decision,
-    ) -> Result<SlowDecision, ControlError> {
+    fn solve_slow(&mut self, m: &Measurement) -> Result<(SlowDecision, SlowSolve), ControlError> {
         let n = self.settings.slow_horizon;
         let (input, guesses) = self.slow_call(m);
         let report = self
             .slow
             .solve(&input)
             .map_err(problem_error("slow EMPC"))?;
-        decision
-            .solve_times
-            .push(("slow".into(), report.stats.total_time));
-        if report.is_fallback() {
-            decision.fallbacks += 1;
-        }
-        decision
-            .metrics
-            .push(("slow cost".into(), report.plan.cost));
+        let solve = SlowSolve {
+            solve_time: report.stats.total_time,
+            fallback: report.is_fallback(),
+            cost: report.plan.cost,
+        };
         let model = &self.slow.ocp().dynamics;
         // Steady states along the plan: references now, guesses for the next solve.
         for (k, (p, guess)) in input.params.iter().zip(&guesses).take(n).enumerate() {
@@ -548,12 +607,15 @@ impl Dempc {
         for &i in model.slow() {
             x[i] = m.x[i];
         }
-        Ok(SlowDecision {
-            u: u0,
-            x,
-            y_sp,
-            p_sl: y[0],
-        })
+        Ok((
+            SlowDecision {
+                u: u0,
+                x,
+                y_sp,
+                p_sl: y[0],
+            },
+            solve,
+        ))
     }
 
     /// Builds agent `j`'s stage input from the others' current trajectories.
@@ -665,90 +727,159 @@ impl Dempc {
     }
 }
 
-impl Controller for Dempc {
-    fn name(&self) -> &str {
-        "P1"
+/// The steps of one sample, public so that each agent can run alone (one federate per agent,
+/// `federation`) with the same code as [`Controller::act`], which chains them in one process:
+/// [`Dempc::slow_sample`] (or [`Dempc::hold_slow`] with the slow EMPC's decision received),
+/// [`Dempc::start_iterate`], rounds of [`Dempc::agent_round`] recorded into the [`Iterate`]
+/// until [`converged`] or `c_max`, and [`Dempc::finish_sample`].
+impl Dempc {
+    /// Whether the slow EMPC samples at `t` (every `slow_dt`, and at the first call).
+    pub fn slow_due(&self, t: f64) -> bool {
+        match &self.slow_last {
+            None => true,
+            Some((t_last, _)) => t - t_last >= self.settings.slow_dt - 1e-6,
+        }
     }
 
-    fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
+    /// The slow EMPC's step at `m`: solves and holds its decision if it is due
+    /// ([`Dempc::slow_due`]); `None` when it is not.
+    pub fn slow_sample(&mut self, m: &Measurement) -> Result<Option<SlowSolve>, ControlError> {
+        if !self.slow_due(m.t) {
+            return Ok(None);
+        }
+        let (decision, solve) = self.solve_slow(m)?;
+        self.slow_last = Some((m.t, decision));
+        Ok(Some(solve))
+    }
+
+    /// Holds the slow EMPC's decision taken at `t` (received from the slow EMPC's own process).
+    pub fn hold_slow(&mut self, t: f64, decision: SlowDecision) {
+        self.slow_last = Some((t, decision));
+    }
+
+    /// The slow EMPC's decision held now.
+    pub fn held_slow(&self) -> Result<SlowDecision, ControlError> {
+        match &self.slow_last {
+            Some((_, s)) => Ok(s.clone()),
+            None => Err(failed("no slow EMPC decision")),
+        }
+    }
+
+    /// The action applied over the last interval (`u_prev` of the next solves), as
+    /// [`Dempc::finish_sample`] records it; a process that does not finish samples itself
+    /// (the slow EMPC's) takes it from the plant.
+    pub fn record_applied(&mut self, action: &Action) {
+        self.last_u = Some(action.u);
+        self.last_z = Some(action.z);
+    }
+
+    /// Names of the fast agents, in the decomposition's order.
+    pub fn agent_names(&self) -> Vec<String> {
+        self.agents.iter().map(|a| a.name.clone()).collect()
+    }
+
+    /// Shape of fast agent `j`'s trajectories.
+    pub fn agent_shape(&self, j: usize) -> AgentShape {
+        let a = &self.agents[j];
+        AgentShape {
+            horizon: a.horizon,
+            states: a.states.len(),
+            inputs: a.inputs.len(),
+        }
+    }
+
+    /// The iterate at the start of a sample: every agent's shifted previous plan (or the slow
+    /// EMPC's references held), no costs yet.
+    pub fn start_iterate(&self, m: &Measurement, slow: &SlowDecision) -> Iterate {
+        let n = self.agents.len();
+        Iterate {
+            plans: self.initial_plans(m, slow),
+            costs: vec![f64::NAN; n],
+            solve_times: vec![0.0; n],
+            fallbacks: 0,
+            rounds: 0,
+        }
+    }
+
+    /// Agent `j`'s round `c` alone: its problem from the others' trajectories in `it`, its
+    /// solve and the exchange step.
+    pub fn agent_round(
+        &mut self,
+        j: usize,
+        m: &Measurement,
+        slow: &SlowDecision,
+        it: &Iterate,
+        c: usize,
+    ) -> Result<AgentRound, ControlError> {
+        let input = self.fast_input(j, m, slow, &it.plans, c)?;
+        let report = self.agents[j].solve_round(&input, c);
+        self.absorb(j, report, it, c)
+    }
+
+    /// Step (d) and the exchange step on agent `j`'s solve of round `c`.
+    fn absorb(
+        &self,
+        j: usize,
+        report: Result<crate::mpc::SolveReport, ProblemError>,
+        it: &Iterate,
+        c: usize,
+    ) -> Result<AgentRound, ControlError> {
+        let r = report.map_err(problem_error(&self.agents[j].name))?;
+        let cost = r.plan.cost;
+        // Relative change of (d); costs near zero (profit balancing the tracking terms) are
+        // compared against a floor of one cost unit.
+        let change = (cost - it.costs[j]).abs() / it.costs[j].abs().max(1.0);
+        let settled = !(change.is_nan() || change > self.settings.psi);
+        let (solve_time, fallback) = (r.stats.total_time, r.is_fallback());
+        let prev = &it.plans[j];
+        let plan = match self.settings.exchange {
+            Exchange::ConvexCombination if c > 0 => {
+                let wgt = 1.0 / self.agents.len() as f64;
+                let mut p = r.plan;
+                for (k, u) in p.u.iter_mut().enumerate() {
+                    for (s, v) in u.iter_mut().enumerate() {
+                        *v = wgt * *v + (1.0 - wgt) * prev.u[k][s];
+                    }
+                }
+                for (k, x) in p.x.iter_mut().enumerate() {
+                    for (s, v) in x.iter_mut().enumerate() {
+                        *v = wgt * *v + (1.0 - wgt) * prev.x[k][s];
+                    }
+                }
+                p
+            }
+            _ => r.plan,
+        };
+        Ok(AgentRound {
+            plan,
+            cost,
+            settled,
+            solve_time,
+            fallback,
+        })
+    }
+
+    /// The sample's action from the slow EMPC's held decision and the agents' final
+    /// trajectories, and the sample's [`Decision`]; records what the next sample starts from.
+    pub fn finish_sample(
+        &mut self,
+        m: &Measurement,
+        slow: &SlowDecision,
+        slow_solve: Option<SlowSolve>,
+        it: Iterate,
+    ) -> (Action, Decision) {
         let mut decision = Decision::default();
-        let due = match &self.slow_last {
-            None => true,
-            Some((t, _)) => m.t - t >= self.settings.slow_dt - 1e-6,
-        };
-        if due {
-            let s = self.solve_slow(m, &mut decision)?;
-            self.slow_last = Some((m.t, s));
-        }
-        let slow = match &self.slow_last {
-            Some((_, s)) => s.clone(),
-            None => return Err(failed("no slow EMPC decision")),
-        };
-
-        // The iterations of section 4.2, steps (a) to (d).
-        let mut plans = self.initial_plans(m, &slow);
-        let mut costs = vec![f64::NAN; self.agents.len()];
-        let mut iterations = 0;
-        let mut agent_time = vec![0.0; self.agents.len()];
-        let n_agents = self.agents.len() as f64;
-        for c in 0..self.settings.c_max as usize {
-            let inputs = (0..self.agents.len())
-                .map(|j| self.fast_input(j, m, &slow, &plans, c))
-                .collect::<Result<Vec<_>, _>>()?;
-            let reports: Vec<_> = self
-                .agents
-                .par_iter_mut()
-                .zip(inputs.par_iter())
-                .map(|(a, input)| {
-                    if c > 0 {
-                        a.sqp.repeat_sample();
-                    }
-                    a.sqp.solve(input)
-                })
-                .collect();
-            iterations += 1;
-            let mut converged = c > 0;
-            for (j, r) in reports.into_iter().enumerate() {
-                let r = r.map_err(problem_error(&self.agents[j].name))?;
-                agent_time[j] += r.stats.total_time;
-                if r.is_fallback() {
-                    decision.fallbacks += 1;
-                }
-                let cost = r.plan.cost;
-                // Relative change of (d); costs near zero (profit balancing the tracking
-                // terms) are compared against a floor of one cost unit.
-                let change = (cost - costs[j]).abs() / costs[j].abs().max(1.0);
-                if change.is_nan() || change > self.settings.psi {
-                    converged = false;
-                }
-                costs[j] = cost;
-                plans[j] = match self.settings.exchange {
-                    Exchange::ConvexCombination if c > 0 => {
-                        let wgt = 1.0 / n_agents;
-                        let mut p = r.plan;
-                        for (k, u) in p.u.iter_mut().enumerate() {
-                            for (s, v) in u.iter_mut().enumerate() {
-                                *v = wgt * *v + (1.0 - wgt) * plans[j].u[k][s];
-                            }
-                        }
-                        for (k, x) in p.x.iter_mut().enumerate() {
-                            for (s, v) in x.iter_mut().enumerate() {
-                                *v = wgt * *v + (1.0 - wgt) * plans[j].x[k][s];
-                            }
-                        }
-                        p
-                    }
-                    _ => r.plan,
-                };
+        if let Some(s) = slow_solve {
+            decision.solve_times.push(("slow".into(), s.solve_time));
+            if s.fallback {
+                decision.fallbacks += 1;
             }
-            if converged {
-                break;
-            }
+            decision.metrics.push(("slow cost".into(), s.cost));
         }
-
+        decision.fallbacks += it.fallbacks;
         let z = self.setup.schedule.z_at(m.t);
         let mut u = slow.u;
-        for (a, plan) in self.agents.iter_mut().zip(&plans) {
+        for (a, plan) in self.agents.iter_mut().zip(&it.plans) {
             for (s, &i) in a.inputs.iter().enumerate() {
                 u[i] = plan.u[0][s];
             }
@@ -762,18 +893,78 @@ impl Controller for Dempc {
         for i in 0..NU {
             u[i] = u[i].clamp(gl[i], gh[i]);
         }
-        self.last_u = Some(u);
-        self.last_z = Some(z);
-        decision.iterations = iterations;
+        let action = Action { u, z };
+        self.record_applied(&action);
+        decision.iterations = it.rounds;
         for (j, a) in self.agents.iter().enumerate() {
-            decision.solve_times.push((a.name.clone(), agent_time[j]));
+            decision
+                .solve_times
+                .push((a.name.clone(), it.solve_times[j]));
             decision
                 .metrics
-                .push((format!("{} cost", a.name), costs[j]));
+                .push((format!("{} cost", a.name), it.costs[j]));
         }
         decision.metrics.push(("y_sp degC".into(), slow.y_sp));
         decision.metrics.push(("slow P_sl kW".into(), slow.p_sl));
-        Ok((Action { u, z }, decision))
+        (action, decision)
+    }
+}
+
+/// Whether the agents stop after round `c` (step d): every agent settled, from the second
+/// round on.
+pub fn converged(c: usize, mut settled: impl Iterator<Item = bool>) -> bool {
+    c > 0 && settled.all(|s| s)
+}
+
+impl FastAgent {
+    /// The agent's solve of round `c` (a repeated sample after the first round).
+    fn solve_round(
+        &mut self,
+        input: &StageInput,
+        c: usize,
+    ) -> Result<crate::mpc::SolveReport, ProblemError> {
+        if c > 0 {
+            self.sqp.repeat_sample();
+        }
+        self.sqp.solve(input)
+    }
+}
+
+impl Controller for Dempc {
+    fn name(&self) -> &str {
+        "P1"
+    }
+
+    fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
+        let slow_solve = self.slow_sample(m)?;
+        let slow = self.held_slow()?;
+        // The iterations of section 4.2, steps (a) to (d): the agents' rounds side by side.
+        let mut it = self.start_iterate(m, &slow);
+        for c in 0..self.settings.c_max as usize {
+            let inputs = (0..self.agents.len())
+                .map(|j| self.fast_input(j, m, &slow, &it.plans, c))
+                .collect::<Result<Vec<_>, _>>()?;
+            let reports: Vec<_> = self
+                .agents
+                .par_iter_mut()
+                .zip(inputs.par_iter())
+                .map(|(a, input)| a.solve_round(input, c))
+                .collect();
+            it.rounds += 1;
+            let rounds = reports
+                .into_iter()
+                .enumerate()
+                .map(|(j, r)| self.absorb(j, r, &it, c))
+                .collect::<Result<Vec<_>, _>>()?;
+            let done = converged(c, rounds.iter().map(|r| r.settled));
+            for (j, r) in rounds.into_iter().enumerate() {
+                it.record(j, r);
+            }
+            if done {
+                break;
+            }
+        }
+        Ok(self.finish_sample(m, &slow, slow_solve, it))
     }
 }
 

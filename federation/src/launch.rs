@@ -1,0 +1,214 @@
+//! `ies federate --local`: a broker on 127.0.0.1 in this process and every federate as its own
+//! child process, watched until all have exited. When one fails, the others get the
+//! federation's timeout (plus a margin) to notice and exit on their own, then the ones left are
+//! killed: nothing outlives the command.
+
+use std::io::{BufRead, BufReader};
+use std::net::TcpListener;
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use crate::helics::{Helics, HelicsError};
+
+/// Errors of a local federation.
+#[derive(Debug, thiserror::Error)]
+pub enum LaunchError {
+    /// The broker.
+    #[error("broker: {0}")]
+    Broker(#[from] HelicsError),
+    /// No free port pair on 127.0.0.1.
+    #[error("no free port on 127.0.0.1: {0}")]
+    Port(#[source] std::io::Error),
+    /// A child could not be started.
+    #[error("starting {label}: {source}")]
+    Spawn {
+        /// The federate.
+        label: String,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Federates failed.
+    #[error("{}", .0.join("; "))]
+    Failed(Vec<String>),
+}
+
+/// The line a federate prints on stdout once its set-up is built (the day-ahead plan is a MILP
+/// with a wall-clock limit: the children plan one after the other, not all at once on shared
+/// cores).
+pub const READY: &str = "ies-federate: ready";
+
+/// One child process.
+#[derive(Debug, Clone)]
+pub struct ChildSpec {
+    /// Its name in reports (the federate's role).
+    pub label: String,
+    /// The program.
+    pub program: PathBuf,
+    /// Its arguments.
+    pub args: Vec<String>,
+}
+
+/// How each child ended.
+#[derive(Debug, Clone)]
+pub struct ChildReport {
+    /// The federate.
+    pub label: String,
+    /// Its exit status (None: killed by the watchdog).
+    pub status: Option<ExitStatus>,
+    /// Its peak resident memory, kB (VmHWM as last read).
+    pub peak_rss_kb: u64,
+    /// Wall time until it exited.
+    pub wall: Duration,
+}
+
+/// A free port `p` on 127.0.0.1 with `p + 1` free too (the zmq broker listens on both).
+pub fn free_port() -> Result<u16, LaunchError> {
+    for _ in 0..20 {
+        let l = TcpListener::bind("127.0.0.1:0").map_err(LaunchError::Port)?;
+        let p = l.local_addr().map_err(LaunchError::Port)?.port();
+        if p < u16::MAX && TcpListener::bind(("127.0.0.1", p + 1)).is_ok() {
+            return Ok(p);
+        }
+    }
+    Err(LaunchError::Port(std::io::Error::other(
+        "no pair of consecutive free ports",
+    )))
+}
+
+fn peak_rss_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+}
+
+/// Starts a zmq broker for `children.len()` federates on 127.0.0.1:`port`, runs every child
+/// and waits for all, starting each once the one before is [`READY`] (at most
+/// `ready_timeout`). After the first failure the others have `grace` to exit before they are
+/// killed.
+pub fn run_local(
+    helics: &Helics,
+    port: u16,
+    children: &[ChildSpec],
+    grace: Duration,
+    ready_timeout: Duration,
+) -> Result<Vec<ChildReport>, LaunchError> {
+    let broker = helics.broker(
+        "zmq",
+        &format!("ies_broker_{port}"),
+        &format!(
+            "--federates={} --localinterface=127.0.0.1 --port={port} --loglevel=error",
+            children.len()
+        ),
+    )?;
+    let start = Instant::now();
+    let mut running: Vec<(usize, Child)> = Vec::new();
+    let mut reports: Vec<ChildReport> = children
+        .iter()
+        .map(|c| ChildReport {
+            label: c.label.clone(),
+            status: None,
+            peak_rss_kb: 0,
+            wall: Duration::ZERO,
+        })
+        .collect();
+    for (i, c) in children.iter().enumerate() {
+        let started = Command::new(&c.program)
+            .args(&c.args)
+            .stdout(Stdio::piped())
+            .spawn()
+            .and_then(|mut child| {
+                let out = child
+                    .stdout
+                    .take()
+                    .ok_or_else(|| std::io::Error::other("no stdout"))?;
+                let (tx, rx) = mpsc::channel();
+                // Waits for the ready line, then passes the child's stdout through.
+                std::thread::spawn(move || {
+                    let mut tx = Some(tx);
+                    for line in BufReader::new(out).lines().map_while(Result::ok) {
+                        if line == READY {
+                            if let Some(tx) = tx.take() {
+                                let _ = tx.send(());
+                            }
+                        } else {
+                            println!("{line}");
+                        }
+                    }
+                });
+                Ok((child, rx))
+            });
+        match started {
+            Ok((child, rx)) => {
+                running.push((i, child));
+                // A child that fails before it is ready is seen by the watchdog below.
+                let _ = rx.recv_timeout(ready_timeout);
+            }
+            Err(source) => {
+                for (_, mut ch) in running {
+                    let _ = ch.kill();
+                    let _ = ch.wait();
+                }
+                return Err(LaunchError::Spawn {
+                    label: c.label.clone(),
+                    source,
+                });
+            }
+        }
+    }
+    let mut first_failure: Option<Instant> = None;
+    while !running.is_empty() {
+        let mut still = Vec::with_capacity(running.len());
+        for (i, mut child) in running {
+            if let Some(kb) = peak_rss_kb(child.id()) {
+                reports[i].peak_rss_kb = reports[i].peak_rss_kb.max(kb);
+            }
+            match child.try_wait() {
+                Ok(Some(status)) => {
+                    reports[i].status = Some(status);
+                    reports[i].wall = start.elapsed();
+                    if !status.success() && first_failure.is_none() {
+                        first_failure = Some(Instant::now());
+                    }
+                }
+                Ok(None) => still.push((i, child)),
+                Err(_) => {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    reports[i].wall = start.elapsed();
+                    first_failure.get_or_insert_with(Instant::now);
+                }
+            }
+        }
+        running = still;
+        if first_failure.is_some_and(|f| f.elapsed() > grace) {
+            for (i, child) in &mut running {
+                let _ = child.kill();
+                let _ = child.wait();
+                reports[*i].wall = start.elapsed();
+            }
+            running.clear();
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // The federates are gone; the broker leaves with them.
+    let _ = broker.wait_for_disconnect(Duration::from_secs(5));
+    drop(broker);
+    let failed: Vec<String> = reports
+        .iter()
+        .filter(|r| !r.status.is_some_and(|s| s.success()))
+        .map(|r| match r.status {
+            Some(s) => format!("{} exited with {s}", r.label),
+            None => format!("{} was killed after the federation failed", r.label),
+        })
+        .collect();
+    if failed.is_empty() {
+        Ok(reports)
+    } else {
+        Err(LaunchError::Failed(failed))
+    }
+}

@@ -1,0 +1,33 @@
+//! The IES plant and every DEMPC agent as HELICS federates, in separate processes and on
+//! separate machines.
+//!
+//! ```text
+//!                         HELICS broker (zmq, tcp://HOST:23405)
+//!              +-------------------+-------------------+-----------------+
+//!              |                   |                   |                 |
+//!   plant (ies.fmu, master)   slow EMPC (60 s)    fast1 .. fast3 (5 s, rounds in slots)
+//!      |  measurement ------------> | --------------> fast j
+//!      |                            |  slow --------> fast j
+//!      |                            |                 fast j <--> fast l  (trajectories/round)
+//!      |  <----------------------------------------- fast1: action + decision
+//! ```
+//!
+//! - [`helics`]: the safe layer over HELICS's C API (loaded with libloading), every blocking
+//!   call with a timeout;
+//! - [`wire`] and [`messages`]: the messages as bytes (f64 bit for bit);
+//! - [`clock`]: where in HELICS time each federate acts (the rounds' sub-sample slots);
+//! - [`agents`]: the slow EMPC and the fast agents as federates, with the DEMPC's own steps;
+//! - [`plant`]: the plant side, a controller for the harness's closed-loop master;
+//! - [`launch`]: a broker and every federate as its own process on one machine;
+//! - [`site`], [`role`], [`fault`]: what every federate builds alike, the roles, test faults.
+
+pub mod agents;
+pub mod clock;
+pub mod fault;
+pub mod helics;
+pub mod launch;
+pub mod messages;
+pub mod plant;
+pub mod role;
+pub mod site;
+pub mod wire;

@@ -1,0 +1,77 @@
+//! What every federate of one IES site builds alike from the same arguments: the case's
+//! scenario realization, the day-ahead plan and the decomposition (deterministic, so each
+//! process computes them itself and they agree bit for bit), and the site's publication keys.
+
+use controller::closed_loop::ControlError;
+use controller::problems::Setup;
+use controller::schedule::{plan_day, ScheduleSettings};
+use plant_model::Plant;
+use scenario::{Case, Scenario, ScenarioError};
+
+/// Errors of building a site.
+#[derive(Debug, thiserror::Error)]
+pub enum SiteError {
+    /// The scenario or case.
+    #[error("scenario: {0}")]
+    Scenario(#[from] ScenarioError),
+    /// The case has several capacities (Case 3's sweep): one federation runs one.
+    #[error("case {case} sweeps {n} capacities; a federation runs one (cases 1 and 2)")]
+    Sweep {
+        /// The case.
+        case: u32,
+        /// Its capacities.
+        n: usize,
+    },
+    /// The day-ahead plan.
+    #[error("day-ahead plan: {0}")]
+    Plan(String),
+    /// The decomposition.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+}
+
+/// One IES site of a federation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Site {
+    /// Site index (0 for a single site).
+    pub index: usize,
+    /// The paper's case.
+    pub case: u32,
+    /// Seed of the real-time curves.
+    pub seed: u64,
+}
+
+impl Site {
+    /// The case's single regulation capacity.
+    pub fn capacity(&self) -> Result<f64, SiteError> {
+        let caps = Case::from_number(self.case)?.capacities();
+        match caps.as_slice() {
+            [c] => Ok(*c),
+            _ => Err(SiteError::Sweep {
+                case: self.case,
+                n: caps.len(),
+            }),
+        }
+    }
+
+    /// The controllers' set-up, as `ies run` builds it for this case and seed.
+    pub fn setup(&self) -> Result<Setup, SiteError> {
+        let capacity = self.capacity()?;
+        let plant = Plant::default();
+        let scenario = Scenario::default_day()?;
+        let realization = scenario::realize(&scenario, capacity, self.seed)?;
+        let schedule = plan_day(&plant, &scenario, &ScheduleSettings::for_capacity(capacity))
+            .map_err(|e| SiteError::Plan(e.to_string()))?;
+        Ok(Setup::new(plant, scenario, realization, schedule)?)
+    }
+
+    /// The publication key of `what` (`measurement`, `slow`, `fast1`, `action`) at this site.
+    pub fn key(&self, what: &str) -> String {
+        format!("ies/site{}/{what}", self.index)
+    }
+
+    /// The HELICS federate name of `role` at this site.
+    pub fn federate_name(&self, role: &str) -> String {
+        format!("site{}_{role}", self.index)
+    }
+}

@@ -1,0 +1,141 @@
+//! `ies federate --local` end to end: a broker on 127.0.0.1 and the plant, the slow EMPC and
+//! the three fast agents as five processes give the same per-step CSV as the in-process P1
+//! (every column but the solve times, bit for bit: the exchanged f64 travel as their bytes and
+//! every agent runs the same code on the same data), and a federate that sends garbage or dies
+//! ends the federation with a clear error within the timeout.
+//!
+//! Needs ies.fmu (as `ies run`) and libhelics.so (`pip install helics`, tests/requirements.txt).
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use harness::run::{execute, parse_kinds, Study};
+use scenario::{Case, Scenario};
+
+const START_HOUR: f64 = 13.0;
+/// Six simulated minutes: 72 fast samples, 6 slow samples.
+const HOURS: f64 = 0.1;
+
+fn ies() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ies"));
+    c.env("RAYON_NUM_THREADS", "1");
+    c
+}
+
+fn federate(out: &Path, extra: &[&str]) -> std::process::Output {
+    ies()
+        .args(["federate", "--local", "--case", "1", "--problems", "P1"])
+        .args(["--start-hour", &START_HOUR.to_string()])
+        .args(["--hours", &HOURS.to_string()])
+        .args(["--out", out.to_str().unwrap()])
+        .args(extra)
+        .output()
+        .expect("ies runs")
+}
+
+fn rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut rd = csv::Reader::from_path(path).unwrap();
+    let header = rd.headers().unwrap().iter().map(str::to_string).collect();
+    let rows = rd
+        .records()
+        .map(|r| r.unwrap().iter().map(str::to_string).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn five_federates_give_the_in_process_csv() {
+    let fed_dir = tempfile::tempdir().unwrap();
+    let out = federate(fed_dir.path(), &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "ies federate --local failed:\n{stderr}"
+    );
+
+    let local_dir = tempfile::tempdir().unwrap();
+    let scenario = Scenario::default_day().unwrap();
+    execute(&Study {
+        case: Case::One,
+        kinds: parse_kinds("P1").unwrap(),
+        seed: scenario.generator.seed,
+        start_s: START_HOUR * 3600.0,
+        duration_s: HOURS * 3600.0,
+        fmu: harness::run::locate_fmu(None).unwrap(),
+        out: local_dir.path().to_path_buf(),
+        progress: false,
+        jobs: None,
+    })
+    .unwrap();
+
+    // The same results folder.
+    for f in [
+        "summary.json",
+        "settings.json",
+        "tables.md",
+        "P1.csv",
+        "power.png",
+    ] {
+        assert!(fed_dir.path().join(f).exists(), "federated run lacks {f}");
+    }
+    let (h_fed, r_fed) = rows(&fed_dir.path().join("P1.csv"));
+    let (h_in, r_in) = rows(&local_dir.path().join("P1.csv"));
+    assert_eq!(h_fed, h_in);
+    assert_eq!(r_fed.len(), r_in.len());
+    assert_eq!(r_in.len(), 73);
+    let timed: Vec<bool> = h_in
+        .iter()
+        .map(|h| h.starts_with("solve_time_s:"))
+        .collect();
+    assert!(timed.iter().filter(|&&t| t).count() >= 4, "{h_in:?}");
+    let mut compared = 0;
+    for (k, (a, b)) in r_fed.iter().zip(&r_in).enumerate() {
+        for (c, (x, y)) in a.iter().zip(b).enumerate() {
+            if !timed[c] {
+                assert_eq!(x, y, "row {k}, column {}", h_in[c]);
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 73 * 40);
+    // P1 iterated: the rounds went through HELICS.
+    let iterations = h_in.iter().position(|h| h == "iterations").unwrap();
+    assert!(r_fed[..72]
+        .iter()
+        .all(|r| r[iterations].parse::<u32>().unwrap() >= 1));
+    assert!(r_fed[..72]
+        .iter()
+        .any(|r| r[iterations].parse::<u32>().unwrap() >= 2));
+}
+
+fn assert_fails_clearly(fault: &str, expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let start = Instant::now();
+    let out = federate(dir.path(), &["--timeout", "5", "--fault", fault]);
+    let took = start.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{fault}: the federation succeeded");
+    for e in expect {
+        assert!(stderr.contains(e), "{fault}: stderr lacks {e:?}:\n{stderr}");
+    }
+    // Set-up (each process plans the day) plus a few timeouts, never a hang.
+    assert!(took < Duration::from_secs(240), "{fault}: took {took:?}");
+    assert!(
+        !dir.path().join("P1.csv").exists(),
+        "{fault}: a result was written"
+    );
+}
+
+#[test]
+fn garbage_from_a_fast_agent_ends_the_federation_with_its_name() {
+    assert_fails_clearly(
+        "fast2:garbage@60",
+        &["malformed round 0 message of fast2", "t = 46860"],
+    );
+}
+
+#[test]
+fn a_dead_fast_agent_is_a_timeout_of_the_others() {
+    assert_fails_clearly("fast3:die@30", &["fast3 exited", "did not complete within"]);
+}
