@@ -265,6 +265,9 @@ fn fast_loop(
         let m: Measurement = measurement(fed, meas, t)?.m;
         let (slow, slow_solve) = slow_decision(fed, dempc, slow_in, t)?;
         let mut it = dempc.start_iterate(&m, &slow);
+        // Rounds of this sample with a message of each agent: a neighbour silent for a whole
+        // sample has died or left (a late one misses a round, not all).
+        let mut heard = vec![0u32; n];
         let mut c = 0;
         loop {
             let own = dempc.agent_round(j, &m, &slow, &it, c as usize)?;
@@ -297,6 +300,7 @@ fn fast_loop(
                 // A message of an earlier round or sample came late: it is not this round's.
                 if msg.t == t && msg.round == c {
                     rounds[l] = Some(msg.result);
+                    heard[l] += 1;
                 }
             }
             // A missing neighbour counts as unsettled: every agent decides alike.
@@ -317,6 +321,15 @@ fn fast_loop(
                 break;
             }
             c += 1;
+        }
+        if let Some(&(l, _)) = others.iter().find(|&&(l, _)| heard[l] == 0) {
+            return Err(FederateError::Protocol {
+                federate: fed.name().to_string(),
+                what: format!(
+                    "no message from {} in any round of the sample at t = {t} s (it died or left the federation)",
+                    Role::Fast(l)
+                ),
+            });
         }
         let (action, decision) = dempc.finish_sample(&m, &slow, slow_solve, it);
         if let Some(out) = action_out {

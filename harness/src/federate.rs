@@ -75,6 +75,12 @@ pub struct Args {
     /// Timeout of joining the federation, s (every federate builds its set-up first).
     #[arg(long, default_value_t = 600.0)]
     pub join_timeout: f64,
+    /// Benchmark: REPEATS times the window in-process (`ies run --problems P1`) and federated
+    /// (`--local`), side by side; prints the closed loops' wall time per sample and the
+    /// federation's overhead per sample and per coordination round, and each federate's peak
+    /// memory.
+    #[arg(long, conflicts_with = "role")]
+    pub bench: Option<usize>,
     /// A fault to commit, for tests: KIND@SECONDS with --role, ROLE:KIND@SECONDS with --local
     /// (KIND: die, hang, garbage, late; seconds after the run's start).
     #[arg(long)]
@@ -115,8 +121,12 @@ pub enum FederateCliError {
 
 /// `ies federate` from the command line.
 pub fn main(args: &Args) -> Result<(), FederateCliError> {
+    if let Some(repeats) = args.bench {
+        return bench(args, repeats);
+    }
     if args.local {
-        return local(args);
+        local(args)?;
+        return Ok(());
     }
     let Some(role) = &args.role else {
         return Err(FederateCliError::Usage(
@@ -287,7 +297,7 @@ fn shared_args(args: &Args, site: &Site, port: u16) -> Vec<String> {
     ]
 }
 
-fn local(args: &Args) -> Result<(), FederateCliError> {
+fn local(args: &Args) -> Result<Vec<federation::launch::ChildReport>, FederateCliError> {
     let site = site(args)?;
     window(args)?;
     connect(args)?;
@@ -344,5 +354,98 @@ fn local(args: &Args) -> Result<(), FederateCliError> {
             r.peak_rss_kb as f64 / 1024.0
         );
     }
+    Ok(reports)
+}
+
+/// The P1 closed loop's wall time (s) and coordination rounds in a results folder.
+fn loop_figures(dir: &std::path::Path) -> Result<(f64, f64, u64), FederateCliError> {
+    let path = dir.join("summary.json");
+    let bad = |e: String| FederateCliError::Usage(format!("{}: {e}", path.display()));
+    let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let p1 = &v["problems"]["P1"];
+    let num = |x: &serde_json::Value| x.as_f64().ok_or_else(|| bad("P1 figures missing".into()));
+    let wall = num(&p1["wall_time_s"])?;
+    let rounds = num(&p1["iterations"]["mean"])? * num(&p1["iterations"]["calls"])?;
+    Ok((wall, rounds, p1["steps"].as_u64().unwrap_or(0)))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// `--bench`: the federation's overhead against the in-process P1 on the same window.
+fn bench(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
+    let root = args.out.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("ies-federate-bench-{}", std::process::id()))
+    });
+    let (t0, duration) = window(args)?;
+    let site = site(args)?;
+    let (mut in_walls, mut fed_walls, mut rounds, mut samples) = (Vec::new(), Vec::new(), 0.0, 0);
+    let mut peaks = Vec::new();
+    for rep in 0..repeats.max(1) {
+        let in_dir = root.join(format!("inprocess_{rep}"));
+        run::execute(&Study {
+            case: Case::from_number(args.case).map_err(SiteError::from)?,
+            kinds: vec![Kind::Problem(Problem::P1)],
+            seed: site.seed,
+            start_s: t0,
+            duration_s: duration,
+            fmu: run::locate_fmu(args.fmu.as_deref())?,
+            out: in_dir.clone(),
+            progress: false,
+            jobs: None,
+        })?;
+        let fed_dir = root.join(format!("federated_{rep}"));
+        let fed_args = Args {
+            out: Some(fed_dir.clone()),
+            local: true,
+            bench: None,
+            ..args.clone()
+        };
+        let reports = local(&fed_args)?;
+        let (w_in, r_in, n) = loop_figures(&in_dir)?;
+        let (w_fed, r_fed, _) = loop_figures(&fed_dir)?;
+        if r_in != r_fed {
+            return Err(FederateCliError::Usage(format!(
+                "the runs differ: {r_in} rounds in-process, {r_fed} federated"
+            )));
+        }
+        in_walls.push(w_in);
+        fed_walls.push(w_fed);
+        rounds = r_fed;
+        samples = n;
+        peaks = reports;
+    }
+    let (w_in, w_fed) = (median(in_walls), median(fed_walls));
+    let n = samples.max(1) as f64;
+    println!(
+        "P1 {:.2} h from {:.2} h, {samples} samples, {rounds:.0} coordination rounds, median of {} runs:",
+        duration / 3600.0,
+        t0 / 3600.0,
+        repeats.max(1)
+    );
+    println!(
+        "  in-process closed loop {w_in:.2} s ({:.2} ms per sample)",
+        1e3 * w_in / n
+    );
+    println!(
+        "  federated closed loop  {w_fed:.2} s ({:.2} ms per sample)",
+        1e3 * w_fed / n
+    );
+    println!(
+        "  federation overhead    {:.2} ms per sample, {:.3} ms per coordination round",
+        1e3 * (w_fed - w_in) / n,
+        1e3 * (w_fed - w_in) / rounds.max(1.0)
+    );
+    for r in &peaks {
+        println!(
+            "  {:>6} peak memory {:.0} MB",
+            r.label,
+            r.peak_rss_kb as f64 / 1024.0
+        );
+    }
+    println!("(results in {})", root.display());
     Ok(())
 }

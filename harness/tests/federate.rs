@@ -2,7 +2,8 @@
 //! the three fast agents as five processes give the same per-step CSV as the in-process P1
 //! (every column but the solve times, bit for bit: the exchanged f64 travel as their bytes and
 //! every agent runs the same code on the same data), and a federate that sends garbage or dies
-//! ends the federation with a clear error within the timeout.
+//! ends the federation with a clear error (HELICS drops a dead federate from the time
+//! negotiation: its neighbours notice its silence over a whole sample).
 //!
 //! Needs ies.fmu (as `ies run`) and libhelics.so (`pip install helics`, tests/requirements.txt).
 
@@ -136,6 +137,6 @@ fn garbage_from_a_fast_agent_ends_the_federation_with_its_name() {
 }
 
 #[test]
-fn a_dead_fast_agent_is_a_timeout_of_the_others() {
-    assert_fails_clearly("fast3:die@30", &["fast3 exited", "did not complete within"]);
+fn a_dead_fast_agent_is_noticed_by_the_others() {
+    assert_fails_clearly("fast3:die@30", &["fast3 exited", "no message from fast3"]);
 }
