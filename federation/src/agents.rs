@@ -7,8 +7,8 @@
 //! fallback; a malformed message, a missing measurement or slow decision, or a HELICS timeout
 //! is an error that is reported to the whole federation and ends it.
 
-use controller::closed_loop::{ControlError, Measurement};
-use controller::dempc::{converged, AgentRound, AgentShape, Dempc, SlowDecision, SlowSolve};
+use controllers::closed_loop::{ControlError, Measurement};
+use controllers::dempc::{converged, AgentRound, AgentShape, Dempc, SlowDecision, SlowSolve};
 
 use crate::clock::{Clock, ClockError};
 use crate::fault::{Fault, FaultKind, GARBAGE};

@@ -10,9 +10,9 @@
 //! Every message starts with a magic, its kind and its sample time t_k (s since 00:00), so that
 //! a message of another kind, sample or round is told apart from the expected one.
 
-use controller::closed_loop::{Action, Decision, Measurement};
-use controller::dempc::{AgentRound, AgentShape, SlowDecision, SlowSolve};
-use controller::mpc::Plan;
+use controllers::closed_loop::{Action, Decision, Measurement};
+use controllers::dempc::{AgentRound, AgentShape, SlowDecision, SlowSolve};
+use mpc::Plan;
 use plant_model::{NU, NW, NX, NY, NZ};
 
 use crate::wire::{Reader, WireError, Writer};

@@ -3,7 +3,7 @@
 //! the plant federate is the harness's own master (`ies run`'s loop, FMU, KPIs and writers)
 //! with the DEMPC in other processes.
 
-use controller::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
+use controllers::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
 
 use crate::clock::Clock;
 use crate::helics::{Federate, Helics, HelicsError, InputId, PublicationId};

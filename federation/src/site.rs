@@ -2,11 +2,11 @@
 //! scenario realization, the day-ahead plan and the decomposition (deterministic, so each
 //! process computes them itself and they agree bit for bit), and the site's publication keys.
 
-use controller::closed_loop::ControlError;
-use controller::problems::Setup;
-use controller::schedule::{plan_day, ScheduleSettings};
+use controllers::closed_loop::ControlError;
+use controllers::problems::Setup;
 use plant_model::Plant;
 use scenario::{Case, Scenario, ScenarioError};
+use schedule::{plan_day, ScheduleSettings};
 
 /// Errors of building a site.
 #[derive(Debug, thiserror::Error)]

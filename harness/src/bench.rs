@@ -2,7 +2,7 @@
 //! NLPs, and the figures of a whole run (issue 10).
 //!
 //! For each instance kind the command builds one solve call of that EMPC, exports it
-//! ([`controller::mpc::export`]), solves it repeatedly with our SQP from the instance's initial
+//! ([`controllers::export`]), solves it repeatedly with our SQP from the instance's initial
 //! guess (median and 95th percentile wall time) and hands the exported file to
 //! `tests/bench/casadi_ipopt.py`, which rebuilds the NLP in CasADi on `ies.fmu` and solves it
 //! with IPOPT from the same guess. The optimal costs must agree to [`COST_TOL`] (relative) for
@@ -42,26 +42,27 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use controller::closed_loop::{ControlError, Controller, Measurement};
-use controller::dempc::slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA};
-use controller::dempc::{
+use controllers::closed_loop::{ControlError, Controller, Measurement};
+use controllers::dempc::slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA};
+use controllers::dempc::{
     agent_sqp_settings, gated_bounds, power_stage, slow_ocp, Dempc, DempcSettings,
 };
-use controller::mpc::export::{export_with, DescribeObjective, ExportError, ExportModel, Instance};
-use controller::mpc::{
-    power_agent, HessianOptions, Mode, Ocp, Plan, PlantSubsystem, PowerAgentSpec, PowerObjective,
-    ProblemError, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings, StageInput,
-};
-use controller::problems::{build, paper_decomposition, Problem, Setup};
-use controller::schedule::{plan_day, Schedule, ScheduleError, ScheduleSettings};
-use controller::supervisory::upper::{
+use controllers::export::{export_with, DescribeObjective, ExportError, ExportModel, Instance};
+use controllers::prediction::{power_agent, PlantSubsystem, PowerAgentSpec, PowerObjective};
+use controllers::problems::{build, paper_decomposition, Problem, Setup};
+use controllers::supervisory::upper::{
     self, upper_input, upper_ocp, UpperOcp, UpperSettings, UpperStage,
 };
-use controller::supervisory::{self, Supervisory, SupervisoryError, SupervisorySettings};
+use controllers::supervisory::{self, Supervisory, SupervisoryError, SupervisorySettings};
 use fmi_import::{CommunicationGrid, Fmu, VarType};
+use mpc::{
+    HessianOptions, Mode, Ocp, Plan, ProblemError, Rk4, SolveStats, SolveStatus, Sqp, SqpSettings,
+    StageInput,
+};
 use plant_model::variables::DISTURBANCES;
 use plant_model::{OperatingPoint, Plant, NU, NX, NZ};
 use scenario::{Realization, Scenario, ScenarioError};
+use schedule::{plan_day, Schedule, ScheduleError, ScheduleSettings};
 use serde::Serialize;
 use serde_json::Value;
 use thiserror::Error;
@@ -369,8 +370,8 @@ fn fast_instances(
     let y_b = plant.outputs(&op.x, &op.u, &op.z, &op.w)?[0];
     let mut out = Vec::new();
     for (j, sub) in d.fast_subsystems().iter().enumerate() {
-        let states = controller::problems::plant_indices(&d, &sub.states, 'x');
-        let inputs = controller::problems::plant_indices(&d, &sub.inputs, 'u');
+        let states = controllers::problems::plant_indices(&d, &sub.states, 'x');
+        let inputs = controllers::problems::plant_indices(&d, &sub.inputs, 'u');
         let n = match (horizon, settings.fast_horizons.get(j)) {
             (Some(n), _) | (None, Some(&n)) => n,
             (None, None) => {
@@ -497,7 +498,7 @@ fn slow_instance(at: &Layers<'_>) -> Result<BenchInstance, BenchError> {
         ..defaults
     };
     let d = paper_decomposition(plant)?;
-    let slow_states = controller::problems::plant_indices(&d, &d.slow_subsystem().states, 'x');
+    let slow_states = controllers::problems::plant_indices(&d, &d.slow_subsystem().states, 'x');
     let n = settings.slow_horizon;
     let ocp = slow_ocp(plant, op, &slow_states, &settings)?;
 

@@ -7,12 +7,12 @@
 //! calls `fmi2DoStep(t_k, h)`. The indices of eq. (14) are sampled at t_{k+1}, after the step,
 //! against the instruction valid at t_{k+1} (see [`crate::kpi`] for units).
 
-use controller::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
-use controller::schedule::Schedule;
+use controllers::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
 use fmi_import::{CommunicationGrid, Fmu, Instance, ModelDescription, VarType};
 use plant_model::variables::{DISTURBANCES, INPUTS, INTEGER_INPUTS, STATES};
 use plant_model::{Params, NU, NW, NX, NZ, QUANTITIES};
 use scenario::{Realization, Scenario};
+use schedule::Schedule;
 use serde::Serialize;
 
 use crate::kpi::{FinalKpis, Kpis, Normalization, Sample};

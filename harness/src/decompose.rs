@@ -10,8 +10,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use controller::decomposition::export::{report_json, write_adjacency_svg, write_all};
-use controller::decomposition::{
+use decomposition::export::{report_json, write_adjacency_svg, write_all};
+use decomposition::{
     decompose, plant_system, Algorithm1Params, Decomposition, DecompositionError,
     DecompositionParams, Graph, NodeKind, Subsystem, TimeConstantMethod,
 };

@@ -13,9 +13,9 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
-use controller::closed_loop::{ControlError, Controller};
-use controller::dempc::DempcSettings;
-use controller::problems::{Problem, Setup};
+use controllers::closed_loop::{ControlError, Controller};
+use controllers::dempc::DempcSettings;
+use controllers::problems::{Problem, Setup};
 use federation::agents::{run_agent, FederateError, Run};
 use federation::clock::{Clock, ClockError};
 use federation::fault::{BadFault, Fault};

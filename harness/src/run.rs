@@ -8,7 +8,7 @@
 //! `settings.json`, `tables.md`, one time-series CSV per controller and the PNG figures; Case 3
 //! adds the sweep's summary, table and figure in the case folder.
 //!
-//! Controllers: `P1` .. `P4` ([`controller::problems`]) and `schedule` (the day-ahead plan
+//! Controllers: `P1` .. `P4` ([`controllers::problems`]) and `schedule` (the day-ahead plan
 //! played open loop, [`SchedulePlayback`]).
 
 use std::collections::BTreeMap;
@@ -19,14 +19,14 @@ use std::str::FromStr;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use controller::closed_loop::{ControlError, Controller, SchedulePlayback};
-use controller::problems::{self, Problem, Setup};
-use controller::schedule::{plan_day, Schedule, ScheduleSettings};
+use controllers::closed_loop::{ControlError, Controller, SchedulePlayback};
+use controllers::problems::{self, Problem, Setup};
 use fmi_import::Fmu;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plant_model::Plant;
 use rayon::prelude::*;
 use scenario::{Case, Realization, Scenario};
+use schedule::{plan_day, Schedule, ScheduleSettings};
 use serde::Serialize;
 
 use crate::closed_loop::{self, Record, RunError, RunOutput, RunSettings};
@@ -879,7 +879,7 @@ fn write_sweep(study: &Study, out: &[CapacityResult]) -> Result<(), StudyError> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use controller::closed_loop::Decision;
+    use controllers::closed_loop::Decision;
 
     fn record(p_sl: f64, instruction: f64, plan: Option<f64>) -> Record {
         let mut decision = Decision::default();

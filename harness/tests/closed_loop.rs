@@ -5,13 +5,13 @@
 
 use std::path::PathBuf;
 
-use controller::closed_loop::SchedulePlayback;
-use controller::schedule::Schedule;
-use controller::schedule::{plan_day, ScheduleSettings};
+use controllers::closed_loop::SchedulePlayback;
 use fmi_import::Fmu;
 use harness::closed_loop::{run, RunOutput, RunSettings};
 use plant_model::{Integrator, Plant};
 use scenario::Scenario;
+use schedule::Schedule;
+use schedule::{plan_day, ScheduleSettings};
 
 fn fmu_path() -> PathBuf {
     if let Some(p) = std::env::var_os("IES_FMU") {

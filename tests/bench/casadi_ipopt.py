@@ -9,7 +9,7 @@ Usage:
 The prediction model is not a Python copy of the physics: the plant's right-hand side and
 outputs come from ies.fmu through CasADi's FMU import (DaeBuilder, Model Exchange; first
 derivatives from fmi2GetDirectionalDerivative, second ones by CasADi's finite differences of
-them). The instance document (`controller::mpc::export`, format ies-empc-instance/1) gives the
+them). The instance document (`controllers::export`, format ies-empc-instance/1) gives the
 rest:
 
     min  sum_{k<N} c_k(x_k, v_k) + c_N(x_N) + rho sum_{k=1..N} sum_j s_kj

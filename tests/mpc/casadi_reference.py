@@ -1,6 +1,6 @@
 """Independent reference for the MPC engine: the reactor test NLP built with CasADi, solved by IPOPT.
 
-The Rust test `mpc::sqp::tests::reactor_optimum_agrees_with_casadi_ipopt` (controller crate) writes
+The Rust test `sqp::tests::reactor_optimum_agrees_with_casadi_ipopt` (mpc crate) writes
 the problem data as JSON to this script's stdin and compares the engine's optimum with the JSON this
 script prints: {"status", "cost", "u": [...], "x": [[...], ...]}.
 

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use controller::closed_loop::Action;
+use controllers::closed_loop::Action;
 use fmi_import::{Instance, ModelDescription, VarType};
 use plant_model::variables::{DISTURBANCES, INPUTS, INTEGER_INPUTS, STATES};
 use plant_model::{NW, NX};

@@ -17,13 +17,13 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
-use controller::closed_loop::{Controller, SchedulePlayback};
-use controller::problems::{self, Setup};
-use controller::schedule::{plan_day, Schedule, ScheduleSettings};
+use controllers::closed_loop::{Controller, SchedulePlayback};
+use controllers::problems::{self, Setup};
 use fmi_import::Fmu;
 use plant_model::variables::INTEGER_INPUTS;
 use plant_model::Plant;
 use scenario::{Scenario, DAY_S};
+use schedule::{plan_day, Schedule, ScheduleSettings};
 use serde_json::{Map, Value};
 use serve::testcase::{
     Advanced, CaseError, Factory, Overwrites, Signals, StepTimes, TestCase, TimeSeries, Values,
@@ -45,7 +45,7 @@ pub const MAX_STEP_S: f64 = 3600.0;
 /// Forecast values at most in one reply.
 const MAX_FORECAST_POINTS: f64 = 100_000.0;
 
-type Decomposition = Arc<controller::decomposition::Decomposition>;
+type Decomposition = Arc<decomposition::Decomposition>;
 
 /// What every session shares.
 struct Shared {

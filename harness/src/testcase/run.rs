@@ -8,8 +8,8 @@
 
 use std::time::Instant;
 
-use controller::closed_loop::{Action, Controller, Measurement};
-use controller::problems::Setup;
+use controllers::closed_loop::{Action, Controller, Measurement};
+use controllers::problems::Setup;
 use fmi_import::{CommunicationGrid, Instance};
 use plant_model::variables::{input_index, state_index, INTEGER_INPUTS};
 use plant_model::{Params, NU, NZ};

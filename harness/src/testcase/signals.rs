@@ -8,11 +8,11 @@
 //!   regulation factor, the prices, the comfort band and the day-ahead plan's baseline; never
 //!   the realized future.
 
-use controller::schedule::Schedule;
 use fmi_import::model_description::TypeAttributes;
 use fmi_import::{ModelDescription, VarType};
 use plant_model::variables::{DISTURBANCES, INPUTS, INTEGER_INPUTS};
 use scenario::Scenario;
+use schedule::Schedule;
 use serve::testcase::{SignalMeta, Signals};
 
 use serve::inputs::{ACTIVATE_SUFFIX, VALUE_SUFFIX};

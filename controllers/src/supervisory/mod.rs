@@ -1,0 +1,394 @@
+//! The supervisory MPC baselines P2, P3, P4 of the paper (section 5.1, Figure 9), on the same
+//! MPC engine ([`mpc`]) as P1.
+//!
+//! Two layers:
+//!
+//! - [`upper`]: a real-time economic MPC over the whole plant, 60 s sampling, N = 12, minimizing
+//!   the global objective of eq. (5) with the day-ahead storage references; it plans the
+//!   references `x^r`, `u^r` of every subsystem (and the building set-point `y_sp,t`).
+//! - [`lower`]: one tracking MPC per subsystem, 5 s sampling, N = 10 or 12, without
+//!   communication between them.
+//!
+//! Which subsystems the lower layer has is data ([`config`]): (a) P2 the decomposition's slow
+//! and fast subsystems, (b) P3 one per operating unit, (c) P4 electricity and cooling.
+//!
+//! [`Supervisory`] is the [`Controller`]: at every call (the master's 5 s step) each lower MPC
+//! solves once; the upper layer re-plans when its 60 s sample has elapsed. The applied input is
+//! the union of the lower MPCs' first inputs, the modes come from the day-ahead schedule.
+
+pub mod config;
+pub mod lower;
+pub mod upper;
+
+#[cfg(test)]
+mod tests;
+
+use std::sync::Arc;
+
+use plant_model::{ModelError, Plant, NU};
+use scenario::{Realization, Scenario};
+
+use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
+use crate::dempc::DempcSettings;
+use crate::problems::{Problem, Setup};
+use mpc::{Mode, NextCall, ProblemError, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
+use schedule::Schedule;
+
+use config::{ConfigError, Configuration, SubsystemSpec};
+use lower::{LowerOcp, LowerSettings, TrackingObjective};
+use upper::{UpperModel, UpperObjective, UpperPlan, UpperSettings, UpperStage};
+
+/// Why a supervisory controller could not be built or could not act.
+#[derive(Debug, thiserror::Error)]
+pub enum SupervisoryError {
+    /// The subsystem configuration is wrong.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A problem description or solve input is malformed (a bug, not a failed solve).
+    #[error("MPC problem: {0}")]
+    Problem(#[from] ProblemError),
+    /// The plant's nominal point could not be computed.
+    #[error("plant model: {0}")]
+    Model(#[from] ModelError),
+    /// Not a supervisory problem.
+    #[error("{0} is not a supervisory problem (P2, P3, P4)")]
+    NotSupervisory(Problem),
+}
+
+/// Settings of both layers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SupervisorySettings {
+    /// Upper layer.
+    pub upper: UpperSettings,
+    /// SQP of the upper layer.
+    pub upper_sqp: SqpSettings,
+    /// Lower layer.
+    pub lower: LowerSettings,
+    /// SQP of the lower MPCs.
+    pub lower_sqp: SqpSettings,
+}
+
+impl Default for SupervisorySettings {
+    fn default() -> Self {
+        Self {
+            upper: UpperSettings::default(),
+            // The slow EMPC's solver settings (two SQP iterations per 60 s sample from the
+            // shifted plan, no curvature from the economic terms). Measured on Case 1,
+            // 09:00-13:00, P2: one real-time iteration with the exact Hessian (the settings
+            // before) gave E_glb 4199 against 2127 with these, at the same weights.
+            upper_sqp: crate::dempc::whole_plant_sqp_settings(
+                DempcSettings::default().slow_sqp_iterations,
+            ),
+            lower: LowerSettings::default(),
+            // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge. The
+            // tolerances are in typical magnitudes (a step below 1e-4 of each variable's size).
+            lower_sqp: SqpSettings {
+                mode: Mode::Converged,
+                max_iter: 4,
+                tol_step: 1e-4,
+                tol_feas: 1e-4,
+                qp_tol: mpc::CONTROLLER_QP_TOL,
+                ..SqpSettings::default()
+            },
+        }
+    }
+}
+
+/// The configuration of a supervisory problem: P2 from the decomposition of `setup`, P3 and P4
+/// from [`config::CONFIG_TOML`].
+pub fn configuration(problem: Problem, setup: &Setup) -> Result<Configuration, SupervisoryError> {
+    match problem {
+        Problem::P2 => Ok(config::from_decomposition("P2", &setup.decomposition)?),
+        Problem::P3 | Problem::P4 => Ok(config::from_toml(config::CONFIG_TOML, problem.name())?),
+        Problem::P1 => Err(SupervisoryError::NotSupervisory(problem)),
+    }
+}
+
+struct LowerAgent {
+    spec: SubsystemSpec,
+    sqp: Sqp<Rk4<crate::prediction::PlantSubsystem>, TrackingObjective>,
+    track_name: String,
+    time_name: String,
+    fallback_name: String,
+}
+
+/// The two-layer supervisory MPC of one configuration.
+pub struct Supervisory {
+    name: String,
+    plant: Plant,
+    scenario: Arc<Scenario>,
+    realization: Arc<Realization>,
+    schedule: Arc<Schedule>,
+    settings: SupervisorySettings,
+    magnitudes: Vec<f64>,
+    upper: Sqp<Rk4<UpperModel>, UpperObjective>,
+    lowers: Vec<LowerAgent>,
+    plan: Option<UpperPlan>,
+    last: Option<Action>,
+}
+
+impl std::fmt::Debug for Supervisory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Supervisory")
+            .field("name", &self.name)
+            .field("subsystems", &self.lowers.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Supervisory {
+    /// The controller of `problem` (P2, P3 or P4) on `setup` with the default settings.
+    pub fn for_problem(problem: Problem, setup: &Setup) -> Result<Self, SupervisoryError> {
+        let config = configuration(problem, setup)?;
+        Self::new(&config, setup, SupervisorySettings::default())
+    }
+
+    /// The controller of any checked configuration.
+    pub fn new(
+        config: &Configuration,
+        setup: &Setup,
+        settings: SupervisorySettings,
+    ) -> Result<Self, SupervisoryError> {
+        let plant = setup.plant.clone();
+        let op = plant.nominal()?;
+        let upper_ocp = upper::upper_ocp(&plant, &op, &settings.upper)?;
+        let upper = Sqp::new(upper_ocp, settings.upper_sqp);
+        let lowers = config
+            .subsystems
+            .iter()
+            .map(|spec| {
+                let ocp: LowerOcp = lower::lower_ocp(&plant, &op, spec, &settings.lower)?;
+                Ok(LowerAgent {
+                    spec: spec.clone(),
+                    sqp: Sqp::new(ocp, settings.lower_sqp),
+                    track_name: format!("track_err {}", spec.name),
+                    time_name: format!("lower {}", spec.name),
+                    fallback_name: format!("fallback {}", spec.name),
+                })
+            })
+            .collect::<Result<Vec<_>, SupervisoryError>>()?;
+        Ok(Self {
+            name: config.name.clone(),
+            magnitudes: plant.typical_magnitudes(&op),
+            plant,
+            scenario: setup.scenario.clone(),
+            realization: setup.realization.clone(),
+            schedule: setup.schedule.clone(),
+            settings,
+            upper,
+            lowers,
+            plan: None,
+            last: None,
+        })
+    }
+
+    /// The lower layer's subsystems.
+    pub fn subsystems(&self) -> impl Iterator<Item = &SubsystemSpec> {
+        self.lowers.iter().map(|a| &a.spec)
+    }
+
+    /// RK4 substeps per sample of the upper layer and of each lower MPC.
+    pub fn substeps(&self) -> (usize, Vec<usize>) {
+        (
+            self.upper.ocp().dynamics.substeps(),
+            self.lowers
+                .iter()
+                .map(|a| a.sqp.ocp().dynamics.substeps())
+                .collect(),
+        )
+    }
+
+    fn fail(&self, e: impl std::fmt::Display) -> ControlError {
+        ControlError::Failed {
+            controller: self.name.clone(),
+            message: e.to_string(),
+        }
+    }
+
+    /// The input assumed applied before the first call: the day-ahead plan's, within the
+    /// bounds of the current modes.
+    fn before(&self, t: f64) -> Action {
+        let z = self.schedule.z_at(t);
+        let b = upper::input_bounds(&z);
+        let u = self.schedule.inputs_at(t);
+        Action {
+            u: std::array::from_fn(|i| u[i].clamp(b[i][0], b[i][1])),
+            z,
+        }
+    }
+
+    /// The stages and the solve call of the upper layer at `m`, `prev` applied before.
+    fn upper_call(
+        &self,
+        m: &Measurement,
+        prev: &Action,
+        first: bool,
+    ) -> Result<(Vec<UpperStage>, StageInput), ControlError> {
+        let dt = self.settings.upper.dt;
+        let n = self.upper.ocp().horizon;
+        let stages: Vec<UpperStage> = (0..=n)
+            .map(|k| {
+                UpperStage::at(
+                    &self.scenario,
+                    &self.realization,
+                    &self.schedule,
+                    m.t + k as f64 * dt,
+                    m.xi,
+                )
+            })
+            .collect();
+        let input = upper::upper_input(
+            self.upper.ocp().dynamics.model(),
+            &stages,
+            &m.x,
+            &prev.u,
+            (!first).then_some(prev.z),
+        )
+        .map_err(|e| self.fail(e))?;
+        Ok((stages, input))
+    }
+
+    /// The upper layer's solver (its problem and settings).
+    pub fn upper_solver(&self) -> &Sqp<Rk4<UpperModel>, UpperObjective> {
+        &self.upper
+    }
+
+    /// The upper layer's solve call at `m` as the next [`Controller::act`] would make it (if the
+    /// layer is due then), with the solver's warm start, without solving: one call of a closed
+    /// loop, for handing to another solver (`ies bench`).
+    pub fn next_upper_call(&self, m: &Measurement) -> Result<NextCall, ControlError> {
+        let first = self.last.is_none();
+        let prev = self.last.unwrap_or_else(|| self.before(m.t));
+        let (_, input) = self.upper_call(m, &prev, first)?;
+        let warm_start = self.upper.warm_start(&input).map_err(|e| self.fail(e))?;
+        Ok(NextCall { input, warm_start })
+    }
+
+    fn solve_upper(
+        &mut self,
+        m: &Measurement,
+        prev: &Action,
+        first: bool,
+    ) -> Result<SolveReport, ControlError> {
+        let dt = self.settings.upper.dt;
+        let (stages, input) = self.upper_call(m, prev, first)?;
+        let report = self.upper.solve(&input).map_err(|e| self.fail(e))?;
+        let mut plan = upper::to_plan(m.t, dt, &report.plan.x, &report.plan.u);
+        // As for the applied inputs: the references are exactly within z_r u_min..z_r u_max.
+        for (u, s) in plan.u.iter_mut().zip(&stages) {
+            let b = upper::input_bounds(&s.z);
+            for (v, b) in u.iter_mut().zip(b) {
+                *v = v.clamp(b[0], b[1]);
+            }
+        }
+        self.plan = Some(plan);
+        Ok(report)
+    }
+}
+
+impl Controller for Supervisory {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
+        let first = self.last.is_none();
+        let prev = self.last.unwrap_or_else(|| self.before(m.t));
+        let mut decision = Decision::default();
+        let due = match &self.plan {
+            None => true,
+            Some(p) => m.t >= p.t0 + p.dt - 1e-6,
+        };
+        // Per-step metrics with stable names: 0 iterations and no fallback when the upper layer
+        // did not run at this call.
+        let (mut upper_iterations, mut upper_fallback) = (0.0, 0.0);
+        if due {
+            let report = self.solve_upper(m, &prev, first)?;
+            decision
+                .solve_times
+                .push(("upper".into(), report.stats.total_time));
+            decision.fallbacks += u32::from(report.is_fallback());
+            upper_iterations = report.stats.sqp_iterations as f64;
+            upper_fallback = f64::from(u8::from(report.is_fallback()));
+        }
+        decision
+            .metrics
+            .push(("upper sqp_iterations".into(), upper_iterations));
+        decision
+            .metrics
+            .push(("fallback upper".into(), upper_fallback));
+        let plan = self
+            .plan
+            .clone()
+            .ok_or_else(|| self.fail("no upper plan"))?;
+        let z = self.schedule.z_at(m.t);
+        let bounds = upper::input_bounds(&z);
+        let mut u = [0.0; NU];
+        let (schedule, realization) = (self.schedule.clone(), self.realization.clone());
+        let z_at = |t: f64| schedule.z_at(t);
+        let w_at = |t: f64| realization.disturbance(t);
+        let (x_ref, u_ref) = (plan.x_at(m.t), plan.u_at(m.t));
+        let mut track = Vec::with_capacity(self.lowers.len());
+        for agent in &mut self.lowers {
+            let input = lower::lower_input(
+                agent.sqp.ocp(),
+                &plan,
+                m.t,
+                &m.x,
+                &prev.u,
+                (!first).then_some(prev.z),
+                &z_at,
+                &w_at,
+            )
+            .map_err(|e| ControlError::Failed {
+                controller: self.name.clone(),
+                message: e.to_string(),
+            })?;
+            let report = agent.sqp.solve(&input).map_err(|e| ControlError::Failed {
+                controller: self.name.clone(),
+                message: e.to_string(),
+            })?;
+            decision
+                .solve_times
+                .push((agent.time_name.clone(), report.stats.total_time));
+            decision.fallbacks += u32::from(report.is_fallback());
+            decision.metrics.push((
+                agent.fallback_name.clone(),
+                f64::from(u8::from(report.is_fallback())),
+            ));
+            // The interior-point QP meets its bounds to its tolerance only: clamp into
+            // z_r u_min..z_r u_max so that an off unit gets exactly 0 and no flow is negative.
+            for (&i, &v) in agent.spec.inputs.iter().zip(report.u0()) {
+                u[i] = v.clamp(bounds[i][0], bounds[i][1]);
+            }
+            track.push(agent.track_name.clone());
+        }
+        for (agent, name) in self.lowers.iter().zip(track) {
+            let e = lower::tracking_error(&agent.spec, &self.magnitudes, &m.x, &u, &x_ref, &u_ref);
+            decision.metrics.push((name, e));
+        }
+        let ev = self.plant.evaluate(&x_ref, &u_ref, &z, &m.w);
+        decision
+            .metrics
+            .push(("upper P_sl plan kW".into(), ev.y[0]));
+        decision
+            .metrics
+            .push(("upper t_br plan degC".into(), x_ref[upper::T_BR]));
+        decision
+            .metrics
+            .push(("upper y_sp degC".into(), plan.y_sp_at(m.t)));
+        let action = Action { u, z };
+        self.last = Some(action);
+        Ok((action, decision))
+    }
+}
+
+/// The controller of `problem` for [`crate::problems::build`].
+pub fn build(problem: Problem, setup: &Setup) -> Result<Box<dyn Controller>, ControlError> {
+    Supervisory::for_problem(problem, setup)
+        .map(|c| Box::new(c) as Box<dyn Controller>)
+        .map_err(|e| ControlError::Failed {
+            controller: problem.name().into(),
+            message: e.to_string(),
+        })
+}

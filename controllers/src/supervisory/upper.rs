@@ -1,0 +1,425 @@
+//! The upper layer of the supervisory MPC: a real-time economic MPC over the whole plant
+//! (paper section 5.1, Figure 9), minimizing the global objective of eq. (5) with the day-ahead
+//! storage references (the `J_4` of eq. 10d), as P1's slow EMPC sees them.
+//!
+//! Decisions per stage: the 7 continuous inputs and the building set-point `y_sp,t` (degC),
+//! bounded by the comfort band (eq. 11i); the integer inputs `z` come from the day-ahead
+//! schedule. The prediction model is the whole plant ([`PlantSubsystem`] over all 23 states and
+//! 7 inputs) under RK4. Per stage `k` (sample `dt`, 60 s):
+//!
+//! ```text
+//! J_1 = alpha_1 (P_sl - (1 + xi) y_e^b)^2                                 (eq. 5a)
+//! J_2 = alpha_2 (t_br - y_sp,t)^2                                         (eq. 5b)
+//! J_3 = -alpha_3 (p_mg w_3 + p_se P_sl + p_cm |xi| y_e^b - p_f (G_ff + G_fm)
+//!                 - p_pn (P_sl - (1 + xi) y_e^b)^2)                       (eq. 5c, CAD/h)
+//! J_4 = w_soc (C_soc - C_soc^d)^2 + w_sot (C_sot - C_sot^d)^2             (eq. 10d)
+//! J_5 = sum_i r_u,i (u_i - u_i^d)^2                                       (regularization)
+//! ```
+//!
+//! `J_5` is a small pull toward the day-ahead plan's inputs `u^d` that the paper does not write:
+//! without it, inputs that the economic terms do not price (flows that only shift where the
+//! cooling comes from) are undetermined and the real-time iteration wanders. Its weight is
+//! 1e-3 per squared typical magnitude, far below the other terms.
+
+use plant_model::variables::{INPUTS, STATES};
+use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
+
+use scenario::{Realization, Scenario};
+
+use crate::dempc::DempcSettings;
+use crate::prediction::P_W;
+use crate::prediction::{rate_limits, PlantSubsystem};
+use mpc::{
+    Constraints, ContinuousDynamics, Objective, Ocp, ProblemError, Rk4, Scalar, StageInput,
+    StateBound,
+};
+use schedule::Schedule;
+
+/// Index of the building temperature t_br (x23).
+pub const T_BR: usize = 22;
+/// Index of the battery's state of charge C_soc (x17).
+pub const C_SOC: usize = 16;
+/// Index of the cold storage's capacity state C_sot (x19).
+pub const C_SOT: usize = 18;
+/// Index of the set-point decision `y_sp,t` in the upper layer's input vector.
+pub const Y_SP: usize = NU;
+
+/// Number of scalar objective data before `u^d` in a stage's parameters.
+pub const UPPER_DATA: usize = 8;
+
+/// The whole plant with the building set-point as an eighth decision (it enters only the
+/// objective, not the dynamics).
+#[derive(Debug, Clone)]
+pub struct UpperModel {
+    /// The whole-plant prediction model.
+    pub plant: PlantSubsystem,
+}
+
+impl UpperModel {
+    /// All states and inputs of `plant`, with the upper layer's objective data per stage.
+    pub fn new(plant: Plant) -> Result<Self, ProblemError> {
+        Ok(Self {
+            plant: PlantSubsystem::new(
+                plant,
+                (0..NX).collect(),
+                (0..NU).collect(),
+                UPPER_DATA + NU,
+            )?,
+        })
+    }
+}
+
+impl ContinuousDynamics for UpperModel {
+    fn nx(&self) -> usize {
+        NX
+    }
+    fn nu(&self) -> usize {
+        NU + 1
+    }
+    fn np(&self) -> usize {
+        self.plant.np()
+    }
+    fn rhs<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64], dx: &mut [T]) {
+        self.plant.rhs(x, &u[..NU], p, dx);
+    }
+}
+
+/// Weights of the upper layer's objective.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpperWeights {
+    /// `alpha_1`, 1/kW^2.
+    pub alpha_1: f64,
+    /// `alpha_2`, 1/K^2.
+    pub alpha_2: f64,
+    /// `alpha_3`, h/CAD.
+    pub alpha_3: f64,
+    /// Weight of the C_soc reference tracking.
+    pub w_soc: f64,
+    /// Weight of the C_sot reference tracking.
+    pub w_sot: f64,
+    /// Diagonal `r_u` of the pull toward the day-ahead inputs (one per plant input).
+    pub r_u: Vec<f64>,
+}
+
+/// The objective above. Stage data `p[P_EXTRA..]`: `[P_target kW, p_se, p_mg, p_pn (CAD/MWh),
+/// p_f (CAD/kg), c_cm (CAD/h), C_soc^d, C_sot^d, u^d (7)]`.
+#[derive(Debug, Clone)]
+pub struct UpperObjective {
+    /// The model the outputs are read from.
+    pub model: PlantSubsystem,
+    /// Weights.
+    pub weights: UpperWeights,
+}
+
+impl Objective for UpperObjective {
+    fn n_residuals(&self) -> usize {
+        4 + NU
+    }
+    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
+        let w = &self.weights;
+        let e = self.model.extra(p);
+        let p_sl = self.model.evaluate(x, &u[..NU], p).y[0];
+        // alpha_1 (P_sl - P)^2 and alpha_3 p_pn / 1000 (P_sl - P)^2 in one residual.
+        let weight = (w.alpha_1 + w.alpha_3 * e[3] / 1000.0).max(0.0);
+        r[0] = (p_sl - e[0]) * weight.sqrt();
+        r[1] = (x[T_BR] - u[Y_SP]) * w.alpha_2.sqrt();
+        r[2] = (x[C_SOC] - e[6]) * w.w_soc.sqrt();
+        r[3] = (x[C_SOT] - e[7]) * w.w_sot.sqrt();
+        for i in 0..NU {
+            r[4 + i] = (u[i] - e[UPPER_DATA + i]) * w.r_u[i].sqrt();
+        }
+    }
+    fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
+        let e = self.model.extra(p);
+        let p_sl = self.model.evaluate(x, &u[..NU], p).y[0];
+        let (p_se, p_mg, p_f, c_cm) = (e[1], e[2], e[4], e[5]);
+        let w3 = p[P_W + 2];
+        let revenue = (p_sl * p_se + p_mg * w3) / 1000.0 + c_cm;
+        let fuel = (u[0] + u[1]) * (p_f * 3600.0);
+        -(revenue - fuel) * self.weights.alpha_3
+    }
+    fn n_terminal_residuals(&self) -> usize {
+        2
+    }
+    fn terminal_residuals<T: Scalar>(&self, x: &[T], p: &[f64], r: &mut [T]) {
+        let e = self.model.extra(p);
+        r[0] = (x[C_SOC] - e[6]) * self.weights.w_soc.sqrt();
+        r[1] = (x[C_SOT] - e[7]) * self.weights.w_sot.sqrt();
+    }
+}
+
+/// Settings of the upper layer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpperSettings {
+    /// Sample time, s (paper: 60).
+    pub dt: f64,
+    /// Horizon (paper: 12).
+    pub horizon: usize,
+    /// `alpha_1`, 1/kW^2.
+    pub alpha_1: f64,
+    /// `alpha_2`, 1/K^2.
+    pub alpha_2: f64,
+    /// `alpha_3`, h/CAD.
+    pub alpha_3: f64,
+    /// Storage reference weights (per squared unit of C_soc, C_sot).
+    pub w_storage: f64,
+    /// Weight of the pull toward the day-ahead inputs, per squared typical magnitude.
+    pub r_day_ahead: f64,
+    /// Rate limit per sample as a fraction of each input's range.
+    pub rate_fraction: f64,
+    /// RK4 substeps as a multiple of the stability minimum of the whole plant at the nominal
+    /// point.
+    pub substep_factor: usize,
+}
+
+impl Default for UpperSettings {
+    /// The paper's sample time and horizon, and the slow EMPC's weights
+    /// ([`DempcSettings::slow_alpha`], [`DempcSettings::slow_r_storage`]): P2 to P4 are
+    /// compared with P1 on the same global objective (eq. 5). Measured on Case 1, 09:00-13:00,
+    /// P2: alpha_2 = 10 and storage weight 1000 (the settings before) gave E_glb 3147 against
+    /// 2127 with these, both with the solver settings of [`super::SupervisorySettings`].
+    fn default() -> Self {
+        let p1 = DempcSettings::default();
+        Self {
+            dt: 60.0,
+            horizon: 12,
+            alpha_1: p1.slow_alpha[0],
+            alpha_2: p1.slow_alpha[1],
+            alpha_3: p1.slow_alpha[2],
+            w_storage: p1.slow_r_storage[0],
+            r_day_ahead: 1e-3,
+            rate_fraction: 0.5,
+            substep_factor: 1,
+        }
+    }
+}
+
+/// The upper layer's optimal control problem.
+pub type UpperOcp = Ocp<Rk4<UpperModel>, UpperObjective>;
+
+/// Bounds of the set-point decision when no per-stage band is given, degC (the per-stage bounds
+/// of every solve are the comfort band).
+const Y_SP_NOMINAL: [f64; 2] = [10.0, 40.0];
+
+/// Builds the upper layer's problem: whole-plant RK4 model over `dt`, the objective above,
+/// input bounds of the variable table (the per-stage `z_r` scaling is set per solve), rate
+/// limits, soft bounds on the states the variable table bounds (except t_br, which J_2 and the
+/// comfort band govern).
+pub fn upper_ocp(
+    plant: &Plant,
+    op: &OperatingPoint,
+    s: &UpperSettings,
+) -> Result<UpperOcp, ProblemError> {
+    let model = UpperModel::new(plant.clone())?;
+    let substeps = s.substep_factor.max(1) * model.plant.rk4_substeps(op, s.dt);
+    let mag = plant.typical_magnitudes(op);
+    let objective = UpperObjective {
+        model: model.plant.clone(),
+        weights: UpperWeights {
+            alpha_1: s.alpha_1,
+            alpha_2: s.alpha_2,
+            alpha_3: s.alpha_3,
+            w_soc: s.w_storage,
+            w_sot: s.w_storage,
+            r_u: (0..NU)
+                .map(|i| s.r_day_ahead / (mag[NX + i] * mag[NX + i]))
+                .collect(),
+        },
+    };
+    let mut u_min: Vec<f64> = INPUTS.iter().map(|v| v.min.min(0.0)).collect();
+    let mut u_max: Vec<f64> = INPUTS.iter().map(|v| v.max).collect();
+    u_min.push(Y_SP_NOMINAL[0]);
+    u_max.push(Y_SP_NOMINAL[1]);
+    let all: Vec<usize> = (0..NU).collect();
+    let constraints = Constraints {
+        u_min,
+        u_max,
+        rate_limits: rate_limits(&all, s.rate_fraction),
+        state_bounds: bounded_states(&[T_BR]),
+        slack_weight: 1e3,
+    };
+    // Typical magnitudes at the nominal point; 1 K for y_sp.
+    let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
+    u_scale.push(1.0);
+    Ocp::new(
+        Rk4::new(model, s.dt, substeps)?,
+        objective,
+        s.horizon,
+        constraints,
+    )?
+    .with_scaling(mag[..NX].to_vec(), u_scale)
+}
+
+/// Soft bounds on the states that the variable table bounds, except `skip`.
+pub fn bounded_states(skip: &[usize]) -> Vec<StateBound> {
+    STATES
+        .iter()
+        .enumerate()
+        .filter(|(i, v)| !skip.contains(i) && (v.min.is_finite() || v.max.is_finite()))
+        .map(|(index, v)| StateBound {
+            index,
+            min: v.min,
+            max: v.max,
+        })
+        .collect()
+}
+
+/// Input bounds `z_r u_min <= u <= z_r u_max` (eq. 11f) of the plant's inputs under modes `z`:
+/// a unit that is off has its inputs at zero. The cold storage's flow and the battery's power
+/// have no on/off switch (`z_st` selects charging or discharging, not whether the storage runs).
+pub fn input_bounds(z: &[i32; NZ]) -> [[f64; 2]; NU] {
+    // Which switch gates each input: G_ff by z_fc, G_fm and G_ab by z_ma, N_ec and G_ec by z_ec.
+    const GATE: [Option<usize>; NU] = [Some(0), Some(1), Some(1), Some(2), Some(2), None, None];
+    std::array::from_fn(|i| {
+        let on = GATE[i].is_none_or(|g| z[g] != 0);
+        if on {
+            [INPUTS[i].min, INPUTS[i].max]
+        } else {
+            [0.0, 0.0]
+        }
+    })
+}
+
+/// The upper layer's plan on its own time grid: `x_k` at `t0 + k dt` (`N + 1` points), inputs
+/// held over `[t0 + k dt, t0 + (k + 1) dt)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpperPlan {
+    /// Time of the first point, s.
+    pub t0: f64,
+    /// Sample time, s.
+    pub dt: f64,
+    /// Planned states.
+    pub x: Vec<[f64; NX]>,
+    /// Planned inputs.
+    pub u: Vec<[f64; NU]>,
+    /// Planned building set-points, degC.
+    pub y_sp: Vec<f64>,
+}
+
+impl UpperPlan {
+    fn position(&self, t: f64) -> (usize, f64) {
+        let s = ((t - self.t0) / self.dt).max(0.0);
+        let k = (s.floor() as usize).min(self.u.len() - 1);
+        (k, (s - k as f64).min(1.0))
+    }
+
+    /// The state reference at `t`: linear between the plan's points (held after the last).
+    pub fn x_at(&self, t: f64) -> [f64; NX] {
+        let (k, s) = self.position(t);
+        let (a, b) = (&self.x[k], &self.x[k + 1]);
+        std::array::from_fn(|i| a[i] + s * (b[i] - a[i]))
+    }
+
+    /// The input reference at `t`: the plan's input of the interval holding `t`.
+    pub fn u_at(&self, t: f64) -> [f64; NU] {
+        self.u[self.position(t).0]
+    }
+
+    /// The set-point of the interval holding `t`, degC.
+    pub fn y_sp_at(&self, t: f64) -> f64 {
+        self.y_sp[self.position(t).0]
+    }
+}
+
+/// Converts a solver plan of the upper problem into an [`UpperPlan`].
+pub fn to_plan(t0: f64, dt: f64, x: &[Vec<f64>], u: &[Vec<f64>]) -> UpperPlan {
+    UpperPlan {
+        t0,
+        dt,
+        x: x.iter().map(|v| std::array::from_fn(|i| v[i])).collect(),
+        u: u.iter().map(|v| std::array::from_fn(|i| v[i])).collect(),
+        y_sp: u.iter().map(|v| v[Y_SP]).collect(),
+    }
+}
+
+/// What one stage of the upper problem needs from the scenario and the schedule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpperStage {
+    /// Integer inputs.
+    pub z: [i32; NZ],
+    /// Disturbance forecast.
+    pub w: [f64; NW],
+    /// Objective data `[P_target, p_se, p_mg, p_pn, p_f, c_cm, C_soc^d, C_sot^d]`.
+    pub data: [f64; UPPER_DATA],
+    /// Day-ahead inputs `u^d`.
+    pub u_day: [f64; NU],
+    /// Comfort band `[lo, hi]`, degC.
+    pub band: [f64; 2],
+}
+
+impl UpperStage {
+    /// The stage at time `t` (s since 00:00) under the measured regulation factor `xi`: modes,
+    /// storage references and inputs from the day-ahead `schedule`, the forecast from
+    /// `realization`, prices and comfort band from `scenario`.
+    pub fn at(
+        scenario: &Scenario,
+        realization: &Realization,
+        schedule: &Schedule,
+        t: f64,
+        xi: f64,
+    ) -> Self {
+        let [p_target, p_se, p_mg, p_pn, p_f, c_cm] =
+            crate::dempc::power_stage(scenario, schedule.baseline_at(t), t, xi).money();
+        Self {
+            z: schedule.z_at(t),
+            w: realization.disturbance(t),
+            data: [
+                p_target,
+                p_se,
+                p_mg,
+                p_pn,
+                p_f,
+                c_cm,
+                schedule.soc_ref_at(t),
+                schedule.sot_ref_at(t),
+            ],
+            u_day: schedule.inputs_at(t),
+            band: scenario.comfort.band(t),
+        }
+    }
+}
+
+/// The data of one solve: `stages` has `N + 1` entries (stage `N` for the terminal terms),
+/// `x0` the measurement, `u_prev` the full input applied last and `z_prev` its modes (`None`
+/// on the first call: the first rate limit is then released, since what was applied before is
+/// unknown).
+pub fn upper_input(
+    model: &UpperModel,
+    stages: &[UpperStage],
+    x0: &[f64; NX],
+    u_prev: &[f64; NU],
+    z_prev: Option<[i32; NZ]>,
+) -> Result<StageInput, ProblemError> {
+    let n = stages.len() - 1;
+    let params = stages
+        .iter()
+        .map(|s| {
+            let mut extra = s.data.to_vec();
+            extra.extend_from_slice(&s.u_day);
+            model.plant.stage_params(x0, u_prev, &s.z, &s.w, &extra)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut u_prev_full = u_prev.to_vec();
+    u_prev_full.push(stages[0].band[1]);
+    let mut input = StageInput::new(x0.to_vec(), u_prev_full, params);
+    let mut lo = Vec::with_capacity(n);
+    let mut hi = Vec::with_capacity(n);
+    for (k, s) in stages[..n].iter().enumerate() {
+        let b = input_bounds(&s.z);
+        let mut l: Vec<f64> = b.iter().map(|v| v[0]).collect();
+        let mut h: Vec<f64> = b.iter().map(|v| v[1]).collect();
+        l.push(s.band[0]);
+        h.push(s.band[1]);
+        lo.push(l);
+        hi.push(h);
+        let before = if k == 0 {
+            z_prev
+        } else {
+            Some(stages[k - 1].z)
+        };
+        input.bypass_rate[k] = before != Some(s.z);
+    }
+    input.u_min = Some(lo);
+    input.u_max = Some(hi);
+    Ok(input)
+}

@@ -1,0 +1,213 @@
+//! Exact derivatives by forward-mode automatic differentiation (`num-dual`).
+//!
+//! First derivatives use vector duals with [`CHUNK`] directions per pass, so a Jacobian with `m`
+//! columns costs `ceil(m / CHUNK)` evaluations of the function (the integrator included);
+//! [`jacobian_of`] picks the width from `m`, so that the MPCs' stage Jacobians take one pass.
+//! Second derivatives use hyper-dual numbers, one pass per entry of the upper triangle.
+
+use nalgebra::{Const, DMatrix, SymmetricEigen, U1};
+use num_dual::{DualSVec64, HyperDual64};
+
+use plant_model::Scalar;
+
+/// Directions per forward pass of a Jacobian whose input is wider than one pass of
+/// [`jacobian_of`] takes.
+pub const CHUNK: usize = 8;
+
+/// A function `R^m -> R^nout` written once for every scalar type (numbers, dual numbers), so
+/// that [`jacobian_of`] can choose the dual numbers' width.
+pub trait VectorFn {
+    /// `out = g(v)`.
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]);
+}
+
+/// Value and Jacobian of `g: R^m -> R^nout` at `v`: `value` gets `g(v)`, `jac` (`nout x m`)
+/// gets `dg/dv`. As many directions per pass as `v` has entries, up to 13 (the fast agents' and
+/// the slow EMPC's stages: one pass instead of two of [`CHUNK`]); wider inputs go by [`CHUNK`].
+pub fn jacobian_of(
+    v: &[f64],
+    nout: usize,
+    g: &impl VectorFn,
+    value: &mut [f64],
+    jac: &mut DMatrix<f64>,
+) {
+    fn pass<const W: usize>(
+        v: &[f64],
+        nout: usize,
+        g: &impl VectorFn,
+        value: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) {
+        chunked::<W>(v, nout, |vd, out| g.eval(vd, out), value, jac);
+    }
+    match v.len() {
+        0..=8 => pass::<8>(v, nout, g, value, jac),
+        9..=10 => pass::<10>(v, nout, g, value, jac),
+        11..=13 => pass::<13>(v, nout, g, value, jac),
+        _ => pass::<CHUNK>(v, nout, g, value, jac),
+    }
+}
+
+/// The forward passes with `W` directions each.
+fn chunked<const W: usize>(
+    v: &[f64],
+    nout: usize,
+    g: impl Fn(&[DualSVec64<W>], &mut [DualSVec64<W>]),
+    value: &mut [f64],
+    jac: &mut DMatrix<f64>,
+) {
+    let m = v.len();
+    debug_assert_eq!(jac.shape(), (nout, m));
+    let mut vd: Vec<DualSVec64<W>> = v.iter().map(|&x| DualSVec64::from_re(x)).collect();
+    let mut out = vec![DualSVec64::<W>::from_re(0.0); nout];
+    let mut c0 = 0;
+    loop {
+        let c1 = (c0 + W).min(m);
+        for (i, d) in vd.iter_mut().enumerate() {
+            *d = DualSVec64::from_re(v[i]);
+            if (c0..c1).contains(&i) {
+                *d = d.derivative(i - c0);
+            }
+        }
+        g(&vd, &mut out);
+        for (r, o) in out.iter().enumerate() {
+            if c0 == 0 {
+                value[r] = o.re;
+            }
+            let eps = o.eps.unwrap_generic(Const::<W>, U1);
+            for c in c0..c1 {
+                jac[(r, c)] = eps[c - c0];
+            }
+        }
+        if c1 >= m {
+            break;
+        }
+        c0 = c1;
+    }
+}
+
+/// Exact Hessian of a scalar `g` at `v` (symmetric, both triangles filled).
+pub fn hessian(v: &[f64], g: impl Fn(&[HyperDual64]) -> HyperDual64) -> DMatrix<f64> {
+    let m = v.len();
+    let mut h = DMatrix::zeros(m, m);
+    let mut vd: Vec<HyperDual64> = v.iter().map(|&x| HyperDual64::from_re(x)).collect();
+    for i in 0..m {
+        for j in i..m {
+            for (l, d) in vd.iter_mut().enumerate() {
+                let e1 = if l == i { 1.0 } else { 0.0 };
+                let e2 = if l == j { 1.0 } else { 0.0 };
+                *d = HyperDual64::new(v[l], e1, e2, 0.0);
+            }
+            let hij = g(&vd).eps1eps2;
+            h[(i, j)] = hij;
+            h[(j, i)] = hij;
+        }
+    }
+    h
+}
+
+/// Makes a symmetric matrix positive semidefinite by raising its eigenvalues to at least
+/// `floor` (`floor >= 0`); returns how many eigenvalues were raised.
+pub fn clip_eigenvalues(h: &mut DMatrix<f64>, floor: f64) -> usize {
+    let eig = SymmetricEigen::new(h.clone());
+    let clipped = eig.eigenvalues.iter().filter(|&&l| l < floor).count();
+    if clipped == 0 {
+        return 0;
+    }
+    let lam = eig.eigenvalues.map(|l| l.max(floor));
+    let q = &eig.eigenvectors;
+    *h = q * DMatrix::from_diagonal(&lam) * q.transpose();
+    clipped
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Scalar;
+    use num_dual::DualNum;
+
+    fn g<T: Scalar>(v: &[T], out: &mut [T]) {
+        // 10 inputs so that two chunks of CHUNK are needed.
+        let s: T = v.iter().copied().sum();
+        out[0] = v[0].sin() * v[9] + s * s;
+        out[1] = (v[3] * v[8]).exp() - v[5].powi(3);
+    }
+
+    #[test]
+    fn chunked_jacobian_matches_hand_derivatives() {
+        let v: Vec<f64> = (0..10).map(|i| 0.1 * i as f64 - 0.3).collect();
+        let mut val = [0.0; 2];
+        let mut jac = DMatrix::zeros(2, 10);
+        chunked::<CHUNK>(&v, 2, g, &mut val, &mut jac);
+        let mut f = [0.0; 2];
+        g(&v, &mut f);
+        assert_eq!(val, f);
+        let s: f64 = v.iter().sum();
+        for c in 0..10 {
+            let mut d0 = 2.0 * s;
+            if c == 0 {
+                d0 += v[0].cos() * v[9];
+            }
+            if c == 9 {
+                d0 += v[0].sin();
+            }
+            let e = (v[3] * v[8]).exp();
+            let d1 = match c {
+                3 => e * v[8],
+                8 => e * v[3],
+                5 => -3.0 * v[5] * v[5],
+                _ => 0.0,
+            };
+            assert!((jac[(0, c)] - d0).abs() < 1e-14 && (jac[(1, c)] - d1).abs() < 1e-14);
+        }
+    }
+
+    struct G;
+    impl VectorFn for G {
+        fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+            let s: T = v.iter().copied().sum();
+            out[0] = v[0].sin() * v[v.len() - 1] + s * s;
+            out[1] = (v[1] * v[v.len() / 2]).exp() - v[v.len() - 2].powi(3);
+        }
+    }
+
+    #[test]
+    fn every_width_gives_the_same_jacobian() {
+        // Widths 8, 10 and 13 in one pass, and 31 inputs in chunks.
+        for m in [3, 8, 9, 10, 12, 13, 31] {
+            let v: Vec<f64> = (0..m).map(|i| 0.05 * i as f64 - 0.4).collect();
+            let (mut want_val, mut got_val) = ([0.0; 2], [0.0; 2]);
+            let (mut want, mut got) = (DMatrix::zeros(2, m), DMatrix::zeros(2, m));
+            chunked::<CHUNK>(&v, 2, |vd, out| G.eval(vd, out), &mut want_val, &mut want);
+            jacobian_of(&v, 2, &G, &mut got_val, &mut got);
+            assert_eq!(got_val, want_val, "m = {m}");
+            assert_eq!(got, want, "m = {m}");
+            assert!(got.row(0).iter().all(|d| *d != 0.0), "m = {m}: {got}");
+        }
+    }
+
+    #[test]
+    fn hessian_matches_hand_derivatives_and_clipping_gives_psd() {
+        let v = [0.7, -1.2];
+        // g = x^2 y + sin(y): H = [[2y, 2x], [2x, -sin y]].
+        let mut h = hessian(&v, |w| w[0] * w[0] * w[1] + w[1].sin());
+        let want = [[2.0 * v[1], 2.0 * v[0]], [2.0 * v[0], -v[1].sin()]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((h[(i, j)] - want[i][j]).abs() < 1e-14);
+            }
+        }
+        let raised = clip_eigenvalues(&mut h, 0.0);
+        assert_eq!(raised, 1, "one negative eigenvalue (det < 0)");
+        let eig = SymmetricEigen::new(h.clone());
+        assert!(eig.eigenvalues.iter().all(|&l| l >= -1e-12));
+        // The positive part is kept: trace grows by exactly the clipped negative eigenvalue.
+        let orig = SymmetricEigen::new(DMatrix::from_row_slice(
+            2,
+            2,
+            &[want[0][0], want[0][1], want[1][0], want[1][1]],
+        ));
+        let pos: f64 = orig.eigenvalues.iter().filter(|&&l| l > 0.0).sum();
+        assert!((h.trace() - pos).abs() < 1e-12);
+    }
+}
