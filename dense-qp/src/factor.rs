@@ -1,0 +1,282 @@
+//! The factorization of one `(H, A)`: the Cholesky factor `H = L L^T` and every constraint's
+//! normal in the transformed variables `u = L^T x + L^{-1} f`, `n_c = L^{-1} a_c`.
+
+use nalgebra::{Cholesky, DMatrix, DVector};
+
+use crate::error::QpError;
+
+/// Everything of a problem that depends on `H` and `A` only, computed once and reused by every
+/// solve with the same matrices.
+#[derive(Debug, Clone)]
+pub(crate) struct Factorization {
+    /// Variables.
+    pub n: usize,
+    /// Rows of `A`.
+    pub m: usize,
+    /// `H` as given (without the proximal weights).
+    h: DMatrix<f64>,
+    /// Proximal weight of every variable (`L L^T = H + diag(prox)`), if any is non-zero.
+    pub prox: Option<Vec<f64>>,
+    l: DMatrix<f64>,
+    /// `n x (n + m)`: column `c < n` is `L^{-1} e_c` (zero above entry `c`), column `n + r` is
+    /// `L^{-1} a_r` (column-major, so every normal is one contiguous slice).
+    normals: DMatrix<f64>,
+    /// `|n_c|^2` for every constraint.
+    pub norm2: Vec<f64>,
+    /// The non-zeros of `A` by rows (`row_start[r]..row_start[r + 1]` index `cols`, `vals`):
+    /// constraint values `a_r^T x` cost one pass over them.
+    row_start: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+}
+
+fn check_finite(what: &'static str, m: &DMatrix<f64>) -> Result<(), QpError> {
+    match m.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        Some((index, &value)) => Err(QpError::NotFinite { what, index, value }),
+        None => Ok(()),
+    }
+}
+
+impl Factorization {
+    /// Factors `H + diag(prox)` (the lower triangle of `H` is read) and transforms the rows of
+    /// `A`.
+    pub fn new(h: &DMatrix<f64>, a: &DMatrix<f64>, prox: &[f64]) -> Result<Self, QpError> {
+        let n = h.nrows();
+        if h.ncols() != n {
+            return Err(QpError::Shape {
+                what: "H",
+                rows: h.nrows(),
+                cols: h.ncols(),
+                expected_rows: n,
+                expected_cols: n,
+            });
+        }
+        if a.ncols() != n {
+            return Err(QpError::Shape {
+                what: "A",
+                rows: a.nrows(),
+                cols: a.ncols(),
+                expected_rows: a.nrows(),
+                expected_cols: n,
+            });
+        }
+        check_finite("H", h)?;
+        check_finite("A", a)?;
+        if prox.len() != n {
+            return Err(QpError::Length {
+                what: "prox",
+                got: prox.len(),
+                expected: n,
+            });
+        }
+        if let Some((index, &value)) = prox
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !(p.is_finite() && **p >= 0.0))
+        {
+            return Err(QpError::NotFinite {
+                what: "prox",
+                index,
+                value,
+            });
+        }
+        let m = a.nrows();
+        let mut regularized = h.clone();
+        for (j, p) in prox.iter().enumerate() {
+            regularized[(j, j)] += p;
+        }
+        let chol = Cholesky::new(regularized).ok_or(QpError::NotPositiveDefinite)?;
+        let l = chol.unpack();
+        if l.diagonal().iter().any(|d| !(d.is_finite() && *d > 0.0)) {
+            return Err(QpError::NotPositiveDefinite);
+        }
+        let mut normals = DMatrix::<f64>::zeros(n, n + m);
+        normals.columns_mut(0, n).fill_with_identity();
+        normals.columns_mut(n, m).copy_from(&a.transpose());
+        if !l.solve_lower_triangular_mut(&mut normals) {
+            return Err(QpError::NotPositiveDefinite);
+        }
+        let norm2 = (0..n + m)
+            .map(|c| normals.column(c).norm_squared())
+            .collect();
+        let mut row_start = vec![0];
+        let (mut cols, mut vals) = (Vec::new(), Vec::new());
+        for r in 0..m {
+            for (j, &v) in a.row(r).iter().enumerate() {
+                if v != 0.0 {
+                    cols.push(j);
+                    vals.push(v);
+                }
+            }
+            row_start.push(cols.len());
+        }
+        Ok(Self {
+            row_start,
+            cols,
+            vals,
+            n,
+            m,
+            h: h.clone(),
+            prox: prox.iter().any(|&p| p > 0.0).then(|| prox.to_vec()),
+            l,
+            normals,
+            norm2,
+        })
+    }
+
+    /// The normal of constraint `c` (bounds `0..n`, then rows).
+    pub fn normal(&self, c: usize) -> &[f64] {
+        let n = self.n;
+        &self.normals.as_slice()[c * n..(c + 1) * n]
+    }
+
+    /// First entry of constraint `c`'s normal that can be non-zero.
+    pub fn start(&self, c: usize) -> usize {
+        if c < self.n {
+            c
+        } else {
+            0
+        }
+    }
+
+    /// `n_c^T n_d`.
+    pub fn gram(&self, c: usize, d: usize) -> f64 {
+        let s = self.start(c).max(self.start(d));
+        dot(&self.normal(c)[s..], &self.normal(d)[s..])
+    }
+
+    /// `n_c^T u` (the solver evaluates all constraints at once with [`Self::values`]).
+    #[cfg(test)]
+    pub fn apply(&self, c: usize, u: &[f64]) -> f64 {
+        let s = self.start(c);
+        dot(&self.normal(c)[s..], &u[s..])
+    }
+
+    /// `a_c^T x` of every constraint `c` (bounds, then rows) into `out`.
+    pub fn values(&self, x: &[f64], out: &mut [f64]) {
+        out[..self.n].copy_from_slice(x);
+        for (r, o) in out[self.n..].iter_mut().enumerate() {
+            let span = self.row_start[r]..self.row_start[r + 1];
+            *o = self.cols[span.clone()]
+                .iter()
+                .zip(&self.vals[span])
+                .map(|(&j, v)| v * x[j])
+                .sum();
+        }
+    }
+
+    /// `L^{-T} u` into `out` (`a_c^T L^{-T} u = n_c^T u`).
+    pub fn back(&self, u: &[f64], out: &mut DVector<f64>) {
+        out.as_mut_slice().copy_from_slice(u);
+        self.l.tr_solve_lower_triangular_mut(out);
+    }
+
+    /// `L^{-1} f`.
+    pub fn forward(&self, f: &[f64]) -> DVector<f64> {
+        let mut w = DVector::from_column_slice(f);
+        // L has a positive diagonal (checked in `new`), so the solve succeeds.
+        self.l.solve_lower_triangular_mut(&mut w);
+        w
+    }
+
+    /// The primal point `x = L^{-T} (u - w)` of a transformed point `u` (`w = L^{-1} f`).
+    pub fn primal(&self, u: &[f64], w: &DVector<f64>) -> Vec<f64> {
+        let mut x = DVector::from_column_slice(u) - w;
+        self.l.tr_solve_lower_triangular_mut(&mut x);
+        x.as_slice().to_vec()
+    }
+
+    /// `1/2 x^T H x + f^T x`.
+    pub fn objective(&self, x: &[f64], f: &[f64]) -> f64 {
+        let x = DVector::from_column_slice(x);
+        0.5 * x.dot(&(&self.h * &x)) + dot(x.as_slice(), f)
+    }
+}
+
+/// `a^T b` with four accumulators (lets the compiler vectorize; the order of the sum is fixed,
+/// so results are deterministic).
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let chunks = n / 4;
+    for i in 0..chunks {
+        for (k, s) in acc.iter_mut().enumerate() {
+            *s += a[4 * i + k] * b[4 * i + k];
+        }
+    }
+    let mut tail = 0.0;
+    for i in 4 * chunks..n {
+        tail += a[i] * b[i];
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normals_and_transformed_point_reproduce_the_original_problem() {
+        let h = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
+        let a = DMatrix::from_row_slice(2, 3, &[1.0, -2.0, 0.5, 0.3, 0.0, 1.0]);
+        let fz = Factorization::new(&h, &a, &[0.0; 3]).unwrap();
+        let f = [0.3, -1.0, 2.0];
+        let x = [0.7, -0.2, 1.1];
+        // u = L^T x + L^{-1} f maps back to x.
+        let w = fz.forward(&f);
+        let u = fz.l.transpose() * DVector::from_column_slice(&x) + &w;
+        let back = fz.primal(u.as_slice(), &w);
+        for (p, q) in back.iter().zip(&x) {
+            assert!((p - q).abs() < 1e-12);
+        }
+        // a_c^T x = n_c^T (u - w) for bounds and rows.
+        for c in 0..5 {
+            let ax = if c < 3 {
+                x[c]
+            } else {
+                (0..3).map(|j| a[(c - 3, j)] * x[j]).sum()
+            };
+            let nu = fz.apply(c, u.as_slice()) - fz.apply(c, w.as_slice());
+            assert!((ax - nu).abs() < 1e-12, "constraint {c}: {ax} vs {nu}");
+            assert!((fz.gram(c, c) - fz.norm2[c]).abs() < 1e-12);
+        }
+        // The objective through u: 1/2 |u|^2 - 1/2 |w|^2.
+        let via_u = 0.5 * u.norm_squared() - 0.5 * w.norm_squared();
+        assert!((fz.objective(&x, &f) - via_u).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_indefinite_and_malformed_matrices() {
+        let h = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        let a = DMatrix::<f64>::zeros(0, 2);
+        assert_eq!(
+            Factorization::new(&h, &a, &[0.0; 2]).unwrap_err(),
+            QpError::NotPositiveDefinite
+        );
+        let h = DMatrix::<f64>::identity(2, 2);
+        let a = DMatrix::<f64>::zeros(1, 3);
+        assert!(matches!(
+            Factorization::new(&h, &a, &[0.0; 2]),
+            Err(QpError::Shape { what: "A", .. })
+        ));
+        let mut h = DMatrix::<f64>::identity(2, 2);
+        h[(1, 0)] = f64::NAN;
+        assert!(matches!(
+            Factorization::new(&h, &DMatrix::zeros(0, 2), &[0.0; 2]),
+            Err(QpError::NotFinite {
+                what: "H",
+                index: 1,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn dot_matches_the_plain_sum() {
+        let a: Vec<f64> = (0..11).map(|i| i as f64 * 0.5 - 2.0).collect();
+        let b: Vec<f64> = (0..11).map(|i| 1.0 / (i as f64 + 1.0)).collect();
+        let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert!((dot(&a, &b) - plain).abs() < 1e-14);
+    }
+}

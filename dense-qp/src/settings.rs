@@ -1,0 +1,123 @@
+//! Settings of the solver, validated when a [`crate::Solver`] is made.
+
+use thiserror::Error;
+
+/// Tolerances and limits of a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// A constraint counts as violated when it exceeds its bound by more than this (absolute, in
+    /// the units of the constraint).
+    pub primal_tol: f64,
+    /// A working-set multiplier of the equality-constrained subproblem counts as negative below
+    /// `-dual_tol`.
+    pub dual_tol: f64,
+    /// A constraint whose new pivot in the working set's factorization is below `pivot_tol`
+    /// times its squared normal is linearly dependent on the working set.
+    pub pivot_tol: f64,
+    /// Iteration limit (one iteration adds or removes one constraint), over all proximal
+    /// iterations of a solve.
+    pub max_iter: usize,
+    /// With proximal weights ([`crate::Solver::set_matrices_proximal`]): the proximal iterations
+    /// stop when `max_j prox_j |x_j - c_j|` (the stationarity error the proximal term leaves,
+    /// `c` the previous iterate) is at most `proximal_tol (1 + |f|_inf)`.
+    pub proximal_tol: f64,
+    /// Limit of proximal iterations per solve.
+    pub max_proximal: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            primal_tol: 1e-9,
+            dual_tol: 1e-12,
+            pivot_tol: 1e-11,
+            max_iter: 2000,
+            proximal_tol: 1e-11,
+            max_proximal: 200,
+        }
+    }
+}
+
+/// A setting out of its range.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SettingsError {
+    /// A tolerance that is not finite and positive.
+    #[error("setting {name} must be finite and positive, got {value}")]
+    NotPositive {
+        /// Which setting.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// `pivot_tol` must be below one (a pivot is at most the squared normal).
+    #[error("setting pivot_tol must be below 1, got {0}")]
+    PivotTolTooLarge(f64),
+    /// `max_iter` or `max_proximal` of zero.
+    #[error("settings max_iter and max_proximal must be at least 1")]
+    NoIterations,
+}
+
+impl Settings {
+    /// Checks every setting's range.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        for (name, value) in [
+            ("primal_tol", self.primal_tol),
+            ("dual_tol", self.dual_tol),
+            ("pivot_tol", self.pivot_tol),
+            ("proximal_tol", self.proximal_tol),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SettingsError::NotPositive { name, value });
+            }
+        }
+        if self.pivot_tol >= 1.0 {
+            return Err(SettingsError::PivotTolTooLarge(self.pivot_tol));
+        }
+        if self.max_iter == 0 || self.max_proximal == 0 {
+            return Err(SettingsError::NoIterations);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_named() {
+        assert_eq!(Settings::default().validate(), Ok(()));
+        let bad = Settings {
+            dual_tol: f64::NAN,
+            ..Settings::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(SettingsError::NotPositive {
+                name: "dual_tol",
+                ..
+            })
+        ));
+        let bad = Settings {
+            primal_tol: -1.0,
+            ..Settings::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(SettingsError::NotPositive {
+                name: "primal_tol",
+                ..
+            })
+        ));
+        let bad = Settings {
+            pivot_tol: 1.0,
+            ..Settings::default()
+        };
+        assert_eq!(bad.validate(), Err(SettingsError::PivotTolTooLarge(1.0)));
+        let bad = Settings {
+            max_iter: 0,
+            ..Settings::default()
+        };
+        assert_eq!(bad.validate(), Err(SettingsError::NoIterations));
+    }
+}
