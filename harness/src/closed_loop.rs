@@ -9,6 +9,7 @@
 
 use controllers::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
 use fmi_import::{CommunicationGrid, Fmu, Instance, ModelDescription, VarType};
+use plant_model::index::x::{C_SOC, C_SOT, T_BR};
 use plant_model::variables::{DISTURBANCES, INPUTS, INTEGER_INPUTS, STATES};
 use plant_model::{Params, NU, NW, NX, NZ, QUANTITIES};
 use scenario::{Realization, Scenario};
@@ -223,7 +224,7 @@ pub fn run(
         let m = Measurement {
             t,
             x,
-            y: [p_sl, x[22]],
+            y: [p_sl, x[T_BR]],
             w,
             xi,
         };
@@ -232,7 +233,7 @@ pub fn run(
             kpis.add(&Sample {
                 dt_s: settings.step,
                 p_sl_kw: p_sl,
-                t_br_degc: x[22],
+                t_br_degc: x[T_BR],
                 xi,
                 baseline_kw: baseline,
                 comfort_degc: {
@@ -289,8 +290,8 @@ pub fn run(
     let delta = storage_correction(
         &params,
         scenario,
-        (first[16], last[16]),
-        (first[18], last[18]),
+        (first[C_SOC], last[C_SOC]),
+        (first[C_SOT], last[C_SOT]),
     );
     Ok(RunOutput {
         controller: controller.name().to_string(),

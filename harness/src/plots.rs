@@ -9,6 +9,7 @@
 use std::error::Error;
 use std::path::Path;
 
+use plant_model::index::x::{C_SOC, C_SOT, T_BR};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use scenario::Scenario;
@@ -188,7 +189,7 @@ pub fn capacity_figures(
             Line::new(
                 format!("t_br ({kind})"),
                 COLORS[i % COLORS.len()],
-                hours(run, |r| r.x[22]),
+                hours(run, |r| r.x[T_BR]),
             )
         })
         .collect();
@@ -276,10 +277,15 @@ pub fn capacity_figures(
     root.fill(&WHITE)?;
     let areas = root.split_evenly((2, 1));
     for (area, (state, idx, unit, title)) in areas.iter().zip([
-        ("C_soc", 16, 0, "Battery state of charge C_soc vs reference"),
+        (
+            "C_soc",
+            C_SOC,
+            0,
+            "Battery state of charge C_soc vs reference",
+        ),
         (
             "C_sot",
-            18,
+            C_SOT,
             1,
             "Cold storage state C_sot (cold-tank fraction) vs reference",
         ),

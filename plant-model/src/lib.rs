@@ -28,6 +28,7 @@
 
 pub mod analysis;
 pub mod error;
+pub mod index;
 pub mod integrate;
 pub mod model;
 pub mod params;

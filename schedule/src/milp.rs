@@ -1,10 +1,11 @@
 //! The day-ahead MILP, assembled on the sampled [`SteadyModel`] and solved with HiGHS.
 
 use highs::{Col, HighsModelStatus, RowProblem, Sense};
+use plant_model::index::x::{C_SOC, C_SOT, C_STC, C_STH, T_BR};
 use plant_model::{Plant, NU, NZ};
 use scenario::{Scenario, HOURS};
 
-use super::steady::{input_bounds, quasi_steady, SteadyModel, C_SOC, C_SOT, T_BR};
+use super::steady::{input_bounds, quasi_steady, SteadyModel};
 use super::{Schedule, ScheduleError, ScheduleSettings, SolveStats};
 
 /// Range of t_re (degC) for the exact linearization of z * t_re.
@@ -454,8 +455,8 @@ pub fn plan_with_model(
         };
         xs[C_SOT] = sot_k;
         // Tank enthalpies at the nominal tank temperatures for this split of the water.
-        xs[19] = op.x[19] * sot_k / op.x[C_SOT];
-        xs[20] = op.x[20] * (1.0 - sot_k) / (1.0 - op.x[C_SOT]);
+        xs[C_STC] = op.x[C_STC] * sot_k / op.x[C_SOT];
+        xs[C_STH] = op.x[C_STH] * (1.0 - sot_k) / (1.0 - op.x[C_SOT]);
         xs[T_BR] = 0.5 * (plan.t_br_plan[k] + plan.t_br_plan[k + 1]);
         let s = quasi_steady(plant, xs, u, z, w)?;
         plan.steady_p_sl_kw.push(s.ev.y[0]);

@@ -7,21 +7,18 @@
 //! five slow states held.
 
 use nalgebra::{DMatrix, DVector};
+use plant_model::index::{u, w, x};
 use plant_model::variables::INTEGRATING_STATES;
 use plant_model::{Evaluation, OperatingPoint, Plant, NU, NW, NX, NZ};
 use serde::Serialize;
 
 use super::ScheduleError;
 
-/// Index of t_br (x23).
-pub const T_BR: usize = 22;
-/// Index of C_soc (x17).
-pub const C_SOC: usize = 16;
-/// Index of C_sot (x19).
-pub const C_SOT: usize = 18;
+pub use plant_model::index::x::{C_SOC, C_SOT, T_BR};
+
 /// Indices of the evaporator states t_e, t_es, t_ewm (x13 to x15), which have no unique
 /// steady state when the EC is off and no water flows through it.
-const EVAPORATOR: [usize; 3] = [12, 13, 14];
+const EVAPORATOR: [usize; 3] = [x::T_E, x::T_ES, x::T_EWM];
 
 /// A quasi-steady state: the fast states settled for given slow states, inputs and disturbances.
 #[derive(Debug, Clone)]
@@ -293,7 +290,7 @@ impl SteadyModel {
         let mut y = Vec::new();
         for &ga in &g {
             let mut u = op.u;
-            let share = op.u[2] / (op.u[2] + op.u[4]);
+            let share = op.u[u::G_AB] / (op.u[u::G_AB] + op.u[u::G_EC]);
             u[2] = ga * share;
             u[4] = ga * (1.0 - share);
             y.push(plant.evaluate_checked(&op.x, &u, &op.z, &op.w)?.q.p_pmp);
@@ -375,8 +372,8 @@ impl SteadyModel {
         // Building: the plant's linear sensitivities of dt_br/dtau at the nominal point.
         let j = plant.jacobians(&op);
         let a = j.a[(T_BR, T_BR)];
-        let b_ta = j.b[(T_BR, NU)];
-        let b_q = j.b[(T_BR, NU + 3)];
+        let b_ta = j.b[(T_BR, NU + w::T_A)];
+        let b_q = j.b[(T_BR, NU + w::Q_O)];
 
         Ok(Self {
             p_fc_range: [p_fc.y[0], p_fc.y[p_fc.y.len() - 1]],
