@@ -20,7 +20,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::graph::Graph;
-use super::modularity::{compact_labels, ModularityState, WGraph};
+use super::csr::WGraph;
+use super::louvain::{fast_unfolding, greedy_moves};
+use super::modularity::{compact_labels, ModularityState};
 use super::DecompositionError;
 
 /// A modularity gain below this is treated as no gain (the paper's `M(k) = M(k-1)`).
@@ -282,28 +284,6 @@ fn one_run(g: &WGraph, params: &Algorithm1Params) -> RunResult {
     }
 }
 
-/// Step 2.2: local moving of nodes (in index order) until no move gains, aggregation, and
-/// again on the aggregated graph until a level brings no gain. Returns compact labels of the
-/// nodes of `g` and their number.
-fn fast_unfolding(g: &WGraph) -> (Vec<usize>, usize) {
-    let mut node_labels: Vec<usize> = (0..g.n).collect();
-    let mut k = g.n;
-    let mut level = g.clone();
-    loop {
-        let mut st = ModularityState::new(&level, (0..level.n).collect());
-        if !greedy_moves(&mut st, level.n) {
-            break;
-        }
-        let compact = compact_labels(st.labels());
-        k = compact.iter().copied().max().map_or(0, |l| l + 1);
-        for l in &mut node_labels {
-            *l = compact[*l];
-        }
-        level = level.aggregate(&compact, k);
-    }
-    (node_labels, k)
-}
-
 /// Step 2.3: while there are more than `cap` communities, merge the pair (neighbouring
 /// where possible) whose merge changes the modularity most favourably. `blocks` has one
 /// node per community; returns a compact label per block.
@@ -319,8 +299,7 @@ fn greedy_reduction(blocks: &WGraph, cap: usize) -> Vec<usize> {
         let mut best: Option<(usize, usize, f64)> = None;
         for a in 0..count {
             // Weight between a and each neighbour, both directions.
-            let mut w_ab: Vec<(usize, f64)> = agg.out[a].clone();
-            w_ab.extend(agg.inc[a].iter().copied());
+            let mut w_ab: Vec<(usize, f64)> = agg.out(a).chain(agg.inc(a)).collect();
             w_ab.sort_unstable_by_key(|&(b, _)| b);
             let mut i = 0;
             while i < w_ab.len() {
@@ -372,29 +351,6 @@ fn refine(g: &WGraph, labels: Vec<usize>, kernighan_lin: bool) -> Vec<usize> {
         }
     }
     compact_labels(st.labels())
-}
-
-/// Local moving: each node in index order to its best neighbouring community while that
-/// gains, until a full pass moves nothing. True when some node moved.
-fn greedy_moves(st: &mut ModularityState<'_>, n: usize) -> bool {
-    let mut moved_any = false;
-    loop {
-        let mut moved = false;
-        for i in 0..n {
-            if let Some((c, d)) = st.best_move(i) {
-                if d > TOL {
-                    st.move_node(i, c);
-                    moved = true;
-                }
-            }
-        }
-        if !moved {
-            break;
-        }
-        moved_any = true;
-    }
-    st.resync();
-    moved_any
 }
 
 /// One Kernighan–Lin pass; true when it improved the modularity.
@@ -457,7 +413,7 @@ fn best_grouping(g: &WGraph, cap: Option<usize>, limit: u64) -> Option<(Vec<usiz
     }
     let mut w = vec![0.0; n * n];
     for a in 0..n {
-        for &(b, x) in &g.out[a] {
+        for (b, x) in g.out(a) {
             w[a * n + b] += x;
         }
     }

@@ -4,141 +4,8 @@
 //! [`modularity_eq6`] (the double sum, O(n²)), [`modularity`] (per-community sums, O(n + m))
 //! and [`ModularityState`] (incremental, O(deg) per node move).
 
+use super::csr::WGraph;
 use super::graph::Graph;
-
-/// A weighted directed graph with self-loops, the working form of the community search
-/// (aggregated levels of the fast unfolding carry weights and self-loops).
-#[derive(Clone, Debug)]
-pub(crate) struct WGraph {
-    pub(crate) n: usize,
-    /// `out[i]`: `(j, w)` for the edges `i -> j`, `j != i`.
-    pub(crate) out: Vec<Vec<(usize, f64)>>,
-    /// `inc[i]`: `(j, w)` for the edges `j -> i`, `j != i`.
-    pub(crate) inc: Vec<Vec<(usize, f64)>>,
-    /// Self-loop weight of each node.
-    pub(crate) self_w: Vec<f64>,
-    /// Weighted out- and in-degree (self-loop included).
-    pub(crate) k_out: Vec<f64>,
-    pub(crate) k_in: Vec<f64>,
-    /// Total edge weight `m`.
-    pub(crate) m: f64,
-}
-
-impl WGraph {
-    /// Builds from weighted edges `(from, to, w)`; parallel edges add up.
-    pub(crate) fn from_edges(
-        n: usize,
-        edges: impl IntoIterator<Item = (usize, usize, f64)>,
-    ) -> Self {
-        let mut out: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-        let mut self_w = vec![0.0; n];
-        for (a, b, w) in edges {
-            if a == b {
-                self_w[a] += w;
-            } else {
-                out[a].push((b, w));
-            }
-        }
-        for list in &mut out {
-            list.sort_unstable_by_key(|&(j, _)| j);
-            let mut merged: Vec<(usize, f64)> = Vec::with_capacity(list.len());
-            for &(j, w) in list.iter() {
-                match merged.last_mut() {
-                    Some((lj, lw)) if *lj == j => *lw += w,
-                    _ => merged.push((j, w)),
-                }
-            }
-            *list = merged;
-        }
-        let mut inc: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-        for (a, list) in out.iter().enumerate() {
-            for &(b, w) in list {
-                inc[b].push((a, w));
-            }
-        }
-        let mut k_out = self_w.clone();
-        let mut k_in = self_w.clone();
-        let mut m: f64 = self_w.iter().sum();
-        for (a, list) in out.iter().enumerate() {
-            for &(b, w) in list {
-                k_out[a] += w;
-                k_in[b] += w;
-                m += w;
-            }
-        }
-        Self {
-            n,
-            out,
-            inc,
-            self_w,
-            k_out,
-            k_in,
-            m,
-        }
-    }
-
-    /// The unweighted graph's working form restricted to `members` (new index = position).
-    pub(crate) fn from_graph(graph: &Graph, members: &[usize]) -> Self {
-        let mut pos = vec![usize::MAX; graph.node_count()];
-        for (k, &i) in members.iter().enumerate() {
-            pos[i] = k;
-        }
-        let edges = graph
-            .edges()
-            .iter()
-            .filter(|e| pos[e.from] != usize::MAX && pos[e.to] != usize::MAX)
-            .map(|e| (pos[e.from], pos[e.to], 1.0));
-        Self::from_edges(members.len(), edges)
-    }
-
-    /// The graph with node `i` renamed `perm[i]`.
-    pub(crate) fn permuted(&self, perm: &[usize]) -> Self {
-        let edges = (0..self.n).flat_map(|i| {
-            self.out[i]
-                .iter()
-                .map(move |&(j, w)| (perm[i], perm[j], w))
-                .chain(std::iter::once((perm[i], perm[i], self.self_w[i])).filter(|e| e.2 != 0.0))
-        });
-        Self::from_edges(self.n, edges)
-    }
-
-    /// One node per community of `labels` (labels must be `0..k`), edge weights summed,
-    /// internal edges becoming self-loops.
-    pub(crate) fn aggregate(&self, labels: &[usize], k: usize) -> Self {
-        let edges = (0..self.n).flat_map(|i| {
-            self.out[i]
-                .iter()
-                .map(move |&(j, w)| (labels[i], labels[j], w))
-                .chain(
-                    std::iter::once((labels[i], labels[i], self.self_w[i])).filter(|e| e.2 != 0.0),
-                )
-        });
-        Self::from_edges(k, edges)
-    }
-
-    /// Modularity of a labelling (any labels `< n`), by per-community sums.
-    pub(crate) fn modularity(&self, labels: &[usize]) -> f64 {
-        if self.m == 0.0 {
-            return 0.0;
-        }
-        let k = labels.iter().copied().max().map_or(0, |l| l + 1);
-        let mut t_out = vec![0.0; k];
-        let mut t_in = vec![0.0; k];
-        let mut internal = 0.0;
-        for i in 0..self.n {
-            t_out[labels[i]] += self.k_out[i];
-            t_in[labels[i]] += self.k_in[i];
-            internal += self.self_w[i];
-            for &(j, w) in &self.out[i] {
-                if labels[i] == labels[j] {
-                    internal += w;
-                }
-            }
-        }
-        let tt: f64 = t_out.iter().zip(&t_in).map(|(a, b)| a * b).sum();
-        internal / self.m - tt / (self.m * self.m)
-    }
-}
 
 /// Modularity of eq. 6 for a labelling of every node of `graph` (`labels[i]` = community
 /// tag `c_i`, any `usize`), by per-community sums. Zero for a graph without edges.
@@ -172,6 +39,21 @@ pub fn modularity_eq6(graph: &Graph, labels: &[usize]) -> f64 {
 
 /// Relabels to `0..k` in order of first appearance.
 pub(crate) fn compact_labels(labels: &[usize]) -> Vec<usize> {
+    let max = labels.iter().copied().max().unwrap_or(0);
+    if max <= 4 * labels.len() {
+        let mut map = vec![usize::MAX; max + 1];
+        let mut next = 0;
+        return labels
+            .iter()
+            .map(|&l| {
+                if map[l] == usize::MAX {
+                    map[l] = next;
+                    next += 1;
+                }
+                map[l]
+            })
+            .collect();
+    }
     let mut map = std::collections::HashMap::new();
     labels
         .iter()
@@ -210,7 +92,7 @@ impl<'g> ModularityState<'g> {
             t_out[labels[i]] += g.k_out[i];
             t_in[labels[i]] += g.k_in[i];
             internal += g.self_w[i];
-            for &(j, w) in &g.out[i] {
+            for (j, w) in g.out(i) {
                 if labels[i] == labels[j] {
                     internal += w;
                 }
@@ -258,7 +140,7 @@ impl<'g> ModularityState<'g> {
         let own = self.labels[i];
         self.mark[own] = true;
         self.touched.push(own);
-        for &(j, w) in &self.g.out[i] {
+        for (j, w) in self.g.out(i) {
             let c = self.labels[j];
             if !self.mark[c] {
                 self.mark[c] = true;
@@ -266,7 +148,7 @@ impl<'g> ModularityState<'g> {
             }
             self.w_to[c] += w;
         }
-        for &(j, w) in &self.g.inc[i] {
+        for (j, w) in self.g.inc(i) {
             let c = self.labels[j];
             if !self.mark[c] {
                 self.mark[c] = true;

@@ -13,7 +13,8 @@ use super::community::{algorithm1, exhaustive_partition, Algorithm1Params};
 use super::graph::{
     graph_from_jacobians, Edge, Graph, JacobianBlocks, Node, NodeKind, SparsityRule, VariableNames,
 };
-use super::modularity::{modularity, modularity_eq6, ModularityState, WGraph};
+use super::csr::WGraph;
+use super::modularity::{modularity, modularity_eq6, ModularityState};
 use super::pipeline::{decompose, DecompositionParams};
 use super::plant::{plant_system, plant_variable_names};
 use super::vertical::{vertical_split, VerticalParams};
