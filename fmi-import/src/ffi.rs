@@ -122,6 +122,15 @@ type FnDoStep = unsafe extern "C" fn(Component, f64, f64, c_int) -> c_int;
 type FnGetRealStatus = unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int;
 type FnGetBooleanStatus = unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int;
 type FnGetStringPtr = unsafe extern "C" fn() -> *const c_char;
+type FnGetDirectionalDerivative = unsafe extern "C" fn(
+    Component,
+    *const ValueReference,
+    usize,
+    *const ValueReference,
+    usize,
+    *const f64,
+    *mut f64,
+) -> c_int;
 
 /// Function pointers of one loaded FMU binary. The pointers stay valid while `_library` lives,
 /// which this struct guarantees by owning it (and the struct lives in an `Arc` shared by all
@@ -157,6 +166,7 @@ pub(crate) struct Api {
     pub get_real_status: Option<FnGetRealStatus>,
     pub get_boolean_status: Option<FnGetBooleanStatus>,
     pub cancel_step: Option<FnComponent>,
+    pub get_directional_derivative: Option<FnGetDirectionalDerivative>,
     _library: Library,
 }
 
@@ -217,6 +227,7 @@ impl Api {
                 get_real_status: optional(&library, "fmi2GetRealStatus"),
                 get_boolean_status: optional(&library, "fmi2GetBooleanStatus"),
                 cancel_step: optional(&library, "fmi2CancelStep"),
+                get_directional_derivative: optional(&library, "fmi2GetDirectionalDerivative"),
                 _library: library,
             })
         }

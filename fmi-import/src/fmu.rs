@@ -171,6 +171,40 @@ impl Fmu {
         })
     }
 
+    /// Reads and parses an FMU's `modelDescription.xml` without extracting the archive or
+    /// loading its binary (for tools that need only the description).
+    ///
+    /// # Errors
+    /// [`Error::FileNotFound`], [`Error::NotAZip`], [`Error::NoModelDescription`],
+    /// [`Error::Io`], and the errors of [`ModelDescription::parse`].
+    pub fn read_model_description(path: impl AsRef<Path>) -> Result<ModelDescription> {
+        let path = path.as_ref();
+        if !path.exists() {
+            return Err(Error::FileNotFound {
+                path: path.to_path_buf(),
+            });
+        }
+        let file = File::open(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut archive = zip::ZipArchive::new(file).map_err(|source| Error::NotAZip {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut entry = archive
+            .by_name("modelDescription.xml")
+            .map_err(|_| Error::NoModelDescription {
+                path: path.to_path_buf(),
+            })?;
+        let mut xml = String::new();
+        std::io::Read::read_to_string(&mut entry, &mut xml).map_err(|source| Error::Io {
+            path: path.join("modelDescription.xml"),
+            source,
+        })?;
+        ModelDescription::parse(&xml)
+    }
+
     /// The parsed model description.
     pub fn model_description(&self) -> &ModelDescription {
         &self.shared.model_description

@@ -444,6 +444,55 @@ impl Instance {
         self.check("fmi2SetReal", raw).map(drop)
     }
 
+    /// `fmi2GetDirectionalDerivative`: `dv_unknown = (∂unknowns/∂knowns) · dv_known` at the
+    /// current point (FMI 2.0.5 section 2.1.9).
+    ///
+    /// # Errors
+    /// [`Error::NotSupported`] without `providesDirectionalDerivative`,
+    /// [`Error::MissingSymbol`], [`Error::LengthMismatch`], [`Error::Call`].
+    pub fn get_directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<()> {
+        if !self
+            .shared
+            .model_description
+            .co_simulation
+            .provides_directional_derivative
+        {
+            return Err(Error::NotSupported {
+                capability: "providesDirectionalDerivative",
+            });
+        }
+        Self::check_lengths(knowns.len(), dv_known.len())?;
+        Self::check_lengths(unknowns.len(), dv_unknown.len())?;
+        self.guard(false)?;
+        let f = self
+            .shared
+            .api
+            .get_directional_derivative
+            .ok_or(Error::MissingSymbol {
+                symbol: "fmi2GetDirectionalDerivative",
+            })?;
+        self.log_env.clear();
+        // SAFETY: each array holds as many elements as the count passed with it.
+        let raw = unsafe {
+            f(
+                self.component,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                dv_known.as_ptr(),
+                dv_unknown.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetDirectionalDerivative", raw).map(drop)
+    }
+
     /// `fmi2GetInteger` into `values`.
     ///
     /// # Errors
