@@ -1,7 +1,8 @@
 //! `ies`: the command line of the integrated energy system project.
 //!
 //! Each subcommand lives in its own module; this file only parses arguments and reports errors
-//! readably (the error and its causes, no backtrace) with a non-zero exit status.
+//! readably (the error and its causes, no backtrace) with a non-zero exit status; a closed
+//! stdout ends it quietly with status 0 ([`pipe`]).
 
 use std::process::ExitCode;
 
@@ -9,6 +10,8 @@ use clap::{Parser, Subcommand};
 
 mod decompose;
 mod model;
+mod pipe;
+mod schedule;
 mod serve_bench;
 mod serve_cmd;
 mod simulate;
@@ -28,6 +31,9 @@ enum Command {
     /// The vertical-horizontal decomposition of the paper's section 3 (graph, time scales,
     /// Algorithm 1, subsystems, both orders compared).
     Decompose(decompose::Args),
+    /// The day-ahead plan of the paper's section 4 (baseline, unit modes, storage references)
+    /// for a case, with its hourly inputs and the MILP's figures.
+    Schedule(schedule::Args),
     /// Simulate any FMI 2.0 Co-Simulation FMU like `fmpy simulate` (outputs as CSV).
     Simulate(simulate::Args),
     /// The paper's closed-loop study through the FMU: P1..P4 (or the plan open loop) on one
@@ -44,11 +50,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    pipe::quiet_broken_pipe_panics();
     let cli = Cli::parse();
     let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
         Command::Model(args) => model::run(&args).map_err(Into::into),
         Command::Simulate(args) => simulate::run(&args).map_err(Into::into),
         Command::Decompose(args) => decompose::run(&args).map_err(Into::into),
+        Command::Schedule(args) => schedule::run(&args).map_err(Into::into),
         Command::Run(args) => harness::run::main(&args).map_err(Into::into),
         Command::Bench(args) => harness::bench::run(&args).map_err(Into::into),
         Command::Serve(args) => serve_cmd::run(&args).map_err(Into::into),
@@ -56,6 +64,8 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // stdout closed early (`ies ... | head`): not a failure.
+        Err(err) if pipe::is_broken_pipe(err.as_ref()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err}");
             let mut source = err.source();

@@ -1,19 +1,24 @@
 //! `ies decompose`: the vertical-horizontal decomposition of the paper's section 3.
 //!
-//! Builds the directed graph `A_e` (from the plant's exact Jacobians at the nominal point, or
-//! from a graph file), splits it by time scale, runs Algorithm 1 on the fast graph `A_f`, and
-//! also runs the other order (horizontal first) for the comparison of the paper's Fig. 6.
-//! Prints the result (tables, or one JSON object with `--json`) and writes the exports
-//! (JSON, CSV, DOT, SVG adjacency pictures) with `--out DIR`.
+//! Builds the directed graph `A_e` (from the plant's exact Jacobians at the nominal point,
+//! from a graph file, or from any FMI 2.0 FMU: [`fmu`]), splits it by time scale, runs
+//! Algorithm 1 on the fast graph `A_f`, and also runs the other order (horizontal first) for
+//! the comparison of the paper's Fig. 6. Prints the result (tables, or one JSON object with
+//! `--json`) and writes the exports (JSON, CSV, DOT, SVG adjacency pictures) with `--out DIR`.
+//! `--bench` runs the community-detection benchmark instead ([`bench`]).
+
+mod bench;
+mod fmu;
+mod tables;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use decomposition::export::{report_json, write_adjacency_svg, write_all};
 use decomposition::{
-    decompose, plant_system, Algorithm1Params, Decomposition, DecompositionError,
-    DecompositionParams, Graph, NodeKind, Subsystem, TimeConstantMethod,
+    decompose, plant_system, Algorithm1Params, DecompositionError, DecompositionParams, Graph,
+    NodeKind, TimeConstantMethod,
 };
 
 /// Arguments of `ies decompose`.
@@ -25,7 +30,7 @@ pub struct Args {
     /// Write the exports (decomposition.json, graph.json, nodes/edges CSV, DOT, SVG) here.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Seed of Algorithm 1's random node orders.
+    /// Seed of Algorithm 1's random node orders (and of the benchmark's graphs).
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Upper limit N_c^u on the number of communities (0 = no limit); the paper uses 3.
@@ -43,11 +48,54 @@ pub struct Args {
     /// Use this graph instead of the plant: JSON (`{"nodes": [{"id", "name"?, "kind"?,
     /// "tau"?}], "edges": [{"from", "to"}]}`, `tau` in s, null = integrator) or an edge list
     /// (`from to` per line). Without time constants every state counts as fast.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "fmu")]
     graph: Option<PathBuf>,
+    /// Use the graph of this FMI 2.0 FMU: from its ModelStructure dependencies, or with
+    /// `--jacobian` from directional derivatives at the start point.
+    #[arg(long, value_name = "FMU")]
+    fmu: Option<PathBuf>,
+    /// With --fmu: edges from fmi2GetDirectionalDerivative at the start point (through the
+    /// plant's sparsity rule) instead of the structural dependencies.
+    #[arg(long, requires = "fmu")]
+    jacobian: bool,
+    /// With --fmu: the inputs that are disturbances (default: those whose description says
+    /// "disturbance").
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', requires = "fmu")]
+    disturbances: Option<Vec<String>>,
+    /// With --fmu: the controlled outputs (default: every Real output that is not a state).
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', requires = "fmu")]
+    outputs: Option<Vec<String>>,
     /// Also draw the adjacency matrix of A_e as SVG here.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// Run the community-detection benchmark (generated graphs, references) instead.
+    #[arg(long, conflicts_with_all = ["graph", "fmu"])]
+    bench: bool,
+    /// Benchmark graph sizes (nodes).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1000,100000,1000000",
+        requires = "bench"
+    )]
+    sizes: Vec<usize>,
+    /// Benchmark references to run beside ours (networkx, leidenalg; empty for none).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "networkx,leidenalg",
+        requires = "bench"
+    )]
+    references: Vec<String>,
+    /// Time limit of each reference run, s.
+    #[arg(long, default_value_t = 600.0, requires = "bench")]
+    reference_timeout: f64,
+    /// References are skipped on graphs with more nodes than this.
+    #[arg(long, default_value_t = 100_000, requires = "bench")]
+    reference_max_nodes: usize,
+    /// Benchmark folder (edge lists, reference labels, decompose-bench.json).
+    #[arg(long, value_name = "DIR", default_value = "results/decompose-bench", requires = "bench")]
+    bench_dir: PathBuf,
 }
 
 /// Time-constant definition.
@@ -57,43 +105,86 @@ enum Tau {
     Eigen,
 }
 
-/// Errors of `ies decompose`.
+/// Errors of `ies decompose`, each naming the step that failed.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The decomposition failed.
-    #[error("decomposition")]
-    Decomposition(#[from] DecompositionError),
-    /// Reading the graph file or writing the report failed.
-    #[error("I/O on {path}")]
-    Io {
+    /// Building the plant's graph failed.
+    #[error("building the plant's graph")]
+    Plant(#[source] DecompositionError),
+    /// Reading the graph file failed.
+    #[error("reading the graph file {path}")]
+    ReadGraph {
         /// The file.
         path: String,
         /// The cause.
+        #[source]
         source: std::io::Error,
     },
+    /// The graph file is malformed.
+    #[error("parsing the graph file {path}")]
+    ParseGraph {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: DecompositionError,
+    },
+    /// The graph file's time constants are malformed.
+    #[error("reading time constants from the graph file {path}")]
+    GraphTau {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// Building the FMU's graph failed.
+    #[error("building the graph of the FMU {path}")]
+    Fmu {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: fmu::FmuGraphError,
+    },
+    /// The decomposition failed.
+    #[error("decomposing the graph")]
+    Decomposition(#[source] DecompositionError),
+    /// Writing the exports or the picture failed.
+    #[error("writing the exports")]
+    Export(#[source] DecompositionError),
+    /// The benchmark failed.
+    #[error("running the benchmark")]
+    Bench(#[source] bench::BenchError),
     /// Writing to stdout failed.
-    #[error("writing the report")]
-    Stdout(#[from] std::io::Error),
-    /// The graph file's JSON is malformed.
-    #[error("reading time constants from the graph file")]
-    Json(#[from] serde_json::Error),
+    #[error("writing the report to stdout")]
+    Stdout(#[source] std::io::Error),
 }
 
 /// Reads a graph file and the states' time constants it may carry.
 fn read_graph(path: &Path) -> Result<(Graph, Vec<Option<f64>>), Error> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.display().to_string(),
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadGraph {
+        path: shown.clone(),
         source,
     })?;
     let is_json = path.extension().is_some_and(|e| e == "json");
     let graph = if is_json {
-        Graph::from_json_str(&text)?
+        Graph::from_json_str(&text)
     } else {
-        Graph::from_edge_list(&text)?
-    };
+        Graph::from_edge_list(&text)
+    }
+    .map_err(|source| Error::ParseGraph {
+        path: shown.clone(),
+        source,
+    })?;
     let mut tau: Vec<Option<f64>> = vec![Some(1.0); graph.nodes_of(NodeKind::State).len()];
     if is_json {
-        let value: serde_json::Value = serde_json::from_str(&text)?;
+        let value: serde_json::Value =
+            serde_json::from_str(&text).map_err(|source| Error::GraphTau {
+                path: shown,
+                source,
+            })?;
         let states = graph.nodes_of(NodeKind::State);
         if let Some(nodes) = value.get("nodes").and_then(|n| n.as_array()) {
             for node in nodes {
@@ -114,20 +205,68 @@ fn read_graph(path: &Path) -> Result<(Graph, Vec<Option<f64>>), Error> {
     Ok((graph, tau))
 }
 
+/// The benchmark, its table (or JSON) on stdout.
+fn run_bench(args: &Args) -> Result<(), Error> {
+    let settings = bench::BenchSettings {
+        sizes: args.sizes.clone(),
+        seed: args.seed,
+        references: args
+            .references
+            .iter()
+            .filter(|r| !r.is_empty())
+            .cloned()
+            .collect(),
+        reference_timeout: Duration::from_secs_f64(args.reference_timeout.max(0.0)),
+        reference_max_nodes: args.reference_max_nodes,
+        dir: args.bench_dir.clone(),
+    };
+    let report = bench::run(&settings).map_err(Error::Bench)?;
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        serde_json::to_writer_pretty(&mut out, &report).map_err(|e| Error::Stdout(e.into()))?;
+        writeln!(out).map_err(Error::Stdout)
+    } else {
+        bench::print_table(&mut out, &report).map_err(Error::Stdout)
+    }
+}
+
 /// Runs `ies decompose`.
 pub fn run(args: &Args) -> Result<(), Error> {
+    if args.bench {
+        return run_bench(args);
+    }
     let method = match args.time_constants {
         Tau::Diagonal => TimeConstantMethod::Diagonal,
         Tau::Eigen => TimeConstantMethod::Eigen,
     };
     let start = Instant::now();
-    let (graph, tau, other_tau) = match &args.graph {
-        Some(path) => {
+    let mut source = serde_json::json!({"kind": "plant"});
+    let (graph, tau, other_tau) = match (&args.graph, &args.fmu) {
+        (Some(path), _) => {
             let (g, t) = read_graph(path)?;
+            source = serde_json::json!({"kind": "graph file", "path": path});
             (g, t, None)
         }
-        None => {
-            let sys = plant_system(&plant_model::Plant::default(), None)?;
+        (None, Some(path)) => {
+            let roles = fmu::Roles {
+                disturbances: args.disturbances.clone(),
+                outputs: args.outputs.clone(),
+            };
+            let f = fmu::fmu_graph(path, &roles, args.jacobian).map_err(|source| Error::Fmu {
+                path: path.display().to_string(),
+                source,
+            })?;
+            source = serde_json::json!({
+                "kind": "fmu",
+                "path": path,
+                "model_name": f.model_name,
+                "edges_from": if args.jacobian { "directional derivatives" } else { "model structure" },
+                "time_constants_from": if f.tau_from_derivatives { "directional derivatives (diagonal)" } else { "none (every state fast)" },
+            });
+            (f.graph, f.tau, None)
+        }
+        (None, None) => {
+            let sys = plant_system(&plant_model::Plant::default(), None).map_err(Error::Plant)?;
             let (used, other, key) = match method {
                 TimeConstantMethod::Diagonal => (sys.tau_diagonal, sys.tau_eigen, "tau_eigen"),
                 TimeConstantMethod::Eigen => (sys.tau_eigen, sys.tau_diagonal, "tau_diagonal"),
@@ -146,12 +285,13 @@ pub fn run(args: &Args) -> Result<(), Error> {
         },
         ..DecompositionParams::default()
     };
-    let d = decompose(graph, &tau, &params)?;
+    let d = decompose(graph, &tau, &params).map_err(Error::Decomposition)?;
     let mut report = report_json(&d, other_tau.as_ref().map(|(k, t)| (*k, t.as_slice())));
     report["graph_build_seconds"] = serde_json::json!(build_seconds);
     report["params"] = serde_json::json!(params);
+    report["source"] = source;
     if let Some(dir) = &args.out {
-        write_all(&d, &report, dir)?;
+        write_all(&d, &report, dir).map_err(Error::Export)?;
     }
     if let Some(path) = &args.plot {
         write_adjacency_svg(
@@ -159,181 +299,18 @@ pub fn run(args: &Args) -> Result<(), Error> {
             Some(&d.vertical.scale),
             "Adjacency matrix A_e (row <- column)",
             path,
-        )?;
+        )
+        .map_err(Error::Export)?;
     }
     let mut out = std::io::stdout().lock();
     if args.json {
-        serde_json::to_writer_pretty(&mut out, &report)?;
-        writeln!(out)?;
+        serde_json::to_writer_pretty(&mut out, &report).map_err(|e| Error::Stdout(e.into()))?;
+        writeln!(out).map_err(Error::Stdout)?;
     } else {
-        print_tables(&mut out, &d, build_seconds)?;
+        tables::print_tables(&mut out, &d, build_seconds).map_err(Error::Stdout)?;
         if let Some(dir) = &args.out {
-            writeln!(out, "exports written to {}", dir.display())?;
+            writeln!(out, "exports written to {}", dir.display()).map_err(Error::Stdout)?;
         }
     }
-    Ok(())
-}
-
-fn join(d: &Decomposition, nodes: &[usize]) -> String {
-    d.ids(nodes).join(", ")
-}
-
-fn print_subsystems(
-    out: &mut impl Write,
-    d: &Decomposition,
-    subs: &[Subsystem],
-) -> std::io::Result<()> {
-    for s in subs {
-        writeln!(out, "  {} ({:?})", s.name, s.scale)?;
-        writeln!(out, "    states   {}", join(d, &s.states))?;
-        writeln!(out, "    inputs   {}", join(d, &s.inputs))?;
-        if !s.disturbances.is_empty() {
-            writeln!(out, "    disturb. {}", join(d, &s.disturbances))?;
-        }
-        writeln!(out, "    outputs  {}", join(d, &s.outputs))?;
-        writeln!(out, "    x-bar    {}", join(d, &s.coupled_states))?;
-        writeln!(out, "    u-bar    {}", join(d, &s.coupled_inputs))?;
-        if !s.coupled_disturbances.is_empty() {
-            writeln!(out, "    w-bar    {}", join(d, &s.coupled_disturbances))?;
-        }
-    }
-    Ok(())
-}
-
-fn print_tables(
-    out: &mut impl Write,
-    d: &Decomposition,
-    build_seconds: f64,
-) -> std::io::Result<()> {
-    let g = &d.graph;
-    let v = &d.vertical;
-    writeln!(
-        out,
-        "graph A_e: {} nodes, {} edges (built in {:.1} ms); A_f: {} edges",
-        g.node_count(),
-        g.edge_count(),
-        build_seconds * 1e3,
-        d.fast_graph.edge_count()
-    )?;
-    writeln!(out, "\ntime constants (s):")?;
-    for t in &v.time_constants {
-        let tau = t
-            .tau
-            .map_or("inf (not decaying)".to_string(), |x| format!("{x:.4}"));
-        writeln!(
-            out,
-            "  {:<5} {:<8} {:>20}  {:?}",
-            t.id,
-            g.nodes()[t.node].name,
-            tau,
-            t.scale
-        )?;
-    }
-    if let Some((lo, hi)) = v.gap {
-        writeln!(
-            out,
-            "largest gap: {lo:.4} s .. {hi:.4} s (ratio {:.1})",
-            hi / lo
-        )?;
-    }
-    if let (Some((f, tf)), Some((s, ts)), Some(eps)) = (v.tau_fast, v.tau_slow, v.epsilon) {
-        writeln!(
-            out,
-            "epsilon = tau_f / tau_s = {tf:.4} ({}) / {ts:.4} ({}) = {eps:.5}",
-            g.nodes()[f].id,
-            g.nodes()[s].id
-        )?;
-    }
-    writeln!(out, "x_s = {{{}}}", join(d, &v.slow_states))?;
-    writeln!(out, "x_f = {{{}}}", join(d, &v.fast_states))?;
-    writeln!(
-        out,
-        "u_s = {{{}}}, u_f = {{{}}}",
-        join(d, &v.slow_inputs),
-        join(d, &v.fast_inputs)
-    )?;
-    writeln!(
-        out,
-        "y_s = {{{}}}, y_f = {{{}}}",
-        join(d, &v.slow_outputs),
-        join(d, &v.fast_outputs)
-    )?;
-    let h = &d.horizontal;
-    writeln!(
-        out,
-        "\nAlgorithm 1 on A_f: M = {:.4} with {} communities ({} loops, {} recurrences, {:.3} ms); Step 2.2 alone: M = {:.4}, {} communities",
-        h.modularity,
-        h.communities.len(),
-        h.loops,
-        h.recurrences,
-        d.horizontal_seconds * 1e3,
-        h.unconstrained_modularity,
-        h.unconstrained_communities
-    )?;
-    for (k, c) in h.communities.iter().enumerate() {
-        writeln!(out, "  community {}: {}", k + 1, join(d, c))?;
-    }
-    writeln!(out, "  isolated: {}", join(d, &h.isolated))?;
-    writeln!(
-        out,
-        "\nsubsystems, vertical first (eq. 3 and eq. 9; fast outputs shared, Remark 1):"
-    )?;
-    print_subsystems(out, d, &d.subsystems)?;
-    let hf = &d.horizontal_first;
-    writeln!(
-        out,
-        "\nhorizontal first: Algorithm 1 on A_e: M = {:.4} with {} communities",
-        hf.modularity,
-        hf.communities.len()
-    )?;
-    for (k, c) in hf.communities.iter().enumerate() {
-        writeln!(out, "  community {}: {}", k + 1, join(d, c))?;
-    }
-    writeln!(
-        out,
-        "subsystems, horizontal first (each community split by time scale):"
-    )?;
-    print_subsystems(out, d, &d.horizontal_first_subsystems)?;
-    let (a, b) = (&d.comparison.vertical_first, &d.comparison.horizontal_first);
-    writeln!(
-        out,
-        "\ncomparison (paper Fig. 6)        vertical first   horizontal first"
-    )?;
-    writeln!(
-        out,
-        "  subsystems                     {:>14}   {:>16}",
-        a.subsystems, b.subsystems
-    )?;
-    writeln!(
-        out,
-        "  states per subsystem           {:>14}   {:>16}",
-        format!("{:?}", a.states_per_subsystem),
-        format!("{:?}", b.states_per_subsystem)
-    )?;
-    writeln!(
-        out,
-        "  subsystems with slow states    {:>14}   {:>16}",
-        a.slow_subsystems, b.slow_subsystems
-    )?;
-    writeln!(
-        out,
-        "  single-state subsystems        {:>14}   {:>16}",
-        a.single_state_subsystems, b.single_state_subsystems
-    )?;
-    writeln!(
-        out,
-        "  communities mixing time scales {:>14}   {:>16}",
-        a.mixed_time_scale_communities, b.mixed_time_scale_communities
-    )?;
-    writeln!(
-        out,
-        "  coupling edges                 {:>14}   {:>16}",
-        a.coupling_edges, b.coupling_edges
-    )?;
-    writeln!(
-        out,
-        "  coupling links (pairs)         {:>14}   {:>16}",
-        a.coupling_links, b.coupling_links
-    )?;
     Ok(())
 }
