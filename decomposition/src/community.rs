@@ -19,8 +19,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::graph::Graph;
 use super::csr::WGraph;
+use super::graph::Graph;
 use super::louvain::{fast_unfolding, greedy_moves};
 use super::modularity::{compact_labels, ModularityState};
 use super::DecompositionError;

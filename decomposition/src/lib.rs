@@ -26,8 +26,8 @@ pub mod graph;
 pub mod louvain;
 pub mod modularity;
 pub mod pipeline;
-pub mod planted;
 pub mod plant;
+pub mod planted;
 pub mod subsystem;
 pub mod vertical;
 
@@ -42,8 +42,8 @@ pub use graph::{
 pub use louvain::{louvain, LouvainParams, LouvainResult};
 pub use modularity::{modularity, modularity_eq6};
 pub use pipeline::{decompose, Comparison, Decomposition, DecompositionParams};
-pub use planted::{normalized_mutual_information, planted_graph, PlantedGraph, PlantedParams};
 pub use plant::{plant_system, PlantSystem, TimeConstantMethod};
+pub use planted::{normalized_mutual_information, planted_graph, PlantedGraph, PlantedParams};
 pub use subsystem::{OrderSummary, Subsystem};
 pub use vertical::{vertical_split, TimeScale, VerticalParams, VerticalSplit};
 

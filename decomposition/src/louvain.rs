@@ -191,6 +191,10 @@ mod tests {
         assert!(nmi > 0.9, "NMI {nmi}");
         // At least as modular as the planted partition, up to a small shortfall.
         assert!(r.modularity > g.modularity(&truth) - 0.01);
-        assert_eq!(louvain(&g, &LouvainParams::default()), r, "seeded runs repeat");
+        assert_eq!(
+            louvain(&g, &LouvainParams::default()),
+            r,
+            "seeded runs repeat"
+        );
     }
 }

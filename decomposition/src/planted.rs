@@ -192,10 +192,13 @@ pub fn planted_graph(params: &PlantedParams) -> Result<PlantedGraph, Decompositi
         community_start.push(lo + s);
     }
     // Out-degrees and in-propensities.
-    let k_min = lower_cutoff(params.degree_exponent, params.mean_degree, params.max_degree);
-    let draw_degree = |rng: &mut ChaCha8Rng| {
-        power_law(rng, params.degree_exponent, k_min, params.max_degree)
-    };
+    let k_min = lower_cutoff(
+        params.degree_exponent,
+        params.mean_degree,
+        params.max_degree,
+    );
+    let draw_degree =
+        |rng: &mut ChaCha8Rng| power_law(rng, params.degree_exponent, k_min, params.max_degree);
     let out_degree: Vec<f64> = (0..n).map(|_| draw_degree(&mut rng)).collect();
     // Prefix sums of the in-propensity over `members` (community order).
     let mut prefix = Vec::with_capacity(n + 1);
@@ -306,7 +309,10 @@ mod tests {
 
     #[test]
     fn nmi_of_known_partitions() {
-        assert!((normalized_mutual_information(&[0, 0, 1, 1], &[5, 5, 2, 2]).unwrap() - 1.0).abs() < 1e-15);
+        assert!(
+            (normalized_mutual_information(&[0, 0, 1, 1], &[5, 5, 2, 2]).unwrap() - 1.0).abs()
+                < 1e-15
+        );
         // A = {01}{23}, B = {012}{3}: H(A) = ln 2, H(B) = -(3/4 ln 3/4 + 1/4 ln 1/4),
         // H(A, B) = -(2 · 1/4 ln 1/4 + 1/2 ln 1/2).
         let h_a = 2f64.ln();
@@ -335,11 +341,19 @@ mod tests {
             .filter(|&&(a, b)| g.communities[a as usize] == g.communities[b as usize])
             .count() as f64
             / g.edges.len() as f64;
-        assert!((inside - (1.0 - p.mixing)).abs() < 0.03, "inside fraction {inside}");
+        assert!(
+            (inside - (1.0 - p.mixing)).abs() < 0.03,
+            "inside fraction {inside}"
+        );
         assert!(g.community_count >= 5000 / 500 && g.community_count <= 5000 / 50);
         let h = planted_graph(&p).unwrap();
         assert_eq!(g.edges, h.edges);
         assert_eq!(g.communities, h.communities);
-        assert!(planted_graph(&PlantedParams { mixing: 0.0, max_degree: 80.0, ..p }).is_err());
+        assert!(planted_graph(&PlantedParams {
+            mixing: 0.0,
+            max_degree: 80.0,
+            ..p
+        })
+        .is_err());
     }
 }

@@ -10,10 +10,10 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::community::{algorithm1, exhaustive_partition, Algorithm1Params};
+use super::csr::WGraph;
 use super::graph::{
     graph_from_jacobians, Edge, Graph, JacobianBlocks, Node, NodeKind, SparsityRule, VariableNames,
 };
-use super::csr::WGraph;
 use super::modularity::{modularity, modularity_eq6, ModularityState};
 use super::pipeline::{decompose, DecompositionParams};
 use super::plant::{plant_system, plant_variable_names};

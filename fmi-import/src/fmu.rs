@@ -192,11 +192,12 @@ impl Fmu {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut entry = archive
-            .by_name("modelDescription.xml")
-            .map_err(|_| Error::NoModelDescription {
-                path: path.to_path_buf(),
-            })?;
+        let mut entry =
+            archive
+                .by_name("modelDescription.xml")
+                .map_err(|_| Error::NoModelDescription {
+                    path: path.to_path_buf(),
+                })?;
         let mut xml = String::new();
         std::io::Read::read_to_string(&mut entry, &mut xml).map_err(|source| Error::Io {
             path: path.join("modelDescription.xml"),

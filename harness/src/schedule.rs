@@ -268,7 +268,11 @@ fn draw(path: &Path, plan: &Schedule) -> Result<(), String> {
         .y_label_area_size(50)
         .build_cartesian_2d(hours.clone(), lo..hi * 1.05)
         .map_err(|x| e(&x))?;
-    chart.configure_mesh().x_desc("hour").draw().map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("hour")
+        .draw()
+        .map_err(|x| e(&x))?;
     let steps = |v: &[f64]| -> Vec<(f64, f64)> {
         v.iter()
             .enumerate()
@@ -285,7 +289,11 @@ fn draw(path: &Path, plan: &Schedule) -> Result<(), String> {
         .y_label_area_size(50)
         .build_cartesian_2d(hours, 0f64..1.05f64)
         .map_err(|x| e(&x))?;
-    chart.configure_mesh().x_desc("hour").draw().map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("hour")
+        .draw()
+        .map_err(|x| e(&x))?;
     let ends = |initial: f64, v: &[f64]| -> Vec<(f64, f64)> {
         std::iter::once((0.0, initial))
             .chain(v.iter().enumerate().map(|(h, &y)| (h as f64 + 1.0, y)))

@@ -154,8 +154,12 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Algorithm 1 with the paper's settings on the plant's `A_f`, median of `runs` wall times.
 fn time_algorithm1_on_plant(runs: usize) -> Result<f64, BenchError> {
     let sys = plant_system(&plant_model::Plant::default(), None).map_err(step("plant graph"))?;
-    let d = decompose(sys.graph, &sys.tau_diagonal, &DecompositionParams::default())
-        .map_err(step("plant decomposition"))?;
+    let d = decompose(
+        sys.graph,
+        &sys.tau_diagonal,
+        &DecompositionParams::default(),
+    )
+    .map_err(step("plant decomposition"))?;
     let params = Algorithm1Params {
         max_communities: Some(3),
         ..Algorithm1Params::default()
@@ -206,7 +210,8 @@ fn run_reference(
     truth: &[usize],
     settings: &BenchSettings,
 ) -> MethodFigures {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/bench/community_reference.py");
+    let script =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/bench/community_reference.py");
     let labels_file = settings
         .dir
         .join(format!("labels-{method}-{}.txt", g.node_count()));
@@ -408,7 +413,9 @@ pub fn print_table(out: &mut impl Write, r: &BenchReport) -> std::io::Result<()>
                 cell(m.modularity, 5),
                 cell(m.nmi, 4),
                 m.communities.map_or("-".into(), |c| c.to_string()),
-                m.note.as_ref().map_or(String::new(), |n| format!("  ({n})"))
+                m.note
+                    .as_ref()
+                    .map_or(String::new(), |n| format!("  ({n})"))
             )?;
         }
     }

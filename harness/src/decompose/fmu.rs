@@ -123,7 +123,9 @@ impl Layout {
                 .ok_or_else(|| FmuGraphError::Name(format!("{what} {name:?} is not a variable")))
         };
         let real_inputs: Vec<usize> = (0..vars.len())
-            .filter(|&i| vars[i].causality == Causality::Input && vars[i].var_type() == VarType::Real)
+            .filter(|&i| {
+                vars[i].causality == Causality::Input && vars[i].var_type() == VarType::Real
+            })
             .collect();
         let is_disturbance: Vec<bool> = match &roles.disturbances {
             Some(names) => {
@@ -332,9 +334,9 @@ pub fn fmu_graph(path: &Path, roles: &Roles, jacobian: bool) -> Result<FmuGraph,
         None
     };
     let tau = match &numeric {
-        Some((j, _)) => plant_model::analysis::diagonal_time_constants(
-            &j.view((0, 0), (nx, nx)).into_owned(),
-        ),
+        Some((j, _)) => {
+            plant_model::analysis::diagonal_time_constants(&j.view((0, 0), (nx, nx)).into_owned())
+        }
         None => vec![Some(1.0); nx],
     };
     let graph = match (&numeric, jacobian) {

@@ -94,7 +94,12 @@ pub struct Args {
     #[arg(long, default_value_t = 100_000, requires = "bench")]
     reference_max_nodes: usize,
     /// Benchmark folder (edge lists, reference labels, decompose-bench.json).
-    #[arg(long, value_name = "DIR", default_value = "results/decompose-bench", requires = "bench")]
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "results/decompose-bench",
+        requires = "bench"
+    )]
     bench_dir: PathBuf,
 }
 
