@@ -1,8 +1,8 @@
 """Shared fixtures for the cross-tool tests.
 
-The Rust artefacts are built once per session with cargo. The `ies` binary is built with the
-dev profile, whose dependencies are optimized (workspace Cargo.toml), so it shares the build of
-`cargo test` instead of compiling the whole dependency tree a second time in release mode.
+The Rust artefacts are built once per session with cargo. The `ies` binary is the one `cargo
+test` built (`$IES_BIN`, set by tests/run-all.sh), so the workspace is not compiled a second time
+in another profile; without `$IES_BIN` it is built here with the dev profile.
 """
 import os
 import pathlib
@@ -24,7 +24,13 @@ def workspace_root() -> pathlib.Path:
 
 @pytest.fixture(scope="session")
 def ies_bin() -> pathlib.Path:
-    """The `ies` command line."""
+    """The `ies` command line: `$IES_BIN` when set (tests/run-all.sh points it at the binary
+    `cargo test` built for the harness's integration tests), otherwise built here."""
+    given = os.environ.get("IES_BIN")
+    if given:
+        path = pathlib.Path(given)
+        assert path.is_file(), f"IES_BIN={given} is not a file"
+        return path
     subprocess.run(
         ["cargo", "build", "--quiet", "-p", "harness", "--bin", "ies"],
         cwd=ROOT,

@@ -8,7 +8,17 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
+# Each step prints its wall time, so a slow run shows where its time went.
+step_start=$SECONDS
+step() {
+    echo "   (previous step: $((SECONDS - step_start)) s; total $SECONDS s)"
+    step_start=$SECONDS
+    echo "== $*"
+}
+
+step "system packages (tests/setup-system.sh)"
 bash "$root/tests/setup-system.sh"
+step "Python environment (tests/requirements.txt)"
 
 venv="$root/.venv"
 if [[ ! -x "$venv/bin/python" ]]; then
@@ -19,16 +29,19 @@ fi
 export IES_PYTHON="$venv/bin/python"
 export PATH="$venv/bin:$PATH"
 
-echo "== cargo fmt --check"
+step "cargo fmt --check"
 cargo fmt --all -- --check
-echo "== cargo clippy (all targets, -D warnings)"
+step "cargo clippy (all targets, -D warnings)"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
-echo "== FMU (cargo xtask fmu)"
+step "FMU (cargo xtask fmu)"
 cargo xtask fmu
 export IES_FMU="${CARGO_TARGET_DIR:-$root/target}/fmu/ies.fmu"
-echo "== cargo test"
+step "cargo test"
 cargo test --workspace --quiet 2>&1 | tee /tmp/ies-cargo-test.log
-echo "== cargo test: fmi-import against the fmi crate (second, independent importer)"
+# The harness's integration tests made the `ies` binary (test profile); pytest uses it as it is.
+export IES_BIN="${CARGO_TARGET_DIR:-$root/target}/debug/ies"
+step "cargo test: fmi-import against the fmi crate (second, independent importer)"
 cargo test -p fmi-import --features fmi-crate --quiet --test fmi_crate
-echo "== cross-tool tests (pytest)"
+step "cross-tool tests (pytest)"
 "$venv/bin/python" -m pytest -q tests
+step "done"

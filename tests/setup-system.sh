@@ -7,9 +7,11 @@ set -euo pipefail
 # System packages: cmake and libclang build HiGHS (highs-sys) and the `fmi` crate's bindings;
 # pkg-config, fontconfig and a font let plotters draw the text of the PNG figures of `ies run`.
 missing=()
-for pkg in cmake libclang-dev pkg-config libfontconfig1-dev fontconfig fonts-dejavu-core npm chromium; do
+for pkg in cmake libclang-dev pkg-config libfontconfig1-dev fontconfig fonts-dejavu-core chromium; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
+# npm: the machine's Node.js usually brings its own (not Debian's package, which would conflict).
+command -v npm >/dev/null 2>&1 || missing+=(npm)
 if (( ${#missing[@]} )); then
     sudo_cmd=()
     [[ $(id -u) -eq 0 ]] || sudo_cmd=(sudo)
@@ -19,3 +21,7 @@ fi
 
 # The results page's plotly.js and its browser test's playwright-core (web/package.json).
 (cd "$(dirname "$0")/../web" && npm install --silent --no-audit --no-fund)
+
+# HiGHS as a shared library under /usr/local (built once from highs-sys's vendored source), so
+# cargo does not compile its C++ sources again in every profile.
+bash "$(dirname "$0")/install-highs.sh"
