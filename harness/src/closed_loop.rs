@@ -7,6 +7,8 @@
 //! calls `fmi2DoStep(t_k, h)`. The indices of eq. (14) are sampled at t_{k+1}, after the step,
 //! against the instruction valid at t_{k+1} (see [`crate::kpi`] for units).
 
+use std::ops::ControlFlow;
+
 use controllers::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
 use fmi_import::{CommunicationGrid, Fmu, Instance, ModelDescription, VarType};
 use plant_model::index::x::{C_SOC, C_SOT, T_BR};
@@ -30,6 +32,34 @@ pub enum RunError {
     /// The settings are unusable.
     #[error("settings: {0}")]
     Settings(String),
+    /// The FMU returned a value that is not a finite number.
+    #[error("the FMU's {variable} is {value}")]
+    NonFinite {
+        /// The variable's name.
+        variable: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+/// How a run of [`run_with`] ended.
+#[derive(Debug)]
+pub enum RunEnd {
+    /// Every step ran.
+    Complete,
+    /// The caller stopped it (its progress callback returned `ControlFlow::Break`) after the
+    /// step that ended at `time`.
+    Stopped {
+        /// Last recorded time, s.
+        time: f64,
+    },
+    /// A step failed at `time`: the records before it are kept.
+    Failed {
+        /// Time of the communication point that failed, s.
+        time: f64,
+        /// What failed.
+        error: RunError,
+    },
 }
 
 /// The value references of the plant's variables in an FMU, resolved once by name.
@@ -83,6 +113,16 @@ impl PlantIo {
         fmu.get_real(&self.x, &mut x)?;
         let mut p_sl = [0.0];
         fmu.get_real(&[self.p_sl], &mut p_sl)?;
+        let named = STATES
+            .iter()
+            .map(|s| s.name)
+            .zip(x)
+            .chain([("P_sl", p_sl[0])]);
+        for (variable, value) in named {
+            if !value.is_finite() {
+                return Err(RunError::NonFinite { variable, value });
+            }
+        }
         let vrs: Vec<u32> = self.quantities.iter().map(|(_, vr)| *vr).collect();
         let mut q = vec![0.0; vrs.len()];
         fmu.get_real(&vrs, &mut q)?;
@@ -197,6 +237,36 @@ pub fn run(
     settings: &RunSettings,
     mut progress: impl FnMut(u64, u64, &Kpis),
 ) -> Result<RunOutput, RunError> {
+    let (out, end) = run_with(
+        fmu,
+        scenario,
+        realization,
+        schedule,
+        controller,
+        settings,
+        |k, steps, kpis| {
+            progress(k, steps, kpis);
+            ControlFlow::Continue(())
+        },
+    )?;
+    match end {
+        RunEnd::Failed { error, .. } => Err(error),
+        RunEnd::Complete | RunEnd::Stopped { .. } => Ok(out),
+    }
+}
+
+/// [`run`] that keeps what was computed: after the set-up (errors there are `Err`), a failed
+/// step or a `ControlFlow::Break` of `progress` ends the run with the records up to it and the
+/// indices over them ([`RunEnd`] says how it ended).
+pub fn run_with(
+    fmu: &Fmu,
+    scenario: &Scenario,
+    realization: &Realization,
+    schedule: &Schedule,
+    controller: &mut dyn Controller,
+    settings: &RunSettings,
+    mut progress: impl FnMut(u64, u64, &Kpis) -> ControlFlow<()>,
+) -> Result<(RunOutput, RunEnd), RunError> {
     if !(settings.step > 0.0 && settings.duration > 0.0) {
         return Err(RunError::Settings(format!(
             "step {} s and duration {} s must be positive",
@@ -215,76 +285,99 @@ pub fn run(
     let norm = Normalization::default();
     let mut kpis = Kpis::default();
     let mut records = Vec::with_capacity(steps as usize + 1);
+    let mut end = RunEnd::Complete;
     for k in 0..=steps {
         let t = grid.time(k);
-        let (x, p_sl, q) = io.measure(&mut inst)?;
-        let w = realization.disturbance(t);
-        let xi = realization.xi(t);
-        let baseline = schedule.baseline_at(t);
-        let m = Measurement {
-            t,
-            x,
-            y: [p_sl, x[T_BR]],
-            w,
-            xi,
-        };
-        if k > 0 {
-            let prev_u = records.last().map_or([0.0; NU], |r: &Record| r.u);
-            kpis.add(&Sample {
-                dt_s: settings.step,
-                p_sl_kw: p_sl,
-                t_br_degc: x[T_BR],
+        let mut step = || -> Result<ControlFlow<()>, RunError> {
+            let (x, p_sl, q) = io.measure(&mut inst)?;
+            let w = realization.disturbance(t);
+            let xi = realization.xi(t);
+            let baseline = schedule.baseline_at(t);
+            let m = Measurement {
+                t,
+                x,
+                y: [p_sl, x[T_BR]],
+                w,
+                xi,
+            };
+            if k > 0 {
+                let prev_u = records.last().map_or([0.0; NU], |r: &Record| r.u);
+                kpis.add(&Sample {
+                    dt_s: settings.step,
+                    p_sl_kw: p_sl,
+                    t_br_degc: x[T_BR],
+                    xi,
+                    baseline_kw: baseline,
+                    comfort_degc: {
+                        let [lo, hi] = scenario.comfort.band(t);
+                        (lo, hi)
+                    },
+                    p_d_kw: w[2],
+                    fuel_kg_s: prev_u[0] + prev_u[1],
+                    p_mg: scenario.prices.p_mg,
+                    p_se: scenario.prices.p_se(t),
+                    p_cm: scenario.prices.p_cm(t),
+                    p_pn: scenario.prices.p_pn(t),
+                    p_f: scenario.prices.p_f,
+                });
+            }
+            let (action, decision) = if k < steps {
+                let (a, d) = controller.act(&m)?;
+                io.apply(&mut inst, &a, &w)?;
+                (a, d)
+            } else {
+                let last = records.last().map_or(
+                    Action {
+                        u: [0.0; NU],
+                        z: [0; NZ],
+                    },
+                    |r: &Record| Action { u: r.u, z: r.z },
+                );
+                (last, Decision::default())
+            };
+            records.push(Record {
+                time: t,
+                u: action.u,
+                z: action.z,
+                w,
+                x,
+                p_sl,
+                q,
                 xi,
                 baseline_kw: baseline,
-                comfort_degc: {
-                    let [lo, hi] = scenario.comfort.band(t);
-                    (lo, hi)
-                },
-                p_d_kw: w[2],
-                fuel_kg_s: prev_u[0] + prev_u[1],
-                p_mg: scenario.prices.p_mg,
-                p_se: scenario.prices.p_se(t),
-                p_cm: scenario.prices.p_cm(t),
-                p_pn: scenario.prices.p_pn(t),
-                p_f: scenario.prices.p_f,
+                instruction_kw: (1.0 + xi) * baseline,
+                storage_ref: [schedule.soc_ref_at(t), schedule.sot_ref_at(t)],
+                kpis,
+                decision,
             });
-        }
-        let (action, decision) = if k < steps {
-            let (a, d) = controller.act(&m)?;
-            io.apply(&mut inst, &a, &w)?;
-            (a, d)
-        } else {
-            let last = records.last().map_or(
-                Action {
-                    u: [0.0; NU],
-                    z: [0; NZ],
-                },
-                |r: &Record| Action { u: r.u, z: r.z },
-            );
-            (last, Decision::default())
+            if k < steps {
+                inst.do_grid_step(&grid, k)?;
+            }
+            Ok(progress(k, steps, &kpis))
         };
-        records.push(Record {
-            time: t,
-            u: action.u,
-            z: action.z,
-            w,
-            x,
-            p_sl,
-            q,
-            xi,
-            baseline_kw: baseline,
-            instruction_kw: (1.0 + xi) * baseline,
-            storage_ref: [schedule.soc_ref_at(t), schedule.sot_ref_at(t)],
-            kpis,
-            decision,
-        });
-        if k < steps {
-            inst.do_grid_step(&grid, k)?;
+        match step() {
+            Ok(ControlFlow::Continue(())) => {}
+            Ok(ControlFlow::Break(())) => {
+                end = RunEnd::Stopped { time: t };
+                break;
+            }
+            Err(error) => {
+                end = RunEnd::Failed { time: t, error };
+                break;
+            }
         }
-        progress(k, steps, &kpis);
     }
-    inst.terminate()?;
-    // The loop runs for k = 0..=steps, so there is always a record: x(t0) first, x(t_end) last.
+    if matches!(end, RunEnd::Complete) {
+        inst.terminate()?;
+    }
+    if records.is_empty() {
+        // Failed before the first record: nothing to keep.
+        return match end {
+            RunEnd::Failed { error, .. } => Err(error),
+            _ => Err(RunError::Settings("no communication point ran".into())),
+        };
+    }
+    // x(t0) first, the last measured state last.
     let (first, last) = (records[0].x, records[records.len() - 1].x);
     let params = Params::default();
     let delta = storage_correction(
@@ -293,10 +386,11 @@ pub fn run(
         (first[C_SOC], last[C_SOC]),
         (first[C_SOT], last[C_SOT]),
     );
-    Ok(RunOutput {
+    let out = RunOutput {
         controller: controller.name().to_string(),
         quantity_names: io.quantity_names(),
         records,
         kpis: kpis.finish(delta, &norm),
-    })
+    };
+    Ok((out, end))
 }

@@ -26,6 +26,8 @@ use federation::role::{Role, UnknownRole};
 use federation::site::{Site, SiteError};
 use scenario::{Case, Scenario};
 
+use crate::interrupt::Interrupt;
+use crate::progress::ProgressMode;
 use crate::run::{self, Kind, Study, StudyError, STEP_S};
 
 /// Default port of HELICS's zmq broker.
@@ -248,7 +250,7 @@ fn plant(
     let study = Study {
         case,
         kinds,
-        seed: site.seed,
+        seeds: vec![site.seed],
         start_s: t0,
         duration_s: duration,
         fmu: run::locate_fmu(args.fmu.as_deref())?,
@@ -256,8 +258,11 @@ fn plant(
             .out
             .clone()
             .unwrap_or_else(|| PathBuf::from(format!("results/case{}", case.number()))),
-        progress: false,
+        progress: ProgressMode::Hidden,
         jobs: Some(1),
+        shard: None,
+        interrupt: Interrupt::new(),
+        step_timeout_s: 600.0,
     };
     let helics = helics.clone();
     let factory = move |_: Kind, _: &Setup| -> Result<Box<dyn Controller>, ControlError> {
@@ -270,9 +275,7 @@ fn plant(
             })
     };
     let out = run::execute_with(&study, &factory)?;
-    for c in &out.capacities {
-        println!("{}", c.dir.join("tables.md").display());
-    }
+    println!("{}", out.out.join("tables.md").display());
     Ok(())
 }
 
@@ -359,13 +362,27 @@ fn local(args: &Args) -> Result<Vec<federation::launch::ChildReport>, FederateCl
 
 /// The P1 closed loop's wall time (s) and coordination rounds in a results folder.
 fn loop_figures(dir: &std::path::Path) -> Result<(f64, f64, u64), FederateCliError> {
-    let path = dir.join("summary.json");
+    // The one realization's folder, <dir>/seed_<seed>.
+    let realization = std::fs::read_dir(dir)
+        .ok()
+        .and_then(|entries| {
+            entries.filter_map(Result::ok).map(|e| e.path()).find(|p| {
+                p.file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with("seed_"))
+            })
+        })
+        .unwrap_or_else(|| dir.to_path_buf());
+    let path = realization.join("summary.json");
     let bad = |e: String| FederateCliError::Usage(format!("{}: {e}", path.display()));
-    let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let read = |p: std::path::PathBuf| -> Result<serde_json::Value, FederateCliError> {
+        let text = std::fs::read_to_string(&p).map_err(|e| bad(e.to_string()))?;
+        serde_json::from_str(&text).map_err(|e| bad(e.to_string()))
+    };
+    let v = read(path.clone())?;
+    let timings = read(realization.join("timings.json"))?;
     let p1 = &v["problems"]["P1"];
     let num = |x: &serde_json::Value| x.as_f64().ok_or_else(|| bad("P1 figures missing".into()));
-    let wall = num(&p1["wall_time_s"])?;
+    let wall = num(&timings["P1"]["wall_time_s"])?;
     let rounds = num(&p1["iterations"]["mean"])? * num(&p1["iterations"]["calls"])?;
     Ok((wall, rounds, p1["steps"].as_u64().unwrap_or(0)))
 }
@@ -389,13 +406,16 @@ fn bench(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
         run::execute(&Study {
             case: Case::from_number(args.case).map_err(SiteError::from)?,
             kinds: vec![Kind::Problem(Problem::P1)],
-            seed: site.seed,
+            seeds: vec![site.seed],
             start_s: t0,
             duration_s: duration,
             fmu: run::locate_fmu(args.fmu.as_deref())?,
             out: in_dir.clone(),
-            progress: false,
+            progress: ProgressMode::Hidden,
             jobs: None,
+            shard: None,
+            interrupt: Interrupt::new(),
+            step_timeout_s: 600.0,
         })?;
         let fed_dir = root.join(format!("federated_{rep}"));
         let fed_args = Args {

@@ -4,16 +4,19 @@
 //! - `E_p = sum_k |y1(k) - (1 + xi(k)) y_e^b(k)|`, kW, one term per control sample
 //!   (the fast sample, 5 s: 17,280 terms in 24 h). This is `sum_k J_1(k)^(1/2)`, eq. (5a).
 //! - `E_t = sum_k dist(y2(k), [y_sp,t^min(k), y_sp,t^max(k)])`, K, per control sample.
-//! - `E_e = sum_k -J_3(k) dt + Delta C_es`, CAD: the profit of eq. (5c) integrated over time,
-//!   with prices in CAD/MWh turned into CAD by the sample's energy (kW x dt / 3.6e6 MWh) and the
-//!   fuel cost p_f (CAD/kg) times the fuel burnt (kg/s x dt), plus the end-of-day value of the
-//!   energy left in the storages. The fine p_pn applies to the energy not delivered as
-//!   instructed, |y1 - (1 + xi) y_e^b| dt: the paper's squared norm in eq. (5c) is a smooth
-//!   penalty for the optimizer, not an amount of money.
+//! - `E_e = sum_k -J_3(k) dt + Delta C_es`, CAD (eq. 14c): the profit of eq. (5c) integrated
+//!   over time, with prices in CAD/MWh turned into CAD by the sample's energy (kW x dt / 3.6e6
+//!   MWh) and the fuel cost p_f (CAD/kg) times the fuel burnt (kg/s x dt), plus the end-of-day
+//!   value of the energy left in the storages. The fine is eq. (5c)'s as written, squared:
+//!   `p_pn ||y1 - (1 + xi) y_e^b||^2 dt`, p_pn read per kW of deviation squared (CAD/MWh per
+//!   kW), as the controllers' objectives price it (`p_pn / 1000 (y1 - P)^2` CAD/h).
+//! - `E_e_linear_fine`: the same profit with the fine on the energy not delivered as
+//!   instructed, `p_pn |y1 - (1 + xi) y_e^b| dt` (an amount of money in CAD; reported beside
+//!   E_e, never inside E_glb).
 //! - `E_glb = beta_1 E_p + beta_2 E_t - beta_3 E_e` with the paper's normalization factors
 //!   beta = (0.05, 3.5, 10).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Seconds per hour over kW per MW: kW x s x this = MWh.
 const MWH_PER_KW_S: f64 = 1.0 / 3.6e6;
@@ -94,19 +97,32 @@ impl Sample {
         (lo - self.t_br_degc).max(self.t_br_degc - hi).max(0.0)
     }
 
-    /// Profit over the sample, -J_3 dt, CAD.
-    pub fn profit_cad(&self) -> f64 {
-        let energy = |kw: f64| kw * self.dt_s * MWH_PER_KW_S;
-        self.p_mg * energy(self.p_d_kw)
-            + self.p_se * energy(self.p_sl_kw)
-            + self.p_cm * energy(self.xi.abs() * self.baseline_kw)
+    fn energy_mwh(&self, kw: f64) -> f64 {
+        kw * self.dt_s * MWH_PER_KW_S
+    }
+
+    /// Profit over the sample before the fine, CAD: the first four terms of -J_3 (eq. 5c).
+    fn gross_profit_cad(&self) -> f64 {
+        self.p_mg * self.energy_mwh(self.p_d_kw)
+            + self.p_se * self.energy_mwh(self.p_sl_kw)
+            + self.p_cm * self.energy_mwh(self.xi.abs() * self.baseline_kw)
             - self.p_f * self.fuel_kg_s * self.dt_s
-            - self.p_pn * energy(self.power_deviation_kw())
+    }
+
+    /// Profit over the sample, -J_3 dt (eq. 5c with its squared fine), CAD.
+    pub fn profit_cad(&self) -> f64 {
+        let d = self.power_deviation_kw();
+        self.gross_profit_cad() - self.p_pn * self.energy_mwh(d * d)
+    }
+
+    /// Profit over the sample with the fine on the undelivered energy instead, CAD.
+    pub fn profit_linear_fine_cad(&self) -> f64 {
+        self.gross_profit_cad() - self.p_pn * self.energy_mwh(self.power_deviation_kw())
     }
 }
 
 /// Running sums of the indices.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Kpis {
     /// E_p, kW summed over control samples.
     #[serde(rename = "E_p")]
@@ -114,8 +130,10 @@ pub struct Kpis {
     /// E_t, K summed over control samples.
     #[serde(rename = "E_t")]
     pub e_t: f64,
-    /// Profit so far, CAD, without the end-of-day storage correction.
+    /// Profit so far (eq. 5c), CAD, without the end-of-day storage correction.
     pub profit_cad: f64,
+    /// Profit so far with the linear fine, CAD, without the storage correction.
+    pub profit_linear_fine_cad: f64,
     /// Number of samples added.
     pub samples: u64,
 }
@@ -126,6 +144,7 @@ impl Kpis {
         self.e_p += s.power_deviation_kw();
         self.e_t += s.comfort_violation_k();
         self.profit_cad += s.profit_cad();
+        self.profit_linear_fine_cad += s.profit_linear_fine_cad();
         self.samples += 1;
     }
 
@@ -138,12 +157,13 @@ impl Kpis {
             e_e,
             e_glb: norm.e_glb(self.e_p, self.e_t, e_e),
             delta_c_es,
+            e_e_linear_fine: self.profit_linear_fine_cad + delta_c_es,
         }
     }
 }
 
 /// The indices of eq. (14) at the end of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FinalKpis {
     /// E_p, kW summed over control samples.
     #[serde(rename = "E_p")]
@@ -159,6 +179,10 @@ pub struct FinalKpis {
     pub e_glb: f64,
     /// The end-of-day storage correction inside E_e, CAD.
     pub delta_c_es: f64,
+    /// E_e with the fine on the undelivered energy (linear), CAD: an extra column, not in
+    /// E_glb.
+    #[serde(rename = "E_e_linear_fine")]
+    pub e_e_linear_fine: f64,
 }
 
 /// Share of a reference run's E_glb, percent (the paper's Tables 5 and 6 give each problem as
@@ -220,10 +244,14 @@ mod tests {
         assert!((s.power_deviation_kw() - 2.0).abs() < 1e-12);
         assert!((s.comfort_violation_k() - 0.5).abs() < 1e-12);
         let mwh = 5.0 / 3.6e6;
-        let expected = 80.0 * 57.5 * mwh + 20.0 * 90.0 * mwh + 30.0 * 8.0 * mwh
-            - 0.2 * 7.2e-3 * 5.0
-            - 30.0 * 2.0 * mwh;
-        assert!((s.profit_cad() - expected).abs() < 1e-15);
+        let gross = 80.0 * 57.5 * mwh + 20.0 * 90.0 * mwh + 30.0 * 8.0 * mwh - 0.2 * 7.2e-3 * 5.0;
+        // Eq. (5c): the fine on the squared deviation (2 kW -> 4 kW^2).
+        assert!((s.profit_cad() - (gross - 30.0 * 4.0 * mwh)).abs() < 1e-15);
+        assert!((s.profit_linear_fine_cad() - (gross - 30.0 * 2.0 * mwh)).abs() < 1e-15);
+        // A deviation below 1 kW is fined less when squared, above 1 kW more.
+        let small = Sample { p_sl_kw: 88.5, ..s };
+        assert!(small.profit_cad() > small.profit_linear_fine_cad());
+        assert!(s.profit_cad() < s.profit_linear_fine_cad());
         let below = Sample {
             t_br_degc: 21.0,
             ..s
@@ -248,6 +276,7 @@ mod tests {
         assert!((k.e_t - 0.5 * 17_280.0).abs() < 1e-6);
         let f = k.finish(-3.0, &Normalization::default());
         assert!((f.e_e - (17_280.0 * s.profit_cad() - 3.0)).abs() < 1e-9);
+        assert!((f.e_e_linear_fine - (17_280.0 * s.profit_linear_fine_cad() - 3.0)).abs() < 1e-9);
         assert!((f.e_glb - (0.05 * f.e_p + 3.5 * f.e_t - 10.0 * f.e_e)).abs() < 1e-9);
     }
 }

@@ -1,8 +1,8 @@
 //! `ies`: the command line of the integrated energy system project.
 //!
 //! Each subcommand lives in its own module; this file only parses arguments and reports errors
-//! readably (the error and its causes, no backtrace) with a non-zero exit status; a closed
-//! stdout ends it quietly with status 0 ([`pipe`]).
+//! readably (the error and each of its causes once, no backtrace) with a non-zero exit status;
+//! a closed stdout ends it quietly with status 0 ([`pipe`]).
 
 use std::process::ExitCode;
 
@@ -39,6 +39,9 @@ enum Command {
     /// The paper's closed-loop study through the FMU: P1..P4 (or the plan open loop) on one
     /// case, with KPIs, tables and figures.
     Run(harness::run::Args),
+    /// Joins the folders of a study's shards (`ies run --shard K/N`) into the study one
+    /// process would have written.
+    Merge(harness::shard::MergeArgs),
     /// Benchmarks: our MPC solves against CasADi + IPOPT on the same NLPs, FMU throughput,
     /// closed-loop wall times, peak memory.
     Bench(harness::bench::Args),
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
         Command::Decompose(args) => decompose::run(&args).map_err(Into::into),
         Command::Schedule(args) => schedule::run(&args).map_err(Into::into),
         Command::Run(args) => harness::run::main(&args).map_err(Into::into),
+        Command::Merge(args) => harness::shard::main(&args).map_err(Into::into),
         Command::Bench(args) => harness::bench::run(&args).map_err(Into::into),
         Command::Serve(args) => serve_cmd::run(&args).map_err(Into::into),
         Command::Federate(args) => harness::federate::main(&args).map_err(Into::into),
@@ -67,10 +71,18 @@ fn main() -> ExitCode {
         // stdout closed early (`ies ... | head`): not a failure.
         Err(err) if pipe::is_broken_pipe(err.as_ref()) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {err}");
+            // Each cause once: one whose text is already printed (an error that shows its
+            // source in its own message) is not repeated.
+            let mut printed = err.to_string();
+            eprintln!("error: {printed}");
             let mut source = err.source();
             while let Some(cause) = source {
-                eprintln!("  caused by: {cause}");
+                let text = cause.to_string();
+                if !printed.contains(&text) {
+                    eprintln!("  caused by: {text}");
+                    printed.push('\n');
+                    printed.push_str(&text);
+                }
                 source = cause.source();
             }
             ExitCode::FAILURE

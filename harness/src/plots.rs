@@ -15,7 +15,7 @@ use plotters::prelude::*;
 use scenario::Scenario;
 
 use crate::closed_loop::RunOutput;
-use crate::run::{Kind, ProblemSummary, Summary};
+use crate::results::{Kind, ProblemSummary, Summary};
 
 /// Result of drawing a figure.
 pub type PlotResult = Result<(), Box<dyn Error>>;

@@ -1,10 +1,15 @@
 //! The study's tables as Markdown: the indices of eq. (14) per controller (like the paper's
-//! Tables 5 and 6), the iteration statistics of the cooperating agents (like Table 7), solve
-//! times per agent against the 5 s and 60 s samples, and the Case 3 sweep.
+//! Tables 5 and 6) for one realization and over seeds (mean, standard deviation, min, max, and
+//! the paired differences with 95 % confidence intervals), the iteration statistics of the
+//! cooperating agents (like Table 7), the Case 3 sweep, and (in `timings.md`, apart from the
+//! computed results) solve times per agent against the 5 s and 60 s samples.
 
+use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use crate::run::Summary;
+use crate::layout::StudyDef;
+use crate::results::{RunTimings, Summary};
+use crate::stats::{CapacityStats, INDICES};
 
 /// How every index is sampled and in which unit (printed under each table).
 pub const SAMPLING_NOTE: &str = "\
@@ -13,9 +18,10 @@ the end of each sample t_(k+1) against the instruction valid then (17,280 terms 
 E_p = sum |P_sl - (1 + xi) y_e^b| in kW (a sum of kW values, not an energy); \
 E_t = sum of the distance of t_br to the comfort band in K; \
 E_e = the profit of eq. (5c) integrated over time in CAD (prices in CAD/MWh times each \
-sample's energy, fuel at p_f CAD/kg times kg burnt, the fine p_pn on the energy not delivered \
-as instructed), plus the end-of-day value of the energy left in the storages (delta_C_es, CAD); \
+sample's energy, fuel at p_f CAD/kg times kg burnt, minus the fine), plus the end-of-day value of the energy left in the storages (delta_C_es, CAD); \
 E_glb = 0.05 E_p + 3.5 E_t - 10 E_e (the paper's normalization). \
+E_e's fine is eq. (5c)'s squared deviation (p_pn per kW of deviation squared, as the \
+controllers price it); E_e_linear_fine fines the undelivered energy instead (not in E_glb). \
 Iterations are counted over the calls at which the cooperating agents iterated; solve times \
 are wall-clock seconds per agent call.";
 
@@ -45,59 +51,57 @@ fn pct(p: Option<f64>) -> String {
     p.map_or_else(|| "-".to_string(), |v| format!("{v:.1}"))
 }
 
-/// The tables of one capacity's runs.
+/// The tables of one realization's runs.
 pub fn capacity_tables(s: &Summary) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Case {}: capacity c = {:.0} %, seed {}, {} h at {} s steps\n",
+        "# Case {}: capacity c = {:.0} %, seed {}, {} h at {} s steps, preview {}\n",
         s.case,
         s.capacity * 100.0,
         s.seed,
         s.hours,
-        s.step_s
+        s.step_s,
+        s.preview
     );
     let _ = writeln!(md, "FMU GUID `{}`.\n", s.fmu_guid);
+    if !s.complete {
+        md.push_str("**Incomplete**: these runs stopped early (their indices cover the steps that ran):\n\n");
+        for (name, why) in s.incomplete.iter().chain(&s.errors) {
+            let _ = writeln!(md, "- {name}: {why}");
+        }
+        md.push('\n');
+    }
     let _ = writeln!(
         md,
         "## Performance indices (like the paper's Table {})\n",
         if s.case == 2 { 6 } else { 5 }
     );
     md.push_str(
-        "| Problem | E_p (kW) | E_t (K) | E_e (CAD) | delta_C_es (CAD) | E_glb | % of P4 |\n",
+        "| Problem | E_p (kW) | E_t (K) | E_e (CAD) | delta_C_es (CAD) | E_glb | % of P4 | E_e_linear_fine (CAD) |\n",
     );
-    md.push_str("|---|---:|---:|---:|---:|---:|---:|\n");
+    md.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for (name, p) in &s.problems {
         let _ = writeln!(
             md,
-            "| {name} | {:.1} | {:.1} | {:.2} | {:.2} | {:.1} | {} |",
+            "| {name} | {:.1} | {:.1} | {:.2} | {:.2} | {:.1} | {} | {:.2} |",
             p.kpis.e_p,
             p.kpis.e_t,
             p.kpis.e_e,
             p.kpis.delta_c_es,
             p.kpis.e_glb,
-            pct(p.percent_of_p4)
+            pct(p.percent_of_p4),
+            p.kpis.e_e_linear_fine
         );
     }
     for (name, e) in &s.errors {
-        let _ = writeln!(md, "| {name} | failed: {} | | | | | |", e.replace('|', "/"));
-    }
-    if let Some(paper) = paper_table(s.case) {
         let _ = writeln!(
             md,
-            "\nThe paper's Table {} (24 h) for comparison:\n",
-            if s.case == 2 { 6 } else { 5 }
+            "| {name} | failed: {} | | | | | | |",
+            e.replace('|', "/")
         );
-        md.push_str("| Problem | E_p (kW) | E_t (K) | E_e (CAD) | E_glb | % of P4 |\n");
-        md.push_str("|---|---:|---:|---:|---:|---:|\n");
-        for (i, (e_p, e_t, e_e, e_glb, pct)) in paper.iter().enumerate() {
-            let _ = writeln!(
-                md,
-                "| P{} | {e_p:.1} | {e_t:.1} | {e_e:.1} | {e_glb:.1} | {pct:.1} |",
-                i + 1
-            );
-        }
     }
+    paper_comparison(&mut md, s.case);
     if s.problems.values().any(|p| p.power_split.is_some()) {
         md.push_str(
             "\n## Where the supervisory controllers' power deviation comes from\n\n\
@@ -120,17 +124,50 @@ pub fn capacity_tables(s: &Summary) -> String {
         }
     }
     md.push_str("\n## Iterations of the cooperating agents (like the paper's Table 7)\n\n");
-    md.push_str("| Problem | mean | min | max | iterating calls | fallbacks |\n");
-    md.push_str("|---|---:|---:|---:|---:|---:|\n");
+    md.push_str("| Problem | mean | min | max | iterating calls | fallbacks | steps |\n");
+    md.push_str("|---|---:|---:|---:|---:|---:|---:|\n");
     for (name, p) in &s.problems {
         let it = &p.iterations;
         let _ = writeln!(
             md,
-            "| {name} | {:.2} | {} | {} | {} | {} |",
-            it.mean, it.min, it.max, it.calls, p.fallbacks
+            "| {name} | {:.2} | {} | {} | {} | {} | {} |",
+            it.mean, it.min, it.max, it.calls, p.fallbacks, p.steps
         );
     }
-    md.push_str("\n## Solve times per agent against their budgets\n\n");
+    let _ = writeln!(md, "\n{SAMPLING_NOTE}");
+    md
+}
+
+fn paper_comparison(md: &mut String, case: u32) {
+    if let Some(paper) = paper_table(case) {
+        let _ = writeln!(
+            md,
+            "\nThe paper's Table {} (24 h, one day) for comparison:\n",
+            if case == 2 { 6 } else { 5 }
+        );
+        md.push_str("| Problem | E_p (kW) | E_t (K) | E_e (CAD) | E_glb | % of P4 |\n");
+        md.push_str("|---|---:|---:|---:|---:|---:|\n");
+        for (i, (e_p, e_t, e_e, e_glb, pct)) in paper.iter().enumerate() {
+            let _ = writeln!(
+                md,
+                "| P{} | {e_p:.1} | {e_t:.1} | {e_e:.1} | {e_glb:.1} | {pct:.1} |",
+                i + 1
+            );
+        }
+    }
+}
+
+/// Wall-clock facts of one realization's runs (`timings.md`).
+pub fn timing_tables(s: &Summary, timings: &BTreeMap<String, RunTimings>) -> String {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Case {}: capacity c = {:.0} %, seed {}: wall-clock times\n",
+        s.case,
+        s.capacity * 100.0,
+        s.seed
+    );
+    md.push_str("## Solve times per agent against their budgets\n\n");
     md.push_str(
         "The budget is the agent's sample: 60 s for the slow EMPC (`slow`) and the upper \
         layer (`upper`), 5 s for every other agent. Runs share the machine's cores, so solve \
@@ -138,70 +175,144 @@ pub fn capacity_tables(s: &Summary) -> String {
     );
     md.push_str("| Problem | agent | solves | mean (s) | max (s) | budget (s) | over budget |\n");
     md.push_str("|---|---|---:|---:|---:|---:|---:|\n");
-    for (name, p) in &s.problems {
-        if p.solve_times.is_empty() {
+    for (name, t) in timings {
+        if t.solve_times.is_empty() {
             let _ = writeln!(md, "| {name} | (no optimizer) | 0 | - | - | - | - |");
         }
-        for (agent, t) in &p.solve_times {
+        for (agent, a) in &t.solve_times {
             let _ = writeln!(
                 md,
                 "| {name} | {agent} | {} | {:.4} | {:.4} | {:.0} | {} |",
-                t.solves, t.mean_s, t.max_s, t.budget_s, t.over_budget
+                a.solves, a.mean_s, a.max_s, a.budget_s, a.over_budget
             );
         }
     }
     md.push_str("\n## Wall time of the closed loops\n\n");
     md.push_str("| Problem | steps | wall time (s) |\n|---|---:|---:|\n");
-    for (name, p) in &s.problems {
-        let _ = writeln!(md, "| {name} | {} | {:.1} |", p.steps, p.wall_time_s);
+    for (name, t) in timings {
+        let steps = s.problems.get(name).map_or(0, |p| p.steps);
+        let _ = writeln!(md, "| {name} | {steps} | {:.1} |", t.wall_time_s);
     }
-    let _ = writeln!(md, "\n{SAMPLING_NOTE}");
     md
 }
 
-/// The Case 3 sweep: every index of every controller against the capacity.
-pub fn sweep_table(summaries: &[&Summary]) -> String {
-    let mut names: Vec<&String> = summaries.iter().flat_map(|s| s.problems.keys()).collect();
-    names.sort();
-    names.dedup();
+/// Significant digits for a statistic's table cell.
+fn num(v: f64) -> String {
+    if v.abs() >= 100.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+/// The statistics over seeds, per capacity: Tables 5 and 6 as mean, standard deviation, min
+/// and max per controller; the paired differences with 95 % intervals and the orderings they
+/// support; for a sweep, every index against the capacity.
+pub fn study_tables(def: &StudyDef, stats: &[CapacityStats]) -> String {
     let mut md = String::new();
-    if let Some(first) = summaries.first() {
+    let _ = writeln!(
+        md,
+        "# Case {}: {} seed(s) {:?}, {} h from {} h, preview {}\n",
+        def.case,
+        def.seeds.len(),
+        def.seeds,
+        def.hours,
+        def.start_h,
+        def.preview
+    );
+    md.push_str(
+        "Each index over the seeds whose run completed: mean, sample standard deviation, min, \
+        max (n runs). Paired differences A - B over the seeds both completed, with the 95 % \
+        Student-t confidence interval of the mean; an ordering is stated only where the \
+        interval excludes zero (smaller is better for E_p, E_t, E_glb; larger for E_e).\n\n",
+    );
+    let order: Vec<&String> = def.controllers.iter().collect();
+    for cs in stats {
         let _ = writeln!(
             md,
-            "# Case {}: indices against the available regulation capacity (seed {}, {} h)\n",
-            first.case, first.seed, first.hours
+            "## c = {:.0} % (like the paper's Table {})\n",
+            cs.capacity * 100.0,
+            if def.case == 2 { 6 } else { 5 }
         );
-    }
-    type Pick = fn(&crate::run::ProblemSummary) -> f64;
-    let indices: [(&str, Pick); 4] = [
-        ("E_glb", |p| p.kpis.e_glb),
-        ("E_p (kW)", |p| p.kpis.e_p),
-        ("E_t (K)", |p| p.kpis.e_t),
-        ("E_e (CAD)", |p| p.kpis.e_e),
-    ];
-    for (title, pick) in indices {
-        let _ = writeln!(md, "## {title}\n");
-        md.push_str("| c (%) |");
-        for n in &names {
-            let _ = write!(md, " {n} |");
-        }
-        md.push_str("\n|---:|");
-        md.push_str(&"---:|".repeat(names.len()));
-        md.push('\n');
-        for s in summaries {
-            let _ = write!(md, "| {:.0} |", s.capacity * 100.0);
-            for n in &names {
-                match s.problems.get(*n) {
-                    Some(p) => {
-                        let _ = write!(md, " {:.2} |", pick(p));
-                    }
-                    None => md.push_str(" failed |"),
+        md.push_str("| Problem | index | mean | std | min | max | n |\n");
+        md.push_str("|---|---|---:|---:|---:|---:|---:|\n");
+        for name in &order {
+            let Some(by_index) = cs.problems.get(*name) else {
+                let _ = writeln!(md, "| {name} | (no completed run) | | | | | |");
+                continue;
+            };
+            for (index, _) in INDICES {
+                if let Some(s) = by_index.get(index) {
+                    let _ = writeln!(
+                        md,
+                        "| {name} | {index} | {} | {} | {} | {} | {} |",
+                        num(s.mean),
+                        num(s.std),
+                        num(s.min),
+                        num(s.max),
+                        s.n
+                    );
                 }
+            }
+        }
+        md.push_str("\n### Paired differences\n\n");
+        md.push_str("| A - B | index | mean | 95 % CI | n | ordering |\n");
+        md.push_str("|---|---|---:|---|---:|---|\n");
+        for (i, a) in order.iter().enumerate() {
+            for b in &order[i + 1..] {
+                let Some(by_index) = cs.paired.get(&format!("{a}-{b}")) else {
+                    continue;
+                };
+                for (index, _) in INDICES {
+                    if let Some(p) = by_index.get(index) {
+                        let ci = match p.ci95 {
+                            [Some(lo), Some(hi)] => format!("[{}, {}]", num(lo), num(hi)),
+                            _ => "- (one pair)".to_string(),
+                        };
+                        let ordering = p
+                            .ordering(a, b)
+                            .unwrap_or_else(|| "not resolved".to_string());
+                        let _ = writeln!(
+                            md,
+                            "| {a} - {b} | {index} | {} | {ci} | {} | {ordering} |",
+                            num(p.mean),
+                            p.n
+                        );
+                    }
+                }
+            }
+        }
+        md.push('\n');
+    }
+    if stats.len() > 1 {
+        md.push_str("## Against the available regulation capacity (mean +- std over seeds)\n\n");
+        for (index, _) in INDICES {
+            let _ = writeln!(md, "### {index}\n");
+            md.push_str("| c (%) |");
+            for n in &order {
+                let _ = write!(md, " {n} |");
+            }
+            md.push_str("\n|---:|");
+            md.push_str(&"---:|".repeat(order.len()));
+            md.push('\n');
+            for cs in stats {
+                let _ = write!(md, "| {:.0} |", cs.capacity * 100.0);
+                for n in &order {
+                    match cs.problems.get(*n).and_then(|p| p.get(index)) {
+                        Some(s) => {
+                            let _ = write!(md, " {} +- {} |", num(s.mean), num(s.std));
+                        }
+                        None => md.push_str(" - |"),
+                    }
+                }
+                md.push('\n');
             }
             md.push('\n');
         }
-        md.push('\n');
     }
-    let _ = writeln!(md, "{SAMPLING_NOTE}");
+    if stats.len() == 1 {
+        paper_comparison(&mut md, def.case);
+    }
+    let _ = writeln!(md, "\n{SAMPLING_NOTE}");
     md
 }

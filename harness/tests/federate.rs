@@ -57,18 +57,22 @@ fn five_federates_give_the_in_process_csv() {
 
     let local_dir = tempfile::tempdir().unwrap();
     let scenario = Scenario::default_day().unwrap();
+    let seed = scenario.generator.seed;
     execute(&Study {
-        case: Case::One,
-        kinds: parse_kinds("P1").unwrap(),
-        seed: scenario.generator.seed,
         start_s: START_HOUR * 3600.0,
-        duration_s: HOURS * 3600.0,
-        fmu: harness::run::locate_fmu(None).unwrap(),
-        out: local_dir.path().to_path_buf(),
-        progress: false,
-        jobs: None,
+        ..Study::new(
+            Case::One,
+            parse_kinds("P1").unwrap(),
+            vec![seed],
+            HOURS * 3600.0,
+            harness::run::locate_fmu(None).unwrap(),
+            local_dir.path().to_path_buf(),
+        )
     })
     .unwrap();
+    // Each realization's files are in <out>/seed_<seed>.
+    let fed_path = fed_dir.path().join(format!("seed_{seed}"));
+    let local_path = local_dir.path().join(format!("seed_{seed}"));
 
     // The same results folder.
     for f in [
@@ -78,10 +82,10 @@ fn five_federates_give_the_in_process_csv() {
         "P1.csv",
         "power.png",
     ] {
-        assert!(fed_dir.path().join(f).exists(), "federated run lacks {f}");
+        assert!(fed_path.join(f).exists(), "federated run lacks {f}");
     }
-    let (h_fed, r_fed) = rows(&fed_dir.path().join("P1.csv"));
-    let (h_in, r_in) = rows(&local_dir.path().join("P1.csv"));
+    let (h_fed, r_fed) = rows(&fed_path.join("P1.csv"));
+    let (h_in, r_in) = rows(&local_path.join("P1.csv"));
     assert_eq!(h_fed, h_in);
     assert_eq!(r_fed.len(), r_in.len());
     assert_eq!(r_in.len(), 73);

@@ -1,5 +1,6 @@
 //! `ies run` end to end through the real `ies.fmu`: a short closed loop of every controller,
-//! its summary.json, its CSV columns against the FMU's variables, its tables and figures.
+//! its summary.json (the realization's and the study's statistics), its CSV columns against
+//! the FMU's variables, its tables and figures.
 //!
 //! Needs the packed FMU: `$IES_FMU`, else `<target dir>/fmu/ies.fmu` (`tests/run-all.sh`
 //! builds it first; [`harness::run::locate_fmu`] builds it if missing).
@@ -7,6 +8,7 @@
 use std::path::PathBuf;
 
 use harness::run::{execute, parse_kinds, Study};
+use harness::stats::INDICES;
 use scenario::{Case, Scenario};
 
 /// Simulated time of the test runs, s. Every problem runs its real controller through the FMU
@@ -22,28 +24,56 @@ fn fmu_path() -> PathBuf {
 fn every_controller_for_ten_minutes_through_the_fmu() {
     let out = tempfile::tempdir().unwrap();
     let scenario = Scenario::default_day().unwrap();
-    let study = Study {
-        case: Case::One,
-        kinds: parse_kinds("schedule,P1,P2,P3,P4").unwrap(),
-        seed: scenario.generator.seed,
-        start_s: 0.0,
-        duration_s: DURATION_S,
-        fmu: fmu_path(),
-        out: out.path().to_path_buf(),
-        progress: false,
-        jobs: None,
-    };
+    let seed = scenario.generator.seed;
+    let study = Study::new(
+        Case::One,
+        parse_kinds("schedule,P1,P2,P3,P4").unwrap(),
+        vec![seed],
+        DURATION_S,
+        fmu_path(),
+        out.path().to_path_buf(),
+    );
     let result = execute(&study).expect("every run succeeds");
-    assert_eq!(result.capacities.len(), 1);
-    let dir = &result.capacities[0].dir;
-    assert_eq!(dir, out.path());
+    let aggregate = result.aggregate.expect("a whole study is aggregated");
+    assert_eq!(aggregate.realizations.len(), 1);
+    let dir = &aggregate.realizations[0].dir;
+    assert_eq!(dir, &out.path().join(format!("seed_{seed}")));
+
+    // The study's summary.json with one seed: every statistic with n = 1, std 0.
+    let top: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(top["seeds"], serde_json::json!([seed]));
+    assert_eq!(top["complete"], true);
+    for name in ["schedule", "P1", "P2", "P3", "P4"] {
+        for (index, _) in INDICES {
+            let s = &top["problems"][name][index];
+            for key in ["mean", "std", "min", "max"] {
+                assert!(s[key].is_number(), "problems.{name}.{index}.{key}: {s}");
+            }
+            assert_eq!(s["n"], 1);
+            assert_eq!(s["std"], 0.0);
+            assert_eq!(s["min"], s["max"]);
+        }
+    }
+    let paired = &top["paired"]["P1-P2"]["E_p"];
+    assert!(paired["mean"].is_number());
+    assert_eq!(paired["ci95"], serde_json::json!([null, null]));
+    assert_eq!(top["runs"].as_array().unwrap().len(), 5);
+    for r in top["runs"].as_array().unwrap() {
+        assert_eq!(r["seed"], seed);
+        assert_eq!(r["preview"], "perfect");
+        assert!(r["controller"].is_string());
+        assert_eq!(r["complete"], true);
+    }
 
     // summary.json: the keys, values consistent with the runs.
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     let s: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(s["case"], 1);
     assert_eq!(s["capacity"], 0.25);
-    assert_eq!(s["seed"], scenario.generator.seed);
+    assert_eq!(s["seed"], seed);
+    assert_eq!(s["complete"], true);
     let fmu = fmi_import::Fmu::open(fmu_path()).unwrap();
     let md = fmu.model_description();
     assert_eq!(s["fmu_guid"], md.guid.as_str());
@@ -80,6 +110,24 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
             (sum - e_p).abs() <= 1e-9 * e_p,
             "{name}: CSV {sum} vs summary {e_p}"
         );
+        // E_e fines the squared deviation (eq. 5c), E_e_linear_fine the undelivered energy:
+        // their difference is sum p_pn (d^2 - d) dt over the samples.
+        let time = col("time");
+        let fine_gap: f64 = rows[1..]
+            .iter()
+            .map(|r| {
+                let t: f64 = r[time].parse().unwrap();
+                let d = (r[p_sl].parse::<f64>().unwrap() - r[instr].parse::<f64>().unwrap()).abs();
+                scenario.prices.p_pn(t) * (d * d - d) * 5.0 / 3.6e6
+            })
+            .sum();
+        let linear = get("E_e_linear_fine");
+        assert!(
+            (linear - e_e - fine_gap).abs() <= 1e-9 * (1.0 + fine_gap.abs()),
+            "{name}: E_e {e_e}, linear {linear}, gap {fine_gap}"
+        );
+        let profit: f64 = rows.last().unwrap()[col("profit_CAD")].parse().unwrap();
+        assert!((profit + get("delta_c_es") - e_e).abs() < 1e-9);
         // Columns: time, then every FMU input and output by its own name.
         assert_eq!(header[0], "time");
         for v in md.variables.iter().filter(|v| {
@@ -109,7 +157,11 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
     let p1 = &s["problems"]["P1"];
     assert!(p1["iterations"]["calls"].as_u64().unwrap() > 0);
     assert!(p1["iterations"]["min"].as_u64().unwrap() >= 1);
-    assert!(!p1["solve_times"].as_object().unwrap().is_empty());
+    let timings: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("timings.json")).unwrap()).unwrap();
+    assert!(!timings["P1"]["solve_times"].as_object().unwrap().is_empty());
+    assert!(timings["P1"]["wall_time_s"].as_f64().unwrap() > 0.0);
+    assert!(p1.get("wall_time_s").is_none() && p1.get("solve_times").is_none());
     assert_eq!(s["problems"]["schedule"]["iterations"]["calls"], 0);
 
     // Tables and figures.

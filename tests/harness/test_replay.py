@@ -23,7 +23,9 @@ def one_hour_run(ies_bin, ies_fmu, tmp_path_factory):
         check=True,
         stderr=subprocess.DEVNULL,
     )
-    return out
+    # The one realization's folder: <out>/seed_<seed>.
+    (realization,) = out.glob("seed_*")
+    return realization
 
 
 def test_replay_matches_the_harness(one_hour_run, ies_fmu):

@@ -34,8 +34,10 @@ def test_ies_run_folder_page(ies_bin, ies_fmu, workspace_root, tmp_path, plotly_
          "--out", str(out), "--fmu", str(ies_fmu)],
         check=True, timeout=600, capture_output=True,
     )
-    page = out / "index.html"
-    assert page.is_file() and (out / "plotly-basic.min.js").is_file()
+    # The realization's folder <out>/seed_<seed> (the study folder holds the statistics).
+    (realization,) = out.glob("seed_*")
+    page = realization / "index.html"
+    assert page.is_file() and (realization / "plotly-basic.min.js").is_file()
     html = page.read_text()
     assert "Performance indices" in html and "<h2>Settings</h2>" in html
     seen = check_page(workspace_root, page.as_uri(), tmp_path, "run")

@@ -35,7 +35,14 @@ fn settings_of(dir: &Path) -> Value {
     v
 }
 
-fn kpi_table(summary: &Summary) -> Table {
+/// The closed loops' wall times from the folder's `timings.json` (kept apart from the summary).
+fn wall_time_of(dir: &Path, controller: &str) -> Option<f64> {
+    let text = std::fs::read_to_string(dir.join("timings.json")).ok()?;
+    let v: Value = serde_json::from_str(&text).ok()?;
+    v[controller]["wall_time_s"].as_f64()
+}
+
+fn kpi_table(dir: &Path, summary: &Summary) -> Table {
     Table {
         title: "Performance indices (paper eq. 14)".into(),
         header: [
@@ -64,7 +71,7 @@ fn kpi_table(summary: &Summary) -> Table {
                     p.percent_of_p4.map_or("-".into(), |x| cell(x, 1)),
                     p.steps.to_string(),
                     p.fallbacks.to_string(),
-                    cell(p.wall_time_s, 1),
+                    wall_time_of(dir, name).map_or("-".into(), |t| cell(t, 1)),
                 ]
             })
             .collect(),
@@ -137,7 +144,7 @@ pub fn capacity_page(
     let battery_power = over_time(runs, "Battery power reference", "P_bar (kW)", |r| {
         r.u[p_bar]
     });
-    let mut tables = vec![kpi_table(summary)];
+    let mut tables = vec![kpi_table(dir, summary)];
     if !summary.errors.is_empty() {
         tables.push(Table {
             title: "Failed runs".into(),

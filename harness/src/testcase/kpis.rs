@@ -66,6 +66,7 @@ mod tests {
             e_e: 12.5,
             e_glb: 0.0,
             delta_c_es: 1.0,
+            e_e_linear_fine: 12.0,
         };
         let core = CoreSums {
             gas_kg: 3.6,

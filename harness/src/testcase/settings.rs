@@ -91,7 +91,7 @@ impl CaseSettings {
                 .ok_or_else(|| bad(format!("baseline: expected a name, got {v}")))?;
             s.baseline = name
                 .parse()
-                .map_err(|e: crate::run::StudyError| bad(format!("baseline: {e}")))?;
+                .map_err(|e: crate::results::UnknownController| bad(format!("baseline: {e}")))?;
         }
         if let Some(v) = body.get("time_period").filter(|v| !v.is_null()) {
             if v.as_str() != Some(DAY) {
