@@ -14,6 +14,10 @@ use std::time::{Duration, Instant};
 use harness::run::{execute, parse_kinds, Study};
 use scenario::{Case, Scenario};
 
+/// The federations of these tests run one at a time: HELICS's zmq brokers hand their
+/// federates ports near their own, and two brokers started together can hand out the same.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 const START_HOUR: f64 = 13.0;
 /// Six simulated minutes: 72 fast samples, 6 slow samples.
 const HOURS: f64 = 0.1;
@@ -25,6 +29,7 @@ fn ies() -> Command {
 }
 
 fn federate(out: &Path, extra: &[&str]) -> std::process::Output {
+    let _one_at_a_time = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     ies()
         .args(["federate", "--local", "--case", "1", "--problems", "P1"])
         .args(["--start-hour", &START_HOUR.to_string()])
