@@ -2,7 +2,8 @@
 //!
 //! Each subcommand lives in its own module; this file only parses arguments and reports errors
 //! readably (the error and each of its causes once, no backtrace) with a non-zero exit status;
-//! a closed stdout ends it quietly with status 0 ([`pipe`]).
+//! a closed stdout ends it quietly with status 0 ([`pipe`]). The subcommands that load a
+//! third-party FMU end without running exit handlers ([`end_after_foreign_code`]).
 
 use std::process::ExitCode;
 
@@ -55,7 +56,47 @@ enum Command {
 fn main() -> ExitCode {
     pipe::quiet_broken_pipe_panics();
     let cli = Cli::parse();
-    let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
+    let foreign_fmu = match &cli.command {
+        Command::Simulate(_) => true,
+        Command::Decompose(args) => args.fmu.is_some(),
+        _ => false,
+    };
+    let code = report(run(cli.command));
+    if foreign_fmu {
+        end_after_foreign_code(code);
+    }
+    ExitCode::from(code)
+}
+
+/// Ends the process with `code` without running the exit handlers of the libraries still
+/// loaded. For subcommands that loaded an FMU that is not ours: its instances are freed and its
+/// extraction folder removed by then (the importer's destructors ran when the subcommand
+/// returned), but a library marked NODELETE (any binary with a GNU unique symbol, as C++ code
+/// using the standard library often has) stays mapped, and its static destructors and
+/// `fini` functions would still run at `exit`. Some FMUs' do not survive that: pythonfmu's
+/// `finalizePythonInterpreter` reads an object its own static destructor already freed and
+/// ends an otherwise complete run with "free(): corrupted unsorted chunks" (SIGABRT). After
+/// `fmi2FreeInstance`, none of the FMU's code has any business running.
+fn end_after_foreign_code(code: u8) -> ! {
+    use std::io::Write;
+    // `_exit` flushes nothing: the outputs are flushed here, and a failure to flush stdout is
+    // reported in the status (a broken pipe is not a failure, as everywhere in `ies`).
+    let flushed = match std::io::stdout().flush() {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            eprintln!("error: writing to standard output\n  caused by: {e}");
+            false
+        }
+        _ => true,
+    };
+    let _ = std::io::stderr().flush();
+    let code = if flushed { code } else { 1 };
+    // SAFETY: `_exit` takes a plain integer and does not return; nothing of this process is
+    // needed after it (outputs flushed above, temporary folders removed by destructors).
+    unsafe { libc::_exit(i32::from(code)) }
+}
+
+fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
+    let result: Result<(), Box<dyn std::error::Error>> = match command {
         Command::Model(args) => model::run(&args).map_err(Into::into),
         Command::Simulate(args) => simulate::run(&args).map_err(Into::into),
         Command::Decompose(args) => decompose::run(&args).map_err(Into::into),
@@ -66,10 +107,15 @@ fn main() -> ExitCode {
         Command::Serve(args) => serve_cmd::run(&args).map_err(Into::into),
         Command::Federate(args) => harness::federate::main(&args).map_err(Into::into),
     };
+    result
+}
+
+/// The exit status of a subcommand's result, with the error and each of its causes printed.
+fn report(result: Result<(), Box<dyn std::error::Error>>) -> u8 {
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => 0,
         // stdout closed early (`ies ... | head`): not a failure.
-        Err(err) if pipe::is_broken_pipe(err.as_ref()) => ExitCode::SUCCESS,
+        Err(err) if pipe::is_broken_pipe(err.as_ref()) => 0,
         Err(err) => {
             // Each cause once: one whose text is already printed (an error that shows its
             // source in its own message) is not repeated.
@@ -85,7 +131,7 @@ fn main() -> ExitCode {
                 }
                 source = cause.source();
             }
-            ExitCode::FAILURE
+            1
         }
     }
 }

@@ -137,11 +137,10 @@ def test_foreign_fmu_default_experiment_matches_fmpy(ies_bin, python_env, decay_
     assert x[0] == 1.0 and all(b < a for a, b in zip(x, x[1:]))  # free decay towards u = 0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "regression found at the end of session 6 and not yet fixed: the main binary of 1eb1125 "
-    "passes, main's ends with 'free(): corrupted unsorted chunks' (SIGABRT) after printing every "
-    "row of this 5000-step run of the pythonfmu FMU; strict, so the fix shows as XPASS"))
 def test_long_run_to_stdout(ies_bin, python_env, decay_fmu, tmp_path):
+    """Every row, and exit status 0: pythonfmu's library stays loaded until exit (it is marked
+    NODELETE for its unique symbols) and its exit-time code corrupts the heap when run by the
+    ordinary exit handlers, so `ies simulate` ends without them once the FMU is freed."""
     proc = run_ies(ies_bin, python_env, decay_fmu, "--stop", 50, "--step", 0.01)
     lines = proc.stdout.strip().splitlines()
     assert lines[0] == '"time","x","n","active"'

@@ -53,7 +53,7 @@ pub struct Args {
     /// Use the graph of this FMI 2.0 FMU: from its ModelStructure dependencies, or with
     /// `--jacobian` from directional derivatives at the start point.
     #[arg(long, value_name = "FMU")]
-    fmu: Option<PathBuf>,
+    pub(crate) fmu: Option<PathBuf>,
     /// With --fmu: edges from fmi2GetDirectionalDerivative at the start point (through the
     /// plant's sparsity rule) instead of the structural dependencies.
     #[arg(long, requires = "fmu")]
