@@ -21,8 +21,8 @@ use serde::{Deserialize, Serialize};
 
 use super::csr::WGraph;
 use super::graph::Graph;
-use super::louvain::{fast_unfolding, greedy_moves};
-use super::modularity::{compact_labels, ModularityState};
+use super::modularity::compact_labels;
+use super::search::{unfold, Moving, SearchState, SymGraph};
 use super::DecompositionError;
 
 /// A modularity gain below this is treated as no gain (the paper's `M(k) = M(k-1)`).
@@ -141,11 +141,13 @@ pub fn algorithm1(
                 hit_loop_cap = true;
                 break;
             }
-            // Step 2.1: a random node order; `perm[i]` is the new index of node i.
+            // Step 2.1: a random node order; `perm[i]` is the new index of node i, and every
+            // sweep of the run (also the refinement's) goes in the new index order.
             let mut perm: Vec<usize> = (0..g.n).collect();
             perm.shuffle(&mut rng);
             let gp = g.permuted(&perm);
-            let run = one_run(&gp, params);
+            let sg = SymGraph::from_directed(&gp);
+            let run = one_run(&gp, &sg, params);
             if unconstrained.is_none_or(|(_, m)| run.louvain_modularity > m + TOL) {
                 unconstrained = Some((run.louvain_communities, run.louvain_modularity));
             }
@@ -244,10 +246,27 @@ struct RunResult {
     louvain_communities: usize,
 }
 
-/// Steps 2.2 and 2.3 (and the refinement) for one node order, in index order of `g`.
-fn one_run(g: &WGraph, params: &Algorithm1Params) -> RunResult {
-    let (labels0, k) = fast_unfolding(g);
+/// Steps 2.2 and 2.3 (and the refinement) in index order of `g` (`sg` is its search form).
+fn one_run(g: &WGraph, sg: &SymGraph, params: &Algorithm1Params) -> RunResult {
+    let (labels0, k, _) = unfold(sg, None, Moving::Sweeps);
+    let labels0: Vec<usize> = labels0.into_iter().map(|l| l as usize).collect();
     let louvain_modularity = g.modularity(&labels0);
+    let labels = reduce_and_refine(g, sg, &labels0, k, params);
+    RunResult {
+        labels,
+        louvain_modularity,
+        louvain_communities: k,
+    }
+}
+
+/// Step 2.3 and the refinement of the Step-2.2 partition `labels0` (`k` compact labels).
+fn reduce_and_refine(
+    g: &WGraph,
+    sg: &SymGraph,
+    labels0: &[usize],
+    k: usize,
+    params: &Algorithm1Params,
+) -> Vec<usize> {
     let mut candidates = Vec::new();
     match params.max_communities {
         Some(cap) if k > cap => {
@@ -262,12 +281,12 @@ fn one_run(g: &WGraph, params: &Algorithm1Params) -> RunResult {
                 }
             }
         }
-        _ => candidates.push(labels0),
+        _ => candidates.push(labels0.to_vec()),
     }
     let mut best: Option<(Vec<usize>, f64)> = None;
     for cand in candidates {
         let labels = if params.refine {
-            refine(g, cand, g.n <= params.kl_max_nodes)
+            refine(sg, &cand, g.n <= params.kl_max_nodes)
         } else {
             cand
         };
@@ -276,12 +295,7 @@ fn one_run(g: &WGraph, params: &Algorithm1Params) -> RunResult {
             best = Some((labels, m));
         }
     }
-    let labels = best.map(|(l, _)| l).unwrap_or_default();
-    RunResult {
-        labels,
-        louvain_modularity,
-        louvain_communities: k,
-    }
+    best.map(|(l, _)| l).unwrap_or_default()
 }
 
 /// Step 2.3: while there are more than `cap` communities, merge the pair (neighbouring
@@ -340,21 +354,23 @@ fn greedy_reduction(blocks: &WGraph, cap: usize) -> Vec<usize> {
     labels
 }
 
-/// Node-level polishing without creating communities: greedy moves, then Kernighan–Lin
-/// passes while they gain.
-fn refine(g: &WGraph, labels: Vec<usize>, kernighan_lin: bool) -> Vec<usize> {
-    let mut st = ModularityState::new(g, labels);
+/// Node-level polishing without creating communities: greedy sweeps, then Kernighan–Lin
+/// passes while they gain. `labels` are compact.
+fn refine(sg: &SymGraph, labels: &[usize], kernighan_lin: bool) -> Vec<usize> {
+    let mut st = SearchState::new(sg, labels.iter().map(|&l| l as u32).collect());
     loop {
-        greedy_moves(&mut st, g.n);
-        if !(kernighan_lin && kl_pass(&mut st, g.n)) {
+        st.sweep_moving(None);
+        st.resync();
+        if !(kernighan_lin && kl_pass(&mut st, sg.n)) {
             break;
         }
     }
-    compact_labels(st.labels())
+    let labels: Vec<usize> = st.labels().iter().map(|&l| l as usize).collect();
+    compact_labels(&labels)
 }
 
 /// One Kernighan–Lin pass; true when it improved the modularity.
-fn kl_pass(st: &mut ModularityState<'_>, n: usize) -> bool {
+fn kl_pass(st: &mut SearchState<'_>, n: usize) -> bool {
     let start = st.value();
     let mut best = start;
     let mut best_len = 0;
@@ -370,7 +386,7 @@ fn kl_pass(st: &mut ModularityState<'_>, n: usize) -> bool {
             }
         }
         let Some((i, c, _)) = cand else { break };
-        let from = st.labels()[i];
+        let from = st.labels()[i] as usize;
         st.move_node(i, c);
         locked[i] = true;
         moves.push((i, from));

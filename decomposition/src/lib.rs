@@ -28,6 +28,7 @@ pub mod modularity;
 pub mod pipeline;
 pub mod plant;
 pub mod planted;
+mod search;
 pub mod subsystem;
 pub mod vertical;
 

@@ -14,9 +14,10 @@ use super::csr::WGraph;
 use super::graph::{
     graph_from_jacobians, Edge, Graph, JacobianBlocks, Node, NodeKind, SparsityRule, VariableNames,
 };
-use super::modularity::{modularity, modularity_eq6, ModularityState};
+use super::modularity::{modularity, modularity_eq6};
 use super::pipeline::{decompose, DecompositionParams};
 use super::plant::{plant_system, plant_variable_names};
+use super::search::{SearchState, SymGraph};
 use super::vertical::{vertical_split, VerticalParams};
 
 const FIXTURE: &str = include_str!("testdata/plant_nominal_jacobian.txt");
@@ -238,14 +239,16 @@ fn three_modularity_computations_agree() {
         // Incremental: a random sequence of moves from the all-singletons start.
         let all: Vec<usize> = (0..n).collect();
         let wg = WGraph::from_graph(&g, &all);
-        let mut st = ModularityState::new(&wg, all.clone());
+        let sg = SymGraph::from_directed(&wg);
+        let mut st = SearchState::new(&sg, all.iter().map(|&l| l as u32).collect());
         let mut value = st.value();
         assert!((value - modularity_eq6(&g, &all)).abs() < 1e-12);
         for _ in 0..3 * n {
             let i = rng.random_range(0..n);
             let c = rng.random_range(0..n);
             value += st.move_node(i, c);
-            let exact = modularity_eq6(&g, st.labels());
+            let labels: Vec<usize> = st.labels().iter().map(|&l| l as usize).collect();
+            let exact = modularity_eq6(&g, &labels);
             assert!((st.value() - exact).abs() < 1e-12, "trial {trial}");
             assert!((value - exact).abs() < 1e-12, "trial {trial}: deltas drift");
         }

@@ -183,3 +183,29 @@ def test_small_graph_files_match_brute_force(ies_bin, tmp_path, seed):
         report = run_decompose(ies_bin, "--graph", str(path), "--communities", str(cap))
         assert report["modularity"] == pytest.approx(brute_force(g, cap), abs=1e-12)
         assert len(report["communities"]) <= cap
+
+
+@pytest.mark.parametrize("tau", ['"abc"', "true", "[1]", '{"s": 2}'])
+def test_graph_file_tau_that_is_no_number_is_an_error(ies_bin, tmp_path, tau):
+    path = tmp_path / "g.json"
+    path.write_text('{"nodes": [{"id": "x1", "tau": 2.0}, {"id": "x2", "tau": %s},'
+                    ' {"id": "u1"}], "edges": [{"from": "u1", "to": "x1"},'
+                    ' {"from": "x1", "to": "x2"}]}' % tau)
+    proc = subprocess.run([str(ies_bin), "decompose", "--graph", str(path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0
+    assert proc.stdout == ""
+    assert 'node "x2"' in proc.stderr and '"tau"' in proc.stderr, proc.stderr
+    assert json.dumps(json.loads(tau)) in proc.stderr or tau in proc.stderr, proc.stderr
+
+
+def test_graph_file_tau_null_and_numbers_are_read(ies_bin, tmp_path):
+    path = tmp_path / "g.json"
+    nodes = [{"id": "x1", "tau": 100.0}, {"id": "x2", "tau": None}, {"id": "x3", "tau": 1.0},
+             {"id": "x4", "tau": 1.2}, {"id": "u1"}]
+    edges = [("u1", "x1"), ("x1", "x2"), ("x2", "x3"), ("x3", "x4"), ("x4", "x3")]
+    path.write_text(json.dumps({"nodes": nodes,
+                                "edges": [{"from": a, "to": b} for a, b in edges]}))
+    report = run_decompose(ies_bin, "--graph", str(path))
+    # The integrator x2 (null) and the slow x1 are slow states; x3, x4 stay fast.
+    assert sorted(report["slow_states"]) == ["x1", "x2"], report["slow_states"]

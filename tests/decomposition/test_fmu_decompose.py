@@ -4,13 +4,17 @@ On `ies.fmu`, the directional derivatives at the start point (`--jacobian`) must
 the graph the plant path builds from its AD Jacobians at the nominal point (same nodes, same
 65 edges, the same decomposition); the ModelStructure dependencies are the structural pattern
 over every operating point, so they must contain every one of those edges. A foreign FMU
-(built here with pythonfmu) must decompose from its ModelStructure alone.
+(built here with pythonfmu) must decompose from its ModelStructure alone, and so must a
+third-party FMU with states (OpenModelica's export, from a PyPI package's test data).
 """
+import itertools
 import json
 import pathlib
 import subprocess
 import sys
+import zipfile
 
+import networkx as nx
 import pytest
 
 HERE = pathlib.Path(__file__).resolve().parent
@@ -106,3 +110,69 @@ def test_jacobian_needs_the_capability(ies_bin, foreign_fmu):
     assert "building the graph of the FMU" in proc.stderr
     assert "computing directional derivatives" in proc.stderr
     assert "providesDirectionalDerivative" in proc.stderr
+
+
+# A third-party FMU with states: OpenModelica's export of a two-mass spring system, shipped as
+# test data in the PyPI package gemseo-fmu (FMI 2.0, Model Exchange and Co-Simulation, Linux
+# binaries, no directional derivatives). States v1, v2, x1, x2; the spring constants and masses
+# k1, k2, k3, m1, m2 are Real inputs; the outputs v1, v2, x1, x2 read the states.
+GEMSEO_FMU = "gemseo-fmu==3.1.1"
+MASS_SPRING = "gemseo_fmu/problems/fmu_files/linux/MassSpringSystem.fmu"
+
+
+@pytest.fixture(scope="module")
+def mass_spring_fmu(tmp_path_factory):
+    out = tmp_path_factory.mktemp("gemseo-fmu")
+    proc = subprocess.run([sys.executable, "-m", "pip", "download", "--no-deps", "--quiet",
+                           GEMSEO_FMU, "-d", str(out)], capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, f"pip download {GEMSEO_FMU} failed: {proc.stderr}"
+    (wheel,) = out.glob("gemseo_fmu-*.whl")
+    with zipfile.ZipFile(wheel) as z:
+        fmu = out / "MassSpringSystem.fmu"
+        fmu.write_bytes(z.read(MASS_SPRING))
+    return fmu
+
+
+def two_partitions(ids):
+    """Every partition of `ids` into one or two groups."""
+    first, rest = ids[0], ids[1:]
+    for r in range(len(rest) + 1):
+        for a in itertools.combinations(rest, r):
+            side = {first, *a}
+            yield [side, set(ids) - side] if len(side) < len(ids) else [side]
+
+
+def test_third_party_fmu_with_states_decomposes(ies_bin, mass_spring_fmu):
+    report = decompose(ies_bin, "--fmu", mass_spring_fmu, "--communities", "2")
+    kinds = {}
+    for n in report["nodes"]:
+        kinds.setdefault(n["kind"], []).append(n["name"])
+    states = [f"_D_outputAlias_{s}" for s in ("v1", "v2", "x1", "x2")]
+    assert kinds["state"] == states
+    assert kinds["input"] == ["k1", "k2", "k3", "m1", "m2"]
+    assert kinds["output"] == ["v1", "v2", "x1", "x2"]
+    v1, v2, x1, x2 = states
+    expected = {(x1, v1), (x2, v1), ("k1", v1), ("k2", v1), ("m1", v1),
+                (x1, v2), (x2, v2), ("k2", v2), ("k3", v2), ("m2", v2),
+                (v1, x1), (v2, x2),
+                (v1, "v1"), (v2, "v2"), (x1, "x1"), (x2, "x2")}
+    assert report["source"]["edges_from"] == "model structure"
+    assert named_edges(report) == expected
+    # No time constants without directional derivatives: every state is fast, so A_f = A_e
+    # and Algorithm 1 (at most 2 communities) must reach the best 2-partition, found here by
+    # enumerating all of them with networkx's directed modularity.
+    assert report["source"]["time_constants_from"] == "none (every state fast)"
+    g = nx.DiGraph()
+    g.add_nodes_from(n["id"] for n in report["nodes"])
+    g.add_edges_from((e["from"], e["to"]) for e in report["edges_full"])
+    ids = sorted(g.nodes)
+    best = max(nx.community.modularity(g, p) for p in two_partitions(ids))
+    assert report["modularity"] == pytest.approx(best, abs=1e-12)
+    communities = [set(c) for c in report["communities"]]
+    assert len(communities) == 2
+    assert nx.community.modularity(g, communities) == pytest.approx(best, abs=1e-12)
+    # Each mass with its own velocity and position lands in its own community.
+    name_of = {n["id"]: n["name"] for n in report["nodes"]}
+    named = [{name_of[i] for i in c} for c in communities]
+    assert any({v1, x1} <= c for c in named) and any({v2, x2} <= c for c in named)

@@ -143,6 +143,19 @@ pub enum Error {
         #[source]
         source: serde_json::Error,
     },
+    /// A node's `tau` in the graph file is neither a number nor null.
+    #[error(
+        "reading time constants from the graph file {path}: node {node:?} has \"tau\": {value}, \
+         expected a time constant in s (a number) or null (an integrator)"
+    )]
+    GraphTauValue {
+        /// The file.
+        path: String,
+        /// The node's id.
+        node: String,
+        /// The offending value, as JSON.
+        value: String,
+    },
     /// Building the FMU's graph failed.
     #[error("building the graph of the FMU {path}")]
     Fmu {
@@ -198,11 +211,22 @@ fn read_graph(path: &Path) -> Result<(Graph, Vec<Option<f64>>), Error> {
                 else {
                     continue;
                 };
+                let value = match t {
+                    serde_json::Value::Null => None,
+                    serde_json::Value::Number(x) => x.as_f64(),
+                    other => {
+                        return Err(Error::GraphTauValue {
+                            path: shown,
+                            node: id.to_string(),
+                            value: other.to_string(),
+                        })
+                    }
+                };
                 if let Some(k) = graph
                     .find(id)
                     .and_then(|i| states.iter().position(|&s| s == i))
                 {
-                    tau[k] = t.as_f64();
+                    tau[k] = value;
                 }
             }
         }
