@@ -14,6 +14,8 @@
 //! Isolated nodes (no edge in or out) do not change the modularity; they are left out of the
 //! search, do not count towards `N_c^u`, and are reported apart.
 
+use std::collections::HashSet;
+
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -135,6 +137,7 @@ pub fn algorithm1(
     let (mut n_l, mut n_m) = (0usize, 0usize);
     let mut hit_loop_cap = false;
     if g.n > 0 {
+        let mut kl_fixed_points = HashSet::new();
         // Step 2: main program.
         while n_l < params.min_loops || n_m < params.min_recurrences {
             if n_l >= params.max_loops {
@@ -147,7 +150,11 @@ pub fn algorithm1(
             perm.shuffle(&mut rng);
             let gp = g.permuted(&perm);
             let sg = SymGraph::from_directed(&gp);
-            let run = one_run(&gp, &sg, params);
+            let mut kl = KlFixedPoints {
+                perm: &perm,
+                seen: &mut kl_fixed_points,
+            };
+            let run = one_run(&gp, &sg, params, &mut kl);
             if unconstrained.is_none_or(|(_, m)| run.louvain_modularity > m + TOL) {
                 unconstrained = Some((run.louvain_communities, run.louvain_modularity));
             }
@@ -247,11 +254,16 @@ struct RunResult {
 }
 
 /// Steps 2.2 and 2.3 (and the refinement) in index order of `g` (`sg` is its search form).
-fn one_run(g: &WGraph, sg: &SymGraph, params: &Algorithm1Params) -> RunResult {
+fn one_run(
+    g: &WGraph,
+    sg: &SymGraph,
+    params: &Algorithm1Params,
+    kl: &mut KlFixedPoints<'_>,
+) -> RunResult {
     let (labels0, k, _) = unfold(sg, None, Moving::Sweeps);
     let labels0: Vec<usize> = labels0.into_iter().map(|l| l as usize).collect();
     let louvain_modularity = g.modularity(&labels0);
-    let labels = reduce_and_refine(g, sg, &labels0, k, params);
+    let labels = reduce_and_refine(g, sg, &labels0, k, params, kl);
     RunResult {
         labels,
         louvain_modularity,
@@ -266,6 +278,7 @@ fn reduce_and_refine(
     labels0: &[usize],
     k: usize,
     params: &Algorithm1Params,
+    kl: &mut KlFixedPoints<'_>,
 ) -> Vec<usize> {
     let mut candidates = Vec::new();
     match params.max_communities {
@@ -286,7 +299,7 @@ fn reduce_and_refine(
     let mut best: Option<(Vec<usize>, f64)> = None;
     for cand in candidates {
         let labels = if params.refine {
-            refine(sg, &cand, g.n <= params.kl_max_nodes)
+            refine(sg, &cand, (g.n <= params.kl_max_nodes).then_some(&mut *kl))
         } else {
             cand
         };
@@ -354,19 +367,39 @@ fn greedy_reduction(blocks: &WGraph, cap: usize) -> Vec<usize> {
     labels
 }
 
-/// Node-level polishing without creating communities: greedy sweeps, then Kernighan–Lin
-/// passes while they gain. `labels` are compact.
-fn refine(sg: &SymGraph, labels: &[usize], kernighan_lin: bool) -> Vec<usize> {
+/// Node-level polishing without creating communities: greedy sweeps, then (with `kl`)
+/// Kernighan–Lin passes while they gain. `labels` are compact.
+fn refine(sg: &SymGraph, labels: &[usize], mut kl: Option<&mut KlFixedPoints<'_>>) -> Vec<usize> {
     let mut st = SearchState::new(sg, labels.iter().map(|&l| l as u32).collect());
     loop {
         st.sweep_moving(None);
         st.resync();
-        if !(kernighan_lin && kl_pass(&mut st, sg.n)) {
+        let Some(kl) = kl.as_deref_mut() else { break };
+        // The partition in the original node indices, compact.
+        let key = compact_labels(
+            &(0..sg.n)
+                .map(|i| st.labels()[kl.perm[i]] as usize)
+                .collect::<Vec<_>>(),
+        );
+        if kl.seen.contains(&key) {
+            break;
+        }
+        if !kl_pass(&mut st, sg.n) {
+            kl.seen.insert(key);
             break;
         }
     }
     let labels: Vec<usize> = st.labels().iter().map(|&l| l as usize).collect();
     compact_labels(&labels)
+}
+
+/// The partitions (of the original nodes, compact labels) from which a Kernighan–Lin pass
+/// found no gain in an earlier loop: the random restarts reach the same few local optima
+/// again and again, and the pass is not repeated there.
+struct KlFixedPoints<'a> {
+    /// `perm[i]`: index in this loop's permuted graph of original node `i`.
+    perm: &'a [usize],
+    seen: &'a mut HashSet<Vec<usize>>,
 }
 
 /// One Kernighan–Lin pass; true when it improved the modularity.

@@ -200,7 +200,7 @@ fn read_graph(path: &Path) -> Result<(Graph, Vec<Option<f64>>), Error> {
     if is_json {
         let value: serde_json::Value =
             serde_json::from_str(&text).map_err(|source| Error::GraphTau {
-                path: shown,
+                path: shown.clone(),
                 source,
             })?;
         let states = graph.nodes_of(NodeKind::State);
