@@ -196,7 +196,7 @@ def test_graph_file_tau_that_is_no_number_is_an_error(ies_bin, tmp_path, tau):
     assert proc.returncode != 0
     assert proc.stdout == ""
     assert 'node "x2"' in proc.stderr and '"tau"' in proc.stderr, proc.stderr
-    assert json.dumps(json.loads(tau)) in proc.stderr or tau in proc.stderr, proc.stderr
+    assert json.dumps(json.loads(tau), separators=(",", ":")) in proc.stderr, proc.stderr
 
 
 def test_graph_file_tau_null_and_numbers_are_read(ies_bin, tmp_path):
