@@ -283,7 +283,7 @@ fn reduce_and_refine(
     let mut candidates = Vec::new();
     match params.max_communities {
         Some(cap) if k > cap => {
-            let blocks = g.aggregate(&labels0, k);
+            let blocks = g.aggregate(labels0, k);
             let merged = greedy_reduction(&blocks, cap);
             candidates.push(labels0.iter().map(|&l| merged[l]).collect::<Vec<_>>());
             if params.refine {
