@@ -822,7 +822,14 @@ impl PlantInstance {
                 x[i]
             ));
         }
-        self.core.x.copy_from_slice(x);
+        // The same physical ranges as the states after a Co-Simulation step and restored
+        // states (`state_check`): an importer's integrator cannot carry the plant out of them.
+        let mut states = [0.0; NX];
+        states.copy_from_slice(x);
+        if let Some(r) = state_check::state_out_of_range(&states, &self.nominals) {
+            return self.error(&format!("{F}: {r}; states rejected"));
+        }
+        self.core.x = states;
         self.cache = None;
         Status::Ok
     }

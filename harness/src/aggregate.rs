@@ -53,6 +53,8 @@ struct RunEntry {
     preview: String,
     complete: bool,
     end: String,
+    /// Controller calls that failed and were replaced by the held input.
+    controller_fallbacks: u64,
 }
 
 /// The study's `summary.json`.
@@ -128,6 +130,7 @@ fn realization(
                 preview: def.preview.clone(),
                 complete: false,
                 end: "did not run".into(),
+                controller_fallbacks: 0,
             });
             continue;
         };
@@ -138,6 +141,7 @@ fn realization(
             preview: file.preview.clone(),
             complete: file.complete,
             end: file.end.clone(),
+            controller_fallbacks: file.controller_fallbacks,
         });
         let Some(kpis) = file.kpis else {
             errors.insert(name, file.end);

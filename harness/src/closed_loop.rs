@@ -5,7 +5,11 @@
 //! measured states and outputs from the FMU, the disturbances and the grid's regulation factor
 //! from the scenario, asks the controller for the action, sets inputs and disturbances, and
 //! calls `fmi2DoStep(t_k, h)`. The indices of eq. (14) are sampled at t_{k+1}, after the step,
-//! against the instruction valid at t_{k+1} (see [`crate::kpi`] for units).
+//! against the instruction valid at t_{k+1} (see [`crate::kpi`] for units). A controller call
+//! that fails is replaced ([`fallback`]) and counted; [`injected`] fails calls on purpose.
+
+pub mod fallback;
+pub mod injected;
 
 use std::ops::ControlFlow;
 
@@ -19,6 +23,7 @@ use schedule::Schedule;
 use serde::Serialize;
 
 use crate::kpi::{FinalKpis, Kpis, Normalization, Sample};
+use fallback::Fallbacks;
 
 /// Errors of a closed-loop run.
 #[derive(Debug, thiserror::Error)]
@@ -201,6 +206,8 @@ pub struct RunOutput {
     pub kpis: FinalKpis,
     /// Unit quantity names of [`Record::q`].
     pub quantity_names: Vec<&'static str>,
+    /// The controller's calls that failed and were replaced ([`fallback`]).
+    pub fallbacks: Fallbacks,
 }
 
 /// End-of-day value of the energy left in the storages, CAD (the Delta C_es of eq. 14c):
@@ -286,6 +293,7 @@ pub fn run_with(
     let mut kpis = Kpis::default();
     let mut records = Vec::with_capacity(steps as usize + 1);
     let mut end = RunEnd::Complete;
+    let mut fallbacks = Fallbacks::default();
     for k in 0..=steps {
         let t = grid.time(k);
         let mut step = || -> Result<ControlFlow<()>, RunError> {
@@ -322,7 +330,17 @@ pub fn run_with(
                 });
             }
             let (action, decision) = if k < steps {
-                let (a, d) = controller.act(&m)?;
+                let (a, d) = match controller.act(&m) {
+                    Ok(answer) => {
+                        fallbacks.succeeded();
+                        answer
+                    }
+                    Err(error) => {
+                        let last = records.last().map(|r: &Record| Action { u: r.u, z: r.z });
+                        let a = fallbacks.replace(t, settings.step, error, last, schedule)?;
+                        (a, Decision::default())
+                    }
+                };
                 io.apply(&mut inst, &a, &w)?;
                 (a, d)
             } else {
@@ -391,6 +409,7 @@ pub fn run_with(
         quantity_names: io.quantity_names(),
         records,
         kpis: kpis.finish(delta, &norm),
+        fallbacks,
     };
     Ok((out, end))
 }

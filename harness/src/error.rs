@@ -1,5 +1,6 @@
 //! The errors of `ies run` and `ies merge`.
 
+use std::error::Error;
 use std::path::PathBuf;
 
 use controllers::closed_loop::ControlError;
@@ -30,9 +31,18 @@ pub enum StudyError {
     /// The decomposition (or another controller set-up step) failed.
     #[error(transparent)]
     Control(#[from] ControlError),
-    /// The FMU could not be found, built or opened.
+    /// The FMU could not be found or built.
     #[error("FMU: {0}")]
     Fmu(String),
+    /// The FMU could not be opened (its causes follow, each once).
+    #[error("cannot open the FMU {}", .path.display())]
+    Open {
+        /// The FMU file.
+        path: PathBuf,
+        /// The importer's error.
+        #[source]
+        source: fmi_import::Error,
+    },
     /// The results folder refused or failed.
     #[error(transparent)]
     Out(#[from] OutError),
@@ -79,4 +89,20 @@ pub enum StudyError {
         /// The study folder.
         out: PathBuf,
     },
+}
+
+/// `error` and its causes on one line, each cause once (a cause whose text its parent already
+/// shows is left out).
+pub fn error_chain(error: &dyn Error) -> String {
+    let mut text = error.to_string();
+    let mut source = error.source();
+    while let Some(cause) = source {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+        source = cause.source();
+    }
+    text
 }

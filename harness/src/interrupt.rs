@@ -1,12 +1,15 @@
 //! SIGINT and SIGTERM as a request to stop: the closed loops check it at every step, stop, and
 //! the study writes what was computed (each run's CSV up to its last step, summaries marked
 //! incomplete); every FMU instance and its extracted folder (`fmi-import-*`) is dropped on the
-//! way out as after a normal end. A second signal ends the process at once (exit status 130).
+//! way out as after a normal end. A second signal ends the process at once (exit status 130),
+//! after removing every extracted folder ([`fmi_import::remove_extraction_folders`]): the
+//! signals are handled on a thread of their own, not in a signal handler, so it may.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::iterator::Signals;
 
 /// The stop request shared by every run of a study.
 #[derive(Debug, Clone, Default)]
@@ -23,16 +26,28 @@ impl Interrupt {
         Self::default()
     }
 
-    /// Routes SIGINT and SIGTERM to this request; a second one exits with status 130.
+    /// Routes SIGINT and SIGTERM to this request; a second one removes the extracted FMU
+    /// folders and exits with status 130.
     pub fn on_signals() -> std::io::Result<Self> {
         let this = Self::new();
-        for sig in [SIGINT, SIGTERM] {
-            // signal-hook's documented pattern: the shutdown is registered before the flag, so
-            // it sees the flag unset on the first signal and set on the second.
-            signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&this.seen))?;
-            signal_hook::flag::register(sig, Arc::clone(&this.seen))?;
-            signal_hook::flag::register_usize(sig, Arc::clone(&this.signal), sig as usize)?;
-        }
+        let mut signals = Signals::new([SIGINT, SIGTERM])?;
+        let seen = this.clone();
+        std::thread::Builder::new()
+            .name("ies-signals".into())
+            .spawn(move || {
+                for sig in signals.forever() {
+                    if seen.seen.swap(true, Ordering::SeqCst) {
+                        let removed = fmi_import::remove_extraction_folders();
+                        eprintln!(
+                            "stopped by a second signal: exiting now without writing (removed \
+                             {} extracted FMU folder(s))",
+                            removed.len()
+                        );
+                        std::process::exit(130);
+                    }
+                    seen.signal.store(sig as usize, Ordering::SeqCst);
+                }
+            })?;
         Ok(this)
     }
 

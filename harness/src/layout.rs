@@ -194,6 +194,12 @@ pub struct RunFile {
     pub kpis: Option<FinalKpis>,
     /// Wall time of the closed loop, s.
     pub wall_time_s: f64,
+    /// Controller calls that failed and were replaced (`closed_loop::fallback`).
+    #[serde(default)]
+    pub controller_fallbacks: u64,
+    /// The first of them: `at <time> s: <error>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_controller_failure: Option<String>,
 }
 
 /// The time series of a run.

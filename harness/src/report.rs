@@ -255,5 +255,7 @@ pub fn read_csv(controller: &str, kpis: FinalKpis, r: impl Read) -> Result<RunOu
         records,
         kpis,
         quantity_names,
+        // Not in the CSV: the run file counts them.
+        fallbacks: Default::default(),
     })
 }

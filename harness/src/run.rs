@@ -33,6 +33,7 @@ use scenario::{Case, Scenario};
 use schedule::{plan_day, Schedule, ScheduleSettings};
 
 use crate::aggregate::{aggregate, Aggregate};
+use crate::closed_loop::injected::{FailingController, FailureWindow};
 use crate::closed_loop::{self, RunEnd, RunOutput, RunSettings};
 use crate::interrupt::Interrupt;
 use crate::layout::{
@@ -42,7 +43,7 @@ use crate::outdir::{self, write_atomic_with, write_json};
 use crate::progress::{clock, Progress, ProgressMode};
 use crate::report;
 
-pub use crate::error::StudyError;
+pub use crate::error::{error_chain, StudyError};
 pub use crate::locate::{locate_fmu, workspace_root};
 pub use crate::results::{Kind, Summary, STEP_S};
 
@@ -95,6 +96,12 @@ pub struct Args {
     /// shards' folders.
     #[arg(long)]
     pub shard: Option<Shard>,
+    /// Test fixture, never on by default: every controller call at a simulation time in
+    /// [FROM, TO) s (since 00:00) fails as a failing solver's would; the run holds the last
+    /// applied input instead and counts each (`controller_fallbacks` in run.json and
+    /// summary.json).
+    #[arg(long, value_name = "FROM..TO")]
+    pub inject_controller_failure: Option<FailureWindow>,
 }
 
 /// A whole study, as the library runs it.
@@ -253,7 +260,20 @@ pub fn main(args: &Args) -> Result<(), StudyError> {
             .map_err(|e| StudyError::Usage(format!("cannot handle SIGINT/SIGTERM: {e}")))?,
         step_timeout_s: args.step_timeout,
     };
-    let result = execute(&study)?;
+    let result = match args.inject_controller_failure {
+        None => execute(&study)?,
+        Some(window) => {
+            eprintln!(
+                "warning: --inject-controller-failure: every controller call in [{}, {}) s fails \
+                 (a test fixture)",
+                window.from_s, window.to_s
+            );
+            execute_with(&study, &move |kind: Kind, setup: &Setup| {
+                let inner = build_controller(kind, setup)?;
+                Ok(Box::new(FailingController::new(inner, window)) as Box<dyn Controller>)
+            })?
+        }
+    };
     eprintln!("results in {}", result.out.display());
     if result.aggregate.is_some() {
         println!("{}", result.out.join("tables.md").display());
@@ -331,8 +351,10 @@ fn is_complete(def: &StudyDef, out: &Path, id: &RunId) -> Result<bool, StudyErro
 fn execute_in_pool(study: &Study, factory: &ControllerFactory) -> Result<StudyOutput, StudyError> {
     let plant = Plant::default();
     let scenario = Arc::new(Scenario::default_day()?);
-    let fmu = Fmu::open(&study.fmu)
-        .map_err(|e| StudyError::Fmu(format!("{}: {e}", study.fmu.display())))?;
+    let fmu = Fmu::open(&study.fmu).map_err(|source| StudyError::Open {
+        path: study.fmu.clone(),
+        source,
+    })?;
     let md = fmu.model_description().clone();
     drop(fmu);
     let def = definition(study, &md.guid);
@@ -367,7 +389,7 @@ fn execute_in_pool(study: &Study, factory: &ControllerFactory) -> Result<StudyOu
                 .map(|s| (capacity, Arc::new(s)))
                 .map_err(|e| StudyError::Plan {
                     capacity,
-                    message: e.to_string(),
+                    message: error_chain(&e),
                 })
         })
         .collect::<Result<_, _>>()?;
@@ -458,22 +480,6 @@ fn execute_in_pool(study: &Study, factory: &ControllerFactory) -> Result<StudyOu
     })
 }
 
-/// `error` and its causes on one line, each cause once (a cause whose text its parent already
-/// shows is left out).
-pub fn error_chain(error: &dyn Error) -> String {
-    let mut text = error.to_string();
-    let mut source = error.source();
-    while let Some(cause) = source {
-        let c = cause.to_string();
-        if !text.contains(&c) {
-            text.push_str(": ");
-            text.push_str(&c);
-        }
-        source = cause.source();
-    }
-    text
-}
-
 /// One run through its own FMU instance; its CSV and run file are written before it returns.
 fn run_and_write(
     study: &Study,
@@ -543,6 +549,11 @@ fn run_and_write(
         end,
         kpis: run.as_ref().map(|r| r.kpis),
         wall_time_s,
+        controller_fallbacks: run.as_ref().map_or(0, |r| r.fallbacks.count),
+        first_controller_failure: run
+            .as_ref()
+            .and_then(|r| r.fallbacks.first.as_ref())
+            .map(|(t, e)| format!("at {t} s: {e}")),
     };
     write_json(&run_file_path(dir, id.kind), &file)?;
     Ok(file)
@@ -570,12 +581,14 @@ fn run_one(
         controller.as_mut(),
         settings,
         |k, steps, kpis| {
+            // Since the previous call: the controller's call at t_k and the step from t_k
+            // (none after the last point).
             let took = last.elapsed().as_secs_f64();
             last = Instant::now();
             let t = settings.t0 + k as f64 * settings.step;
             bar.update(k, steps, t, kpis);
-            if k > 0 && took > study.step_timeout_s {
-                let from = t - settings.step;
+            if k < steps && took > study.step_timeout_s {
+                let from = t;
                 stall = Some(format!(
                     "the step from t = {from} s ({}) took {took:.1} s (the controller's call and \
                      fmi2DoStep), over the {} s limit (--step-timeout)",

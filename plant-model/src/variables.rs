@@ -45,8 +45,9 @@ const T_AMBIENT_MAX: f64 = 60.0;
 /// Irradiance, W/m2: the solar constant is 1361 W/m2; cloud-edge enhancement briefly
 /// reaches about 1.4 times clear-sky values at the ground.
 const S_RA_MAX: f64 = 1500.0;
-/// Microgrid electric load and other cooling load, kW: twenty times the nominal values
-/// (57.5 and 65 kW) and twice the largest a scenario file may give (1000 kW, `scenario`).
+/// Microgrid electric load and other cooling load, kW: about thirty times the nominal values
+/// (57.5 and 65 kW). A scenario's day-ahead values are bounded by these ranges over the
+/// generator's deviation (`scenario::bounds`).
 const LOAD_MAX: f64 = 2000.0;
 /// Heat capacity of the cold storage's water at the default `M_st` = 18 000 kg, kJ/K: the
 /// tanks' enthalpies (above 0 degC) are bounded by it times [`T_MIN`] and [`T_MAX`].

@@ -168,13 +168,23 @@ pub fn realize(scenario: &Scenario, capacity: f64, seed: u64) -> Result<Realizat
             .collect();
         per_minute(values)
     };
+    let [t_a, s_ra, p_d, q_o] = [&da.t_a, &da.s_ra, &da.p_d, &da.q_o]
+        .into_iter()
+        .enumerate()
+        .map(|(j, base)| {
+            let c = curve(j as u64, base);
+            crate::bounds::check_realized(j, c.values()).map(|()| c)
+        })
+        .collect::<Result<Vec<_>>>()?
+        .try_into()
+        .expect("four disturbances");
     Ok(Realization {
         seed,
         capacity,
-        t_a: curve(0, &da.t_a),
-        s_ra: curve(1, &da.s_ra),
-        p_d: curve(2, &da.p_d),
-        q_o: curve(3, &da.q_o),
+        t_a,
+        s_ra,
+        p_d,
+        q_o,
         xi,
         xi_day_ahead,
     })

@@ -21,6 +21,7 @@
 //! assert!(xi.abs() <= 0.25 && lo < hi && p_se > 0.0 && w[0] > 0.0);
 //! ```
 
+pub mod bounds;
 pub mod curve;
 pub mod error;
 pub mod generator;

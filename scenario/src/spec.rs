@@ -4,6 +4,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use plant_model::variables::DISTURBANCES;
+
+use crate::bounds::day_ahead_range;
 use crate::curve::{hour_of, Curve, Interp, HOURS};
 use crate::error::{Result, ScenarioError};
 
@@ -414,11 +417,23 @@ impl Checker<'_> {
             ));
         }
         let d = &f.day_ahead;
+        let g = &f.generator;
+        let relative_bound =
+            self.number("generator.relative_bound", g.relative_bound, 0.0, 0.5, "")?;
+        let disturbance = |j: usize, field: &str, v: &[f64]| {
+            let spec = &DISTURBANCES[j];
+            let (lo, hi) = day_ahead_range(j, relative_bound);
+            let why = format!(
+                "{} (the FMU's physical range [{}, {}] {} over 1 + generator.relative_bound)",
+                spec.unit, spec.physical_min, spec.physical_max, spec.unit
+            );
+            self.hourly(field, v, lo, hi, &why)
+        };
         let day_ahead = DayAhead {
-            t_a: self.hourly("day_ahead.t_a", &d.t_a, -40.0, 55.0, "degC")?,
-            s_ra: self.hourly("day_ahead.s_ra", &d.s_ra, 0.0, 1400.0, "W/m2")?,
-            p_d: self.hourly("day_ahead.p_d", &d.p_d, 0.0, 1000.0, "kW")?,
-            q_o: self.hourly("day_ahead.q_o", &d.q_o, 0.0, 1000.0, "kW")?,
+            t_a: disturbance(0, "day_ahead.t_a", &d.t_a)?,
+            s_ra: disturbance(1, "day_ahead.s_ra", &d.s_ra)?,
+            p_d: disturbance(2, "day_ahead.p_d", &d.p_d)?,
+            q_o: disturbance(3, "day_ahead.q_o", &d.q_o)?,
             xi_shape: self.hourly("day_ahead.xi_shape", &d.xi_shape, -1.0, 1.0, "")?,
         };
         let p = &f.prices;
@@ -452,9 +467,6 @@ impl Checker<'_> {
             c_sot_initial: self.number("storage.c_sot_initial", s.c_sot_initial, 0.0, 1.0, "")?,
             tolerance: self.number("storage.tolerance", s.tolerance, 0.0, 0.5, "")?,
         };
-        let g = &f.generator;
-        let relative_bound =
-            self.number("generator.relative_bound", g.relative_bound, 0.0, 0.5, "")?;
         let generator = GeneratorSettings {
             seed: g.seed,
             relative_sigma: self.number(

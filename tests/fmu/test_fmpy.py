@@ -10,6 +10,7 @@ import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
+from fmpy_cleanup import private_tmp_per_test  # noqa: F401 (autouse: extracted FMUs removed)
 
 PY = sys.executable
 STATES = ["I_f", "G_H2", "p_O2", "p_H2O", "p_H2", "P_mtf", "t_abf", "t_abw", "t_abt", "t_c",

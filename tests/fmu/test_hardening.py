@@ -7,6 +7,7 @@ import os
 import struct
 import subprocess
 import sys
+import tempfile
 import textwrap
 import time
 
@@ -16,6 +17,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi1 import FMICallException
 
 from conftest import ROOT, _target_dir
+from fmpy_cleanup import private_tmp_per_test  # noqa: F401 (autouse: extracted FMUs removed)
 
 NX, NU, NZ = 23, 7, 4
 HEADER = 8 + 4 * 5
@@ -91,6 +93,63 @@ def test_a_step_of_1e9_s_is_refused_at_once(ies_fmu):
         slave.doStep(0.0, 1e9)
     assert time.monotonic() - started < 1.0
     slave.freeInstance()
+
+
+def _model_exchange(fmu_path, messages):
+    """An instance of the Model Exchange interface in continuous-time mode; the FMU's log
+    messages are appended to `messages`."""
+    from fmpy.fmi2 import FMU2Model, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+    from fmpy import calloc, free
+
+    md = read_model_description(str(fmu_path))
+    model = FMU2Model(guid=md.guid, unzipDirectory=extract(str(fmu_path)),
+                      modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+
+    def log(env, name, status, category, message):
+        messages.append(message.decode())
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    model._keep = callbacks  # alive as long as the instance
+    model.instantiate(callbacks=callbacks)
+    model.setupExperiment(startTime=0.0)
+    model.enterInitializationMode()
+    model.exitInitializationMode()
+    model.enterContinuousTimeMode()
+    return model
+
+
+def test_model_exchange_states_outside_their_physical_range_are_refused(ies_fmu):
+    messages = []
+    model = _model_exchange(ies_fmu, messages)
+    x = model.getContinuousStates()
+    x0 = list(x)
+    # A state inside its range is accepted ...
+    x[22] = x0[22] + 0.5  # t_br
+    model.setContinuousStates(x, len(x))
+    assert model.getContinuousStates()[22] == pytest.approx(x0[22] + 0.5)
+    # ... one outside it (t_br = -1000 degC, below -60 degC) is refused with the state's name,
+    # as a Co-Simulation step or a restored state would be.
+    x[22] = -1000.0
+    with pytest.raises(FMICallException):
+        model.setContinuousStates(x, len(x))
+    assert any("fmi2SetContinuousStates" in m and "t_br = -1000" in m for m in messages), messages
+    model.freeInstance()
+
+
+def test_extracted_folders_are_removed_after_a_test(ies_fmu):
+    from fmpy_cleanup import private_tmp
+
+    outside = tempfile.gettempdir()
+    with private_tmp() as folder:
+        unzip = extract(str(ies_fmu))
+        assert os.path.commonpath([unzip, folder]) == folder
+        assert os.path.isfile(os.path.join(unzip, "modelDescription.xml"))
+    assert not os.path.exists(unzip) and not os.path.exists(folder)
+    assert tempfile.gettempdir() == outside
 
 
 @pytest.fixture(scope="session")

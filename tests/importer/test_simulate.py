@@ -19,6 +19,7 @@ import sysconfig
 import zipfile
 
 import pytest
+from fmpy_cleanup import private_tmp_per_test  # noqa: F401 (autouse: extracted FMUs removed)
 
 HERE = pathlib.Path(__file__).resolve().parent
 VENV_BIN = pathlib.Path(sys.executable).parent
