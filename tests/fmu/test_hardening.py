@@ -125,17 +125,25 @@ def _model_exchange(fmu_path, messages):
 def test_model_exchange_states_outside_their_physical_range_are_refused(ies_fmu):
     messages = []
     model = _model_exchange(ies_fmu, messages)
-    x = model.getContinuousStates()
-    x0 = list(x)
+    import ctypes
+    import numpy as np
+    from fmpy.fmi2 import fmi2Real
+
+    x = np.zeros(NX)
+    ptr = x.ctypes.data_as(ctypes.POINTER(fmi2Real))
+    model.getContinuousStates(ptr, NX)
+    t_br = x[22]
     # A state inside its range is accepted ...
-    x[22] = x0[22] + 0.5  # t_br
-    model.setContinuousStates(x, len(x))
-    assert model.getContinuousStates()[22] == pytest.approx(x0[22] + 0.5)
+    x[22] = t_br + 0.5
+    model.setContinuousStates(ptr, NX)
+    x[22] = 0.0
+    model.getContinuousStates(ptr, NX)
+    assert x[22] == pytest.approx(t_br + 0.5)
     # ... one outside it (t_br = -1000 degC, below -60 degC) is refused with the state's name,
     # as a Co-Simulation step or a restored state would be.
     x[22] = -1000.0
     with pytest.raises(FMICallException):
-        model.setContinuousStates(x, len(x))
+        model.setContinuousStates(ptr, NX)
     assert any("fmi2SetContinuousStates" in m and "t_br = -1000" in m for m in messages), messages
     model.freeInstance()
 
