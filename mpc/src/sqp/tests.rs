@@ -1,6 +1,10 @@
+use super::linearize::StepOf;
 use super::*;
+use crate::derivatives;
 use crate::problem::{Constraints, ContinuousDynamics, RateLimit, Rk4, StateBound};
+use crate::qp::{ClarabelQp, QpStatus};
 use crate::Scalar;
+use nalgebra::DMatrix;
 
 // ---------------------------------------------------------------------------------------------
 // A linear scalar test problem whose QP can be written by hand.
@@ -310,7 +314,7 @@ fn linear_problem_converges_in_one_full_step_and_matches_kkt() {
 // parameter. tests/mpc/casadi_reference.py writes the same NLP for CasADi + IPOPT.
 
 #[derive(Clone, Copy)]
-struct Reactor {
+pub(super) struct Reactor {
     k1: f64,
 }
 
@@ -332,7 +336,7 @@ impl ContinuousDynamics for Reactor {
 }
 
 #[derive(Clone, Copy)]
-struct ReactorCost {
+pub(super) struct ReactorCost {
     w_track: f64,
     x1_ref: f64,
     w_u: f64,
@@ -356,23 +360,23 @@ impl Objective for ReactorCost {
     }
 }
 
-struct ReactorCase {
-    dt: f64,
-    substeps: usize,
-    horizon: usize,
-    x0: Vec<f64>,
-    u_prev: f64,
-    u_min: f64,
-    u_max: f64,
-    du: f64,
-    x2_max: f64,
-    rho: f64,
-    reactor: Reactor,
-    cost: ReactorCost,
+pub(super) struct ReactorCase {
+    pub dt: f64,
+    pub substeps: usize,
+    pub horizon: usize,
+    pub x0: Vec<f64>,
+    pub u_prev: f64,
+    pub u_min: f64,
+    pub u_max: f64,
+    pub du: f64,
+    pub x2_max: f64,
+    pub rho: f64,
+    pub reactor: Reactor,
+    pub cost: ReactorCost,
 }
 
 impl ReactorCase {
-    fn standard() -> Self {
+    pub(super) fn standard() -> Self {
         Self {
             dt: 0.5,
             substeps: 4,
@@ -397,7 +401,7 @@ impl ReactorCase {
         1.0 + 0.5 * (k as f64).sin()
     }
 
-    fn ocp(&self) -> Ocp<Rk4<Reactor>, ReactorCost> {
+    pub(super) fn ocp(&self) -> Ocp<Rk4<Reactor>, ReactorCost> {
         let constraints = Constraints {
             u_min: vec![self.u_min],
             u_max: vec![self.u_max],
@@ -417,7 +421,7 @@ impl ReactorCase {
         Ocp::new(dyn_, self.cost, self.horizon, constraints).unwrap()
     }
 
-    fn input(&self, x0: &[f64], u_prev: f64, t0: usize) -> StageInput {
+    pub(super) fn input(&self, x0: &[f64], u_prev: f64, t0: usize) -> StageInput {
         let params = (0..=self.horizon)
             .map(|k| vec![Self::price(t0 + k)])
             .collect();
@@ -435,7 +439,7 @@ impl ReactorCase {
     }
 }
 
-fn converged_settings(dynamics_exact: bool) -> SqpSettings {
+pub(super) fn converged_settings(dynamics_exact: bool) -> SqpSettings {
     SqpSettings {
         tol_step: 1e-10,
         tol_feas: 1e-10,
@@ -631,10 +635,26 @@ fn reactor_optimum_agrees_with_casadi_ipopt() {
 
 /// Closed loop on the reactor itself (the model is the plant): sum of stage costs incurred.
 fn closed_loop(mode: Mode, steps: usize, dynamics_exact: bool) -> (f64, Vec<SolveStats>, usize) {
+    closed_loop_on(
+        mode,
+        steps,
+        dynamics_exact,
+        SqpSettings::default().condensed,
+    )
+}
+
+/// The reactor's closed loop on the condensed path (`condensed`) or on clarabel alone.
+pub(super) fn closed_loop_on(
+    mode: Mode,
+    steps: usize,
+    dynamics_exact: bool,
+    condensed: bool,
+) -> (f64, Vec<SolveStats>, usize) {
     let case = ReactorCase::standard();
     let ocp = case.ocp();
     let settings = SqpSettings {
         mode,
+        condensed,
         ..converged_settings(dynamics_exact)
     };
     let mut sqp = Sqp::new(case.ocp(), settings);

@@ -1,0 +1,146 @@
+//! The condensed path against the sparse one on the QPs of one solve: the figures `ies bench`
+//! reports per instance kind (speed-up, largest difference of the solutions, SQP iterations).
+
+use super::report::{Plan, SolveStatus};
+use super::Sqp;
+use crate::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, StageInput};
+use crate::qp::{QpData, QpSolution};
+use crate::sqp::SqpSettings;
+
+/// What [`compare_qp_paths`] measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpComparison {
+    /// QPs solved both ways.
+    pub qps: usize,
+    /// QPs the condensed path did not solve (sent to the sparse backend).
+    pub fallbacks: usize,
+    /// Median over the QPs of the sparse backend's wall time over the condensed path's
+    /// (condensing and expansion included).
+    pub speedup: f64,
+    /// Wall time of the QPs on the condensed path and on the sparse backend, seconds (sums).
+    pub condensed_time: f64,
+    /// See [`Self::condensed_time`].
+    pub sparse_time: f64,
+    /// Largest difference of the two steps over the QPs, `||d_c - d_s||_inf / (1 +
+    /// ||d_s||_inf)` in the problem's typical magnitudes.
+    pub max_rel_diff: f64,
+    /// Largest relative difference of the two QP objectives.
+    pub max_rel_objective_diff: f64,
+    /// Largest difference of the multipliers of the initial-state and dynamics rows (the ones
+    /// the SQP carries between iterations), `||y_c - y_s||_inf / (1 + ||y_s||_inf)`, each in its
+    /// state's typical magnitude.
+    pub max_rel_multiplier_diff: f64,
+    /// SQP iterations of the solve (on the condensed steps).
+    pub sqp_iterations: usize,
+    /// How the solve ended.
+    pub status: SolveStatus,
+}
+
+/// Collects the pairs of solutions of one solve.
+#[derive(Debug)]
+pub(super) struct Observer {
+    scale: Vec<f64>,
+    /// Typical magnitude of each equality row's state.
+    eq_scale: Vec<f64>,
+    ratios: Vec<f64>,
+    condensed_time: f64,
+    sparse_time: f64,
+    max_rel_diff: f64,
+    max_rel_objective_diff: f64,
+    max_rel_multiplier_diff: f64,
+    fallbacks: usize,
+}
+
+impl Observer {
+    /// A QP solved both ways (the condensed solution's `solve_time` is its wall time).
+    pub fn record(
+        &mut self,
+        qp: &QpData,
+        condensed: &QpSolution,
+        sparse: &QpSolution,
+        sparse_time: f64,
+    ) {
+        self.ratios
+            .push(sparse_time / condensed.solve_time.max(1e-12));
+        self.condensed_time += condensed.solve_time;
+        self.sparse_time += sparse_time;
+        let (mut diff, mut size) = (0.0f64, 0.0f64);
+        for ((c, s), sc) in condensed.x.iter().zip(&sparse.x).zip(&self.scale) {
+            diff = diff.max((c - s).abs() / sc);
+            size = size.max(s.abs() / sc);
+        }
+        self.max_rel_diff = self.max_rel_diff.max(diff / (1.0 + size));
+        let (mut diff, mut size) = (0.0f64, 0.0f64);
+        for ((c, s), sc) in condensed.y.iter().zip(&sparse.y).zip(&self.eq_scale) {
+            diff = diff.max((c - s).abs() * sc);
+            size = size.max(s.abs() * sc);
+        }
+        self.max_rel_multiplier_diff = self.max_rel_multiplier_diff.max(diff / (1.0 + size));
+        let (oc, os) = (
+            super::qp_step::sparse_objective(qp, &condensed.x),
+            super::qp_step::sparse_objective(qp, &sparse.x),
+        );
+        self.max_rel_objective_diff = self
+            .max_rel_objective_diff
+            .max((oc - os).abs() / (1.0 + os.abs()));
+    }
+
+    /// A QP the condensed path did not solve.
+    pub fn fallback(&mut self) {
+        self.fallbacks += 1;
+    }
+}
+
+/// Solves one call of `ocp` (data `input`, starting from `start` or the engine's cold guess) to
+/// the end with `settings` on the condensed path, every QP also solved by the sparse backend,
+/// and returns the figures of the pairs.
+pub fn compare_qp_paths<D: DiscreteDynamics, O: Objective>(
+    ocp: Ocp<D, O>,
+    settings: SqpSettings,
+    input: &StageInput,
+    start: Option<&Plan>,
+) -> Result<QpComparison, ProblemError> {
+    let mut sqp = Sqp::new(
+        ocp,
+        SqpSettings {
+            condensed: true,
+            ..settings
+        },
+    );
+    if let Some(p) = start {
+        sqp.set_initial_point(p)?;
+    }
+    let mut observer = Observer {
+        scale: sqp.w_scale.clone(),
+        eq_scale: (0..=sqp.ocp.horizon)
+            .flat_map(|_| sqp.ocp.x_scale.iter().copied())
+            .collect(),
+        ratios: Vec::new(),
+        condensed_time: 0.0,
+        sparse_time: 0.0,
+        max_rel_diff: 0.0,
+        max_rel_objective_diff: 0.0,
+        max_rel_multiplier_diff: 0.0,
+        fallbacks: 0,
+    };
+    let report = sqp.solve_observed(input, Some(&mut observer))?;
+    let mut ratios = observer.ratios;
+    ratios.sort_by(f64::total_cmp);
+    let speedup = match ratios.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => ratios[n / 2],
+        n => 0.5 * (ratios[n / 2 - 1] + ratios[n / 2]),
+    };
+    Ok(QpComparison {
+        qps: ratios.len(),
+        fallbacks: observer.fallbacks,
+        speedup,
+        condensed_time: observer.condensed_time,
+        sparse_time: observer.sparse_time,
+        max_rel_diff: observer.max_rel_diff,
+        max_rel_objective_diff: observer.max_rel_objective_diff,
+        max_rel_multiplier_diff: observer.max_rel_multiplier_diff,
+        sqp_iterations: report.stats.sqp_iterations,
+        status: report.status,
+    })
+}

@@ -1,0 +1,250 @@
+//! The linearization of one SQP iteration: exact sensitivities of the dynamics (forward-mode AD
+//! through the integrator), gradients and Hessian blocks of the costs.
+
+use nalgebra::DMatrix;
+use num_dual::HyperDual64;
+use rayon::prelude::*;
+
+use super::Sqp;
+use crate::derivatives::{self, VectorFn};
+use crate::problem::{DiscreteDynamics, Objective, StageInput};
+use crate::qp::QpSolver;
+use crate::Scalar;
+
+/// Derivatives of one linearization point.
+pub(super) struct Linearization {
+    /// `F(x_k, u_k, p_k)`, per stage.
+    pub f: Vec<Vec<f64>>,
+    /// `[A_k B_k]`, per stage.
+    pub jac: Vec<DMatrix<f64>>,
+    /// Gradient of the stage cost w.r.t. `[x_k; u_k]`, and the terminal one w.r.t. `x_N`.
+    pub grad: Vec<Vec<f64>>,
+    /// Hessian blocks (stages and terminal).
+    pub hess: Vec<DMatrix<f64>>,
+}
+
+/// One stage's discrete dynamics `F(x, u; p)` of `v = [x; u]`.
+pub(super) struct StepOf<'a, D> {
+    pub dynm: &'a D,
+    pub p: &'a [f64],
+    pub nx: usize,
+}
+
+impl<D: DiscreteDynamics> VectorFn for StepOf<'_, D> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        self.dynm.step(&v[..self.nx], &v[self.nx..], self.p, out);
+    }
+}
+
+/// Stage `k` of an objective, as a function of `v = [x; u]`.
+struct StageOf<'a, O> {
+    obj: &'a O,
+    k: usize,
+    p: &'a [f64],
+    nx: usize,
+}
+
+/// The stage's least-squares residuals.
+struct ResidualsOf<'a, O>(StageOf<'a, O>);
+
+impl<O: Objective> VectorFn for ResidualsOf<'_, O> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        let s = &self.0;
+        s.obj.residuals(s.k, &v[..s.nx], &v[s.nx..], s.p, out);
+    }
+}
+
+/// The stage's economic term.
+struct EconomicOf<'a, O>(StageOf<'a, O>);
+
+impl<O: Objective> VectorFn for EconomicOf<'_, O> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        let s = &self.0;
+        out[0] = s.obj.economic(s.k, &v[..s.nx], &v[s.nx..], s.p);
+    }
+}
+
+/// The terminal residuals of `x_N`.
+struct TerminalResidualsOf<'a, O> {
+    obj: &'a O,
+    p: &'a [f64],
+}
+
+impl<O: Objective> VectorFn for TerminalResidualsOf<'_, O> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        self.obj.terminal_residuals(v, self.p, out);
+    }
+}
+
+/// The terminal economic term of `x_N`.
+struct TerminalEconomicOf<'a, O> {
+    obj: &'a O,
+    p: &'a [f64],
+}
+
+impl<O: Objective> VectorFn for TerminalEconomicOf<'_, O> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        out[0] = self.obj.terminal_economic(v, self.p);
+    }
+}
+
+/// `f(0), .., f(n - 1)` in order, on rayon's threads if `parallel`.
+pub(super) fn per_stage<T: Send>(
+    parallel: bool,
+    n: usize,
+    f: impl Fn(usize) -> T + Sync + Send,
+) -> Vec<T> {
+    if parallel {
+        (0..n).into_par_iter().map(f).collect()
+    } else {
+        (0..n).map(f).collect()
+    }
+}
+
+/// Derivatives of one stage (the parts of a [`Linearization`]).
+struct StageLinearization {
+    f: Vec<f64>,
+    jac: DMatrix<f64>,
+    grad: Vec<f64>,
+    hess: DMatrix<f64>,
+}
+
+impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
+    /// Sensitivities, gradients and Hessian blocks at `w`; `None` if anything is non-finite.
+    pub(super) fn linearize(
+        &self,
+        w: &[f64],
+        input: &StageInput,
+        lam: &[f64],
+    ) -> Option<Linearization> {
+        let l = self.layout;
+        let (nx, m) = (l.nx, l.nx + l.nu);
+        let n = self.ocp.horizon;
+        let dynm = &self.ocp.dynamics;
+        let obj = &self.ocp.objective;
+        let hopt = self.settings.hessian;
+        let nr = obj.n_residuals();
+        // The stages are independent (see `SqpSettings::parallel_stages`).
+        let stages: Vec<StageLinearization> = per_stage(self.settings.parallel_stages, n, |k| {
+            let v = &w[l.ix(k)..l.ix(k) + m];
+            let p = &input.params[k];
+            let mut fk = vec![0.0; nx];
+            let mut jk = DMatrix::zeros(nx, m);
+            derivatives::jacobian_of(v, nx, &StepOf { dynm, p, nx }, &mut fk, &mut jk);
+            let mut g = vec![0.0; m];
+            let mut h = DMatrix::zeros(m, m);
+            let mut curvature = DMatrix::zeros(m, m);
+            let mut need_curv = false;
+            if nr > 0 {
+                add_least_squares(
+                    v,
+                    nr,
+                    &ResidualsOf(StageOf { obj, k, p, nx }),
+                    &mut g,
+                    &mut h,
+                );
+            }
+            if obj.has_economic() {
+                add_gradient(v, &EconomicOf(StageOf { obj, k, p, nx }), &mut g);
+                if hopt.economic_exact {
+                    curvature +=
+                        derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
+                    need_curv = true;
+                }
+            }
+            if hopt.dynamics_exact {
+                let lk = &lam[k * nx..(k + 1) * nx];
+                if lk.iter().any(|&x| x != 0.0) {
+                    curvature += derivatives::hessian(v, |vd| {
+                        let mut out = vec![HyperDual64::from(0.0); nx];
+                        dynm.step(&vd[..nx], &vd[nx..], p, &mut out);
+                        out.iter().zip(lk).map(|(o, &y)| *o * y).sum()
+                    });
+                    need_curv = true;
+                }
+            }
+            if need_curv {
+                derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
+                h += curvature;
+            }
+            for i in 0..m {
+                h[(i, i)] += hopt.regularization;
+            }
+            StageLinearization {
+                f: fk,
+                jac: jk,
+                grad: g,
+                hess: h,
+            }
+        });
+        let mut lin = Linearization {
+            f: Vec::with_capacity(n),
+            jac: Vec::with_capacity(n),
+            grad: Vec::with_capacity(n + 1),
+            hess: Vec::with_capacity(n + 1),
+        };
+        for st in stages {
+            lin.f.push(st.f);
+            lin.jac.push(st.jac);
+            lin.grad.push(st.grad);
+            lin.hess.push(st.hess);
+        }
+        // Terminal terms.
+        let xn = &w[l.ix(n)..l.ix(n) + nx];
+        let p = &input.params[n];
+        let mut g = vec![0.0; nx];
+        let mut h = DMatrix::zeros(nx, nx);
+        let nrt = obj.n_terminal_residuals();
+        if nrt > 0 {
+            add_least_squares(xn, nrt, &TerminalResidualsOf { obj, p }, &mut g, &mut h);
+        }
+        if add_gradient(xn, &TerminalEconomicOf { obj, p }, &mut g) && hopt.economic_exact {
+            let mut c = derivatives::hessian(xn, |vd| obj.terminal_economic(vd, p));
+            derivatives::clip_eigenvalues(&mut c, hopt.eig_floor);
+            h += c;
+        }
+        for i in 0..nx {
+            h[(i, i)] += hopt.regularization;
+        }
+        lin.grad.push(g);
+        lin.hess.push(h);
+        let finite = lin
+            .f
+            .iter()
+            .flatten()
+            .chain(lin.grad.iter().flatten())
+            .all(|v| v.is_finite())
+            && lin
+                .jac
+                .iter()
+                .chain(&lin.hess)
+                .all(|m| m.iter().all(|v| v.is_finite()));
+        finite.then_some(lin)
+    }
+}
+
+/// Adds the gradient `2 J^T r` and the Gauss-Newton Hessian `2 J^T J` of `||r(v)||^2`.
+fn add_least_squares(
+    v: &[f64],
+    nr: usize,
+    residuals: &impl VectorFn,
+    g: &mut [f64],
+    h: &mut DMatrix<f64>,
+) {
+    let mut r = vec![0.0; nr];
+    let mut jr = DMatrix::zeros(nr, v.len());
+    derivatives::jacobian_of(v, nr, residuals, &mut r, &mut jr);
+    let gr = jr.transpose() * nalgebra::DVector::from_column_slice(&r) * 2.0;
+    g.iter_mut().zip(gr.iter()).for_each(|(a, b)| *a += b);
+    *h += jr.transpose() * &jr * 2.0;
+}
+
+/// Adds the gradient of a scalar term (a [`VectorFn`] with one output); returns whether it is
+/// non-zero.
+fn add_gradient(v: &[f64], term: &impl VectorFn, g: &mut [f64]) -> bool {
+    let mut e = [0.0];
+    let mut je = DMatrix::zeros(1, v.len());
+    derivatives::jacobian_of(v, 1, term, &mut e, &mut je);
+    g.iter_mut().zip(je.iter()).for_each(|(a, b)| *a += b);
+    je.iter().any(|&d| d != 0.0)
+}

@@ -1,0 +1,134 @@
+//! The QP of one SQP iteration: on the condensed path ([`super::condensed`]) when it is on,
+//! on the sparse backend otherwise or when the condensed path fails (counted).
+
+use super::condensed::{CondensedFailure, CondensedQp, Shape, StageData};
+use super::linearize::Linearization;
+use super::Sqp;
+use crate::problem::{DiscreteDynamics, Objective, StageInput};
+use crate::qp::{QpData, QpError, QpSolution, QpSolver};
+
+impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
+    /// The QP of the iteration at `w` (linearization `lin`, already assembled): on the condensed
+    /// path if it is on and solves it, otherwise (or after its failure, counted) on the sparse
+    /// backend. With an `observer`, a QP the condensed path solves is solved by the sparse
+    /// backend too and both are handed to it.
+    pub(super) fn solve_step_qp(
+        &mut self,
+        w: &[f64],
+        input: &StageInput,
+        lin: &Linearization,
+        new_sample: bool,
+        stats: &mut super::SolveStats,
+        observer: Option<&mut super::compare::Observer>,
+    ) -> Result<QpSolution, QpError> {
+        if self.settings.condensed {
+            let start = std::time::Instant::now();
+            let condensed = self.solve_condensed(w, input, lin, new_sample);
+            let condensed_time = start.elapsed().as_secs_f64();
+            stats.qp_time += condensed_time;
+            match condensed {
+                Ok(mut sol) => {
+                    sol.solve_time = condensed_time;
+                    if let Some(obs) = observer {
+                        let start = std::time::Instant::now();
+                        let sparse = self.solve_qp()?;
+                        let sparse_time = start.elapsed().as_secs_f64();
+                        if let Some(qp) = self.qp.as_ref() {
+                            obs.record(qp, &sol, &sparse, sparse_time);
+                        }
+                    }
+                    return Ok(sol);
+                }
+                Err(_) => {
+                    stats.qp_fallbacks += 1;
+                    if let Some(obs) = observer {
+                        obs.fallback();
+                    }
+                }
+            }
+        }
+        let start = std::time::Instant::now();
+        let sol = self.solve_qp();
+        stats.qp_time += start.elapsed().as_secs_f64();
+        sol
+    }
+
+    /// The QP of the linearization `lin` at `w` on the condensed path (`shift`: the first QP of
+    /// a new sample).
+    fn solve_condensed(
+        &mut self,
+        w: &[f64],
+        input: &StageInput,
+        lin: &Linearization,
+        shift: bool,
+    ) -> Result<QpSolution, CondensedFailure> {
+        let l = self.layout;
+        let n = self.ocp.horizon;
+        let mut rows = Vec::new();
+        self.for_each_linear_row(input, |row, rhs| {
+            let lhs: f64 = row.iter().map(|&(c, a)| a * w[c]).sum();
+            rows.push((row.to_vec(), rhs - lhs));
+        });
+        if self.condensed.is_none() {
+            let shape = Shape {
+                nx: l.nx,
+                nu: l.nu,
+                ns: l.ns,
+                horizon: n,
+            };
+            let structure: Vec<Vec<(usize, f64)>> = rows.iter().map(|r| r.0.clone()).collect();
+            let c = CondensedQp::new(
+                shape,
+                &structure,
+                self.settings.qp_tol,
+                self.settings.condensed_max_iter,
+            )
+            .map_err(CondensedFailure::Data)?;
+            self.condensed = Some(c);
+        }
+        let data = StageData {
+            jac: &lin.jac,
+            defect: (0..n)
+                .map(|k| {
+                    lin.f[k]
+                        .iter()
+                        .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
+                        .map(|(f, x)| f - x)
+                        .collect()
+                })
+                .collect(),
+            hess: &lin.hess,
+            grad: &lin.grad,
+            x0_step: input
+                .x0
+                .iter()
+                .zip(&w[..l.nx])
+                .map(|(a, b)| a - b)
+                .collect(),
+            slack_weight: self.ocp.constraints.slack_weight,
+        };
+        let n_eq = (n + 1) * l.nx;
+        let row_scale = &self.row_scale[n_eq..];
+        let mut sol = match self.condensed.as_mut() {
+            Some(c) => c.solve(&data, &rows, &self.w_scale, row_scale, shift)?,
+            None => return Err(CondensedFailure::Data("condensed QP not set up".into())),
+        };
+        if let Some(qp) = self.qp.as_ref() {
+            sol.objective = sparse_objective(qp, &sol.x);
+        }
+        Ok(sol)
+    }
+}
+
+/// `1/2 d^T P d + q^T d` of the sparse QP (`P` stored as its upper triangle).
+pub(super) fn sparse_objective(qp: &QpData, d: &[f64]) -> f64 {
+    let mut value: f64 = qp.q.iter().zip(d).map(|(q, d)| q * d).sum();
+    for (c, span) in qp.p.colptr.windows(2).enumerate() {
+        for e in span[0]..span[1] {
+            let r = qp.p.rowval[e];
+            let p = qp.p.nzval[e] * d[r] * d[c];
+            value += if r == c { 0.5 * p } else { p };
+        }
+    }
+    value
+}
