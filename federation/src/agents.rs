@@ -101,9 +101,9 @@ pub fn run_agent(
     let result = match role {
         Role::Slow => slow_loop(&mut fed, &mut dempc, &clock, run),
         Role::Fast(j) => fast_loop(&mut fed, &mut dempc, &clock, run, j),
-        Role::Plant => Err(FederateError::Protocol {
+        Role::Plant | Role::Aggregator => Err(FederateError::Protocol {
             federate: name.clone(),
-            what: "the plant is not an agent".into(),
+            what: format!("the {role} is not an agent of the DEMPC"),
         }),
     };
     match result {

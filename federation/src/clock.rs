@@ -87,6 +87,27 @@ impl Clock {
         self.sample(k) + f64::from(2 + c) * self.delta
     }
 
+    /// HELICS time at which the aggregator reads the sites' offers (sent at time 0) and
+    /// publishes its split (many sites: [`crate::grid`]).
+    pub fn split(&self) -> f64 {
+        0.2 * self.delta
+    }
+
+    /// HELICS time at which a site's plant reads its split, before sample 0's measurement.
+    pub fn split_read(&self) -> f64 {
+        0.4 * self.delta
+    }
+
+    /// HELICS time at which a site's plant sends its report: the end of the run.
+    pub fn report(&self) -> f64 {
+        self.sample(self.samples)
+    }
+
+    /// HELICS time at which the aggregator reads the sites' reports.
+    pub fn fleet(&self) -> f64 {
+        self.report() + self.delta
+    }
+
     /// HELICS time at which the plant reads the action of sample k.
     pub fn action(&self, k: u64) -> f64 {
         self.sample(k) + f64::from(self.c_max + 3) * self.delta
@@ -103,12 +124,16 @@ mod tests {
         assert_eq!(c.samples, 720);
         for k in [0, 1, 719] {
             let mut slots = vec![c.sample(k), c.slow(k)];
+            if k == 0 {
+                slots = vec![c.sample(0), c.split(), c.split_read(), c.slow(0)];
+            }
             slots.extend((0..=c.c_max).map(|r| c.round(k, r)));
             slots.push(c.action(k));
             slots.push(c.sample(k + 1));
             assert!(slots.windows(2).all(|w| w[0] < w[1]), "{slots:?}");
         }
         assert_eq!(c.sample_of(c.time(123)), 123);
+        assert!(c.action(719) < c.report() && c.report() < c.fleet());
         assert!(Clock::new(0.0, 60.0, 5.0, 1000).is_err());
     }
 }

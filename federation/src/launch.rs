@@ -78,12 +78,29 @@ pub fn free_port() -> Result<u16, LaunchError> {
     )))
 }
 
-fn peak_rss_kb(pid: u32) -> Option<u64> {
+/// A `/proc/<pid>/status` field in kB (`VmHWM`: peak resident memory; `VmRSS`: now).
+fn status_kb(pid: &str, field: &str) -> Option<u64> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     status
         .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .find_map(|l| l.strip_prefix(field))
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+}
+
+fn peak_rss_kb(pid: u32) -> Option<u64> {
+    status_kb(&pid.to_string(), "VmHWM:")
+}
+
+/// A local federation's end.
+#[derive(Debug, Clone)]
+pub struct LocalRun {
+    /// How each child ended.
+    pub children: Vec<ChildReport>,
+    /// The largest sum of resident memory of this process (the broker) and every child at
+    /// one instant, kB, sampled every 50 ms.
+    pub peak_tree_rss_kb: u64,
+    /// Wall time from the broker's start to the last child's exit.
+    pub wall: Duration,
 }
 
 /// Starts a zmq broker for `children.len()` federates on 127.0.0.1:`port`, runs every child
@@ -96,7 +113,7 @@ pub fn run_local(
     children: &[ChildSpec],
     grace: Duration,
     ready_timeout: Duration,
-) -> Result<Vec<ChildReport>, LaunchError> {
+) -> Result<LocalRun, LaunchError> {
     let broker = helics.broker(
         "zmq",
         &format!("ies_broker_{port}"),
@@ -161,7 +178,14 @@ pub fn run_local(
         }
     }
     let mut first_failure: Option<Instant> = None;
+    let mut peak_tree_rss_kb = 0;
     while !running.is_empty() {
+        let tree: u64 = running
+            .iter()
+            .filter_map(|(_, c)| status_kb(&c.id().to_string(), "VmRSS:"))
+            .sum::<u64>()
+            + status_kb("self", "VmRSS:").unwrap_or(0);
+        peak_tree_rss_kb = peak_tree_rss_kb.max(tree);
         let mut still = Vec::with_capacity(running.len());
         for (i, mut child) in running {
             if let Some(kb) = peak_rss_kb(child.id()) {
@@ -207,7 +231,11 @@ pub fn run_local(
         })
         .collect();
     if failed.is_empty() {
-        Ok(reports)
+        Ok(LocalRun {
+            children: reports,
+            peak_tree_rss_kb,
+            wall: start.elapsed(),
+        })
     } else {
         Err(LaunchError::Failed(failed))
     }

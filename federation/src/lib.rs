@@ -19,11 +19,13 @@
 //! - [`agents`]: the slow EMPC and the fast agents as federates, with the DEMPC's own steps;
 //! - [`plant`]: the plant side, a controller for the harness's closed-loop master;
 //! - [`launch`]: a broker and every federate as its own process on one machine;
+//! - [`grid`]: many sites under one grid operator, the aggregator federate;
 //! - [`site`], [`role`], [`fault`]: what every federate builds alike, the roles, test faults.
 
 pub mod agents;
 pub mod clock;
 pub mod fault;
+pub mod grid;
 pub mod helics;
 pub mod launch;
 pub mod messages;

@@ -30,9 +30,15 @@ pub enum Kind {
     Round = 3,
     /// Fast agents to plant.
     Action = 4,
+    /// Site plant to aggregator: the site's offered regulation capacity.
+    Offer = 5,
+    /// Aggregator to site plant: the site's share of the grid instruction.
+    Split = 6,
+    /// Site plant to aggregator: the site's run, at its end.
+    Report = 7,
 }
 
-fn header(kind: Kind, t: f64) -> Writer {
+pub(crate) fn header(kind: Kind, t: f64) -> Writer {
     let mut w = Writer::default();
     w.bytes(MAGIC);
     w.bytes(&[kind as u8]);
@@ -41,7 +47,7 @@ fn header(kind: Kind, t: f64) -> Writer {
 }
 
 /// Reads a message's header: its kind must be `kind`; returns the reader after it and t_k.
-fn open(bytes: &[u8], kind: Kind) -> Result<(Reader<'_>, f64), WireError> {
+pub(crate) fn open(bytes: &[u8], kind: Kind) -> Result<(Reader<'_>, f64), WireError> {
     let mut r = Reader::new(bytes);
     let magic = r.take("magic", 4)?;
     if magic != MAGIC {

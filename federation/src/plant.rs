@@ -6,6 +6,7 @@
 use controllers::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
 
 use crate::clock::Clock;
+use crate::grid::messages::{OfferMsg, ReportMsg, SplitMsg};
 use crate::helics::{Federate, Helics, HelicsError, InputId, PublicationId};
 use crate::messages::{ActionMsg, MeasurementMsg};
 use crate::role::Role;
@@ -20,6 +21,16 @@ pub struct RemoteDempc {
     action: InputId,
     applied: Option<Action>,
     failed: bool,
+    grid: Option<GridLink>,
+}
+
+/// A site plant's publications and inputs with the aggregator.
+#[derive(Debug, Clone, Copy)]
+struct GridLink {
+    site: u32,
+    offer: PublicationId,
+    split: InputId,
+    report: PublicationId,
 }
 
 impl RemoteDempc {
@@ -31,9 +42,40 @@ impl RemoteDempc {
         clock: Clock,
         connect: &crate::helics::FederateConfig,
     ) -> Result<Self, HelicsError> {
+        Self::join(helics, site, clock, connect, false)
+    }
+
+    /// [`RemoteDempc::connect`] for one site of a fleet under an aggregator
+    /// ([`crate::grid`]): the plant also offers its capacity and receives its split.
+    pub fn connect_site(
+        helics: &Helics,
+        site: &Site,
+        clock: Clock,
+        connect: &crate::helics::FederateConfig,
+    ) -> Result<Self, HelicsError> {
+        Self::join(helics, site, clock, connect, true)
+    }
+
+    fn join(
+        helics: &Helics,
+        site: &Site,
+        clock: Clock,
+        connect: &crate::helics::FederateConfig,
+        grid: bool,
+    ) -> Result<Self, HelicsError> {
         let mut fed = helics.federate(&site.federate_name(&Role::Plant.to_string()), connect)?;
         let measurement = fed.publish(&site.key("measurement"))?;
         let action = fed.subscribe(&site.key("action"))?;
+        let grid = if grid {
+            Some(GridLink {
+                site: site.index as u32,
+                offer: fed.publish(&site.key("offer"))?,
+                split: fed.subscribe(&site.key("split"))?,
+                report: fed.publish(&site.key("report"))?,
+            })
+        } else {
+            None
+        };
         fed.enter_executing()?;
         Ok(Self {
             fed,
@@ -42,7 +84,65 @@ impl RemoteDempc {
             action,
             applied: None,
             failed: false,
+            grid,
         })
+    }
+
+    fn grid_link(&self) -> Result<GridLink, String> {
+        self.grid
+            .ok_or_else(|| format!("{}: not a site of a fleet", self.fed.name()))
+    }
+
+    /// Offers `capacity` to the aggregator and returns the site's regulation factor xi_i per
+    /// minute of the day (before sample 0).
+    pub fn split(&mut self, capacity: f64) -> Result<Vec<f64>, String> {
+        let g = self.grid_link()?;
+        let offer = OfferMsg {
+            site: g.site,
+            capacity,
+        };
+        let name = self.fed.name().to_string();
+        let fail = |e: HelicsError| format!("{name}: {e}");
+        self.fed.send(g.offer, &offer.encode()).map_err(fail)?;
+        self.fed
+            .request_time(self.clock.split_read())
+            .map_err(fail)?;
+        let bytes = self
+            .fed
+            .receive(g.split)
+            .map_err(fail)?
+            .ok_or_else(|| format!("{name}: no split from the aggregator in its slot"))?;
+        let msg = SplitMsg::decode(&bytes)
+            .map_err(|e| format!("{name}: malformed split from the aggregator: {e}"))?;
+        if msg.site != g.site {
+            return Err(format!("{name}: the split names site {}", msg.site));
+        }
+        Ok(msg.xi)
+    }
+
+    /// Sends the site's report to the aggregator at the end of the run and leaves.
+    pub fn report(&mut self, report: &ReportMsg) -> Result<(), String> {
+        let g = self.grid_link()?;
+        let name = self.fed.name().to_string();
+        let fail = |e: HelicsError| format!("{name}: {e}");
+        let t = self.clock.report();
+        self.fed.request_time(t).map_err(fail)?;
+        self.fed
+            .send(
+                g.report,
+                &report.encode(self.clock.time(self.clock.samples)),
+            )
+            .map_err(fail)?;
+        self.fed.finalize().map_err(fail)
+    }
+
+    /// Reports `message` to the whole federation (a failure of the plant's own side).
+    pub fn fail(&mut self, message: &str) {
+        if !self.failed {
+            self.failed = true;
+            self.fed
+                .global_error(&format!("{}: {message}", self.fed.name()));
+        }
     }
 
     fn exchange(&mut self, m: &Measurement) -> Result<(Action, Decision), String> {

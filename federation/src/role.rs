@@ -12,6 +12,8 @@ pub enum Role {
     Slow,
     /// Fast agent j (0-based; `fast1` is 0).
     Fast(usize),
+    /// The aggregator of a fleet of sites (one per federation, [`crate::grid`]).
+    Aggregator,
 }
 
 impl Role {
@@ -29,13 +31,14 @@ impl fmt::Display for Role {
             Role::Plant => f.write_str("plant"),
             Role::Slow => f.write_str("slow"),
             Role::Fast(j) => write!(f, "fast{}", j + 1),
+            Role::Aggregator => f.write_str("aggregator"),
         }
     }
 }
 
 /// An unknown role name.
 #[derive(Debug, thiserror::Error)]
-#[error("unknown role {0:?} (expected plant, slow, fast1, fast2, ...)")]
+#[error("unknown role {0:?} (expected plant, slow, fast1, fast2, ..., aggregator)")]
 pub struct UnknownRole(pub String);
 
 impl FromStr for Role {
@@ -44,6 +47,7 @@ impl FromStr for Role {
         match s.trim() {
             "plant" => Ok(Role::Plant),
             "slow" => Ok(Role::Slow),
+            "aggregator" => Ok(Role::Aggregator),
             other => other
                 .strip_prefix("fast")
                 .and_then(|n| n.parse::<usize>().ok())
@@ -64,6 +68,7 @@ mod tests {
             assert_eq!(r.to_string().parse::<Role>().unwrap(), r);
         }
         assert_eq!("fast2".parse::<Role>().unwrap(), Role::Fast(1));
+        assert_eq!("aggregator".parse::<Role>().unwrap(), Role::Aggregator);
         assert!("fast0".parse::<Role>().is_err());
         assert!("grid".parse::<Role>().is_err());
     }

@@ -149,3 +149,46 @@ fn garbage_from_a_fast_agent_ends_the_federation_with_its_name() {
 fn a_dead_fast_agent_is_noticed_by_the_others() {
     assert_fails_clearly("fast3:die@30", &["fast3 exited", "no message from fast3"]);
 }
+
+#[test]
+fn a_hanging_fast_agent_times_the_others_out_and_is_killed() {
+    assert_fails_clearly(
+        "fast2:hang@30",
+        &["did not complete within 5s", "fast2 was killed"],
+    );
+}
+
+#[test]
+fn a_late_round_message_is_a_counted_fallback_and_the_run_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = federate(dir.path(), &["--fault", "fast2:late@30"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "late: the federation failed:\n{stderr}"
+    );
+    let seed = Scenario::default_day().unwrap().generator.seed;
+    let (h, r) = rows(&dir.path().join(format!("seed_{seed}")).join("P1.csv"));
+    assert_eq!(r.len(), 73);
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let (time, fallbacks) = (col("time"), col("fallbacks"));
+    let late_t = START_HOUR * 3600.0 + 30.0;
+    let count = |row: &Vec<String>| row[fallbacks].parse::<u32>().unwrap();
+    let late_row = r
+        .iter()
+        .find(|row| row[time].parse::<f64>().unwrap() == late_t)
+        .expect("a row at the late sample");
+    // fast1 (which publishes the action) missed fast2's round-0 trajectory: one fallback more
+    // than the samples before it, where every message came.
+    let before = r
+        .iter()
+        .filter(|row| row[time].parse::<f64>().unwrap() < late_t)
+        .map(count)
+        .max()
+        .unwrap();
+    assert!(
+        count(late_row) > before,
+        "fallbacks at the late sample {} vs {before} before",
+        count(late_row)
+    );
+}

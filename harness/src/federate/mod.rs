@@ -7,8 +7,15 @@
 //! - `--local`: a broker on 127.0.0.1 in this process and the five federates as child
 //!   processes of this executable.
 //!
+//! - `--sites N` ([`sites`]): N sites under one grid instruction, split by an aggregator
+//!   federate (`--role aggregator`; a site's federates take `--site I`).
+//! - `--bench` and `--bench-sites` ([`bench`]): the federation's overhead and the cost of a site.
+//!
 //! Every federate takes the same run arguments (`--case`, `--seed`, `--hours`, `--start-hour`):
 //! each builds the day-ahead plan and the decomposition itself, deterministically.
+
+pub mod bench;
+pub mod sites;
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -20,7 +27,7 @@ use federation::agents::{run_agent, FederateError, Run};
 use federation::clock::{Clock, ClockError};
 use federation::fault::{BadFault, Fault};
 use federation::helics::{FederateConfig, Helics, HelicsError};
-use federation::launch::{free_port, run_local, ChildSpec, LaunchError};
+use federation::launch::{free_port, run_local, ChildSpec, LaunchError, LocalRun};
 use federation::plant::RemoteDempc;
 use federation::role::{Role, UnknownRole};
 use federation::site::{Site, SiteError};
@@ -36,9 +43,16 @@ pub const DEFAULT_PORT: u16 = 23405;
 /// Arguments of `ies federate`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// Run one federate: plant, slow, fast1, fast2 or fast3.
+    /// Run one federate: plant, slow, fast1, fast2 or fast3 (of site `--site`), or aggregator.
     #[arg(long, conflicts_with = "local")]
     pub role: Option<String>,
+    /// Many sites under one grid operator: N sites (real-time curves from N seeds drawn from
+    /// --seed) and an aggregator that splits the grid's instruction among them.
+    #[arg(long)]
+    pub sites: Option<usize>,
+    /// With --role and --sites: the site (0-based) this federate belongs to.
+    #[arg(long, default_value_t = 0)]
+    pub site: usize,
     /// The broker, HOST[:PORT] (HELICS zmq; default port 23405).
     #[arg(long, default_value = "127.0.0.1")]
     pub broker: String,
@@ -83,6 +97,11 @@ pub struct Args {
     /// memory.
     #[arg(long, conflicts_with = "role")]
     pub bench: Option<usize>,
+    /// Benchmark of the cost of a site: `--local --sites N` for each N of the list (e.g.
+    /// 1,2,4,8,16) over --hours; prints wall time per simulated hour and the peak memory of
+    /// the whole process tree.
+    #[arg(long, conflicts_with_all = ["role", "bench"])]
+    pub bench_sites: Option<String>,
     /// A fault to commit, for tests: KIND@SECONDS with --role, ROLE:KIND@SECONDS with --local
     /// (KIND: die, hang, garbage, late; seconds after the run's start).
     #[arg(long)]
@@ -119,12 +138,18 @@ pub enum FederateCliError {
     /// A fault.
     #[error(transparent)]
     Fault(#[from] BadFault),
+    /// Writing results.
+    #[error(transparent)]
+    Out(#[from] crate::outdir::OutError),
 }
 
 /// `ies federate` from the command line.
 pub fn main(args: &Args) -> Result<(), FederateCliError> {
     if let Some(repeats) = args.bench {
-        return bench(args, repeats);
+        return bench::overhead(args, repeats);
+    }
+    if let Some(list) = &args.bench_sites {
+        return bench::sites(args, list);
     }
     if args.local {
         local(args)?;
@@ -141,8 +166,31 @@ pub fn main(args: &Args) -> Result<(), FederateCliError> {
     let site = site(args)?;
     let connect = connect(args)?;
     let (t0, duration) = window(args)?;
-    match role {
-        Role::Plant => plant(args, &helics, site, connect, t0, duration),
+    let clock = Clock::new(t0, duration, STEP_S, DempcSettings::default().c_max)?;
+    match (role, args.sites) {
+        (Role::Aggregator, None) => Err(FederateCliError::Usage(
+            "the aggregator needs --sites N".into(),
+        )),
+        (Role::Aggregator, Some(n)) => sites::aggregator(
+            &helics,
+            fleet(args, n)?,
+            base_seed(args)?,
+            clock,
+            connect,
+            &sites::fleet_out(args.out.as_deref(), args.case, n),
+        ),
+        (Role::Plant, Some(n)) => {
+            check_p1(args)?;
+            sites::site_plant(
+                &helics,
+                &site,
+                &connect,
+                clock,
+                &run::locate_fmu(args.fmu.as_deref())?,
+                &sites::fleet_out(args.out.as_deref(), args.case, n),
+            )
+        }
+        (Role::Plant, None) => plant(args, &helics, site, connect, t0, duration),
         _ => {
             let run = Run {
                 site,
@@ -166,8 +214,9 @@ fn ready() {
     let _ = out.flush();
 }
 
-fn site(args: &Args) -> Result<Site, FederateCliError> {
-    let seed = match args.seed {
+/// The seed of the run (of the grid's signal with --sites; site 0's curves).
+fn base_seed(args: &Args) -> Result<u64, FederateCliError> {
+    Ok(match args.seed {
         Some(s) => s,
         None => {
             Scenario::default_day()
@@ -175,14 +224,49 @@ fn site(args: &Args) -> Result<Site, FederateCliError> {
                 .generator
                 .seed
         }
-    };
-    let site = Site {
-        index: 0,
-        case: args.case,
-        seed,
-    };
-    site.capacity()?;
-    Ok(site)
+    })
+}
+
+/// The sites of `--sites n`: site i's real-time curves from the i-th seed drawn from the
+/// base seed (as `ies run --seeds n` draws them; site 0 has the base seed).
+fn fleet(args: &Args, n: usize) -> Result<Vec<Site>, FederateCliError> {
+    if n == 0 {
+        return Err(FederateCliError::Usage("--sites must be at least 1".into()));
+    }
+    let sites: Vec<Site> = run::draw_seeds(base_seed(args)?, n)
+        .into_iter()
+        .enumerate()
+        .map(|(index, seed)| Site {
+            index,
+            case: args.case,
+            seed,
+        })
+        .collect();
+    sites[0].capacity()?;
+    Ok(sites)
+}
+
+/// This federate's site.
+fn site(args: &Args) -> Result<Site, FederateCliError> {
+    let n = args.sites.unwrap_or(1);
+    if args.site >= n {
+        return Err(FederateCliError::Usage(format!(
+            "--site {} with {n} site(s)",
+            args.site
+        )));
+    }
+    Ok(fleet(args, n)?.swap_remove(args.site))
+}
+
+fn check_p1(args: &Args) -> Result<Vec<Kind>, FederateCliError> {
+    let kinds = run::parse_kinds(&args.problems)?;
+    if kinds != [Kind::Problem(Problem::P1)] {
+        return Err(FederateCliError::Usage(format!(
+            "--problems {}: the federation runs the DEMPC, P1, alone",
+            args.problems
+        )));
+    }
+    Ok(kinds)
 }
 
 fn window(args: &Args) -> Result<(f64, f64), FederateCliError> {
@@ -238,13 +322,7 @@ fn plant(
     t0: f64,
     duration: f64,
 ) -> Result<(), FederateCliError> {
-    let kinds = run::parse_kinds(&args.problems)?;
-    if kinds != [Kind::Problem(Problem::P1)] {
-        return Err(FederateCliError::Usage(format!(
-            "--problems {}: the federation runs the DEMPC, P1, alone",
-            args.problems
-        )));
-    }
+    let kinds = check_p1(args)?;
     let case = Case::from_number(args.case).map_err(SiteError::from)?;
     let clock = Clock::new(t0, duration, STEP_S, DempcSettings::default().c_max)?;
     let study = Study {
@@ -280,15 +358,15 @@ fn plant(
 }
 
 /// The arguments every federate of a local run shares.
-fn shared_args(args: &Args, site: &Site, port: u16) -> Vec<String> {
-    vec![
+fn shared_args(args: &Args, seed: u64, port: u16) -> Vec<String> {
+    let mut a: Vec<String> = vec![
         "federate".into(),
         "--broker".into(),
         format!("127.0.0.1:{port}"),
         "--case".into(),
         args.case.to_string(),
         "--seed".into(),
-        site.seed.to_string(),
+        seed.to_string(),
         "--hours".into(),
         args.hours.to_string(),
         "--start-hour".into(),
@@ -297,11 +375,19 @@ fn shared_args(args: &Args, site: &Site, port: u16) -> Vec<String> {
         args.timeout.to_string(),
         "--join-timeout".into(),
         args.join_timeout.to_string(),
-    ]
+    ];
+    if let Some(n) = args.sites {
+        a.extend(["--sites".into(), n.to_string()]);
+    }
+    a
 }
 
-fn local(args: &Args) -> Result<Vec<federation::launch::ChildReport>, FederateCliError> {
-    let site = site(args)?;
+/// `--local`: a broker and every federate (of every site, and the aggregator with --sites) as
+/// child processes.
+fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
+    let seed = base_seed(args)?;
+    let n = args.sites.unwrap_or(1);
+    fleet(args, n)?;
     window(args)?;
     connect(args)?;
     let faults: Option<(Role, Fault)> = match &args.fault {
@@ -318,154 +404,78 @@ fn local(args: &Args) -> Result<Vec<federation::launch::ChildReport>, FederateCl
     let exe = std::env::current_exe()
         .map_err(|e| FederateCliError::Usage(format!("the path of this executable: {e}")))?;
     let fmu = run::locate_fmu(args.fmu.as_deref())?;
+    let fleet_out = args
+        .sites
+        .map(|n| sites::fleet_out(args.out.as_deref(), args.case, n));
+    let out = fleet_out.clone().or_else(|| args.out.clone());
+    if let Some(dir) = &fleet_out {
+        crate::outdir::claim(dir, false)?;
+    }
     let fast = DempcSettings::default().fast_horizons.len();
-    let children: Vec<ChildSpec> = Role::all(fast)
-        .into_iter()
-        .map(|role| {
-            let mut a = shared_args(args, &site, port);
+    let mut children: Vec<ChildSpec> = Vec::new();
+    if args.sites.is_some() {
+        let mut a = shared_args(args, seed, port);
+        a.extend(["--role".into(), Role::Aggregator.to_string()]);
+        if let Some(out) = &out {
+            a.extend(["--out".into(), out.display().to_string()]);
+        }
+        children.push(ChildSpec {
+            label: Role::Aggregator.to_string(),
+            program: exe.clone(),
+            args: a,
+        });
+    }
+    for i in 0..n {
+        for role in Role::all(fast) {
+            let mut a = shared_args(args, seed, port);
             a.extend(["--role".into(), role.to_string()]);
+            if args.sites.is_some() {
+                a.extend(["--site".into(), i.to_string()]);
+            }
             if role == Role::Plant {
                 a.extend(["--problems".into(), args.problems.clone()]);
                 a.extend(["--fmu".into(), fmu.display().to_string()]);
-                if let Some(out) = &args.out {
+                if let Some(out) = &out {
                     a.extend(["--out".into(), out.display().to_string()]);
                 }
             }
             if let Some((r, f)) = &faults {
-                if *r == role {
+                if *r == role && i == 0 {
                     a.extend([
                         "--fault".into(),
                         format!("{:?}@{}", f.kind, f.after_s).to_lowercase(),
                     ]);
                 }
             }
-            ChildSpec {
-                label: role.to_string(),
+            children.push(ChildSpec {
+                label: if args.sites.is_some() {
+                    format!("site{i}_{role}")
+                } else {
+                    role.to_string()
+                },
                 program: exe.clone(),
                 args: a,
-            }
-        })
-        .collect();
+            });
+        }
+    }
     let grace = seconds("--timeout", args.timeout)? + Duration::from_secs(15);
     let join = seconds("--join-timeout", args.join_timeout)?;
-    let reports = run_local(&helics, port, &children, grace, join)?;
-    for r in &reports {
-        eprintln!(
-            "{:>6}: {:.1} s, peak {:.0} MB",
-            r.label,
-            r.wall.as_secs_f64(),
-            r.peak_rss_kb as f64 / 1024.0
-        );
-    }
-    Ok(reports)
-}
-
-/// The P1 closed loop's wall time (s) and coordination rounds in a results folder.
-fn loop_figures(dir: &std::path::Path) -> Result<(f64, f64, u64), FederateCliError> {
-    // The one realization's folder, <dir>/seed_<seed>.
-    let realization = std::fs::read_dir(dir)
-        .ok()
-        .and_then(|entries| {
-            entries.filter_map(Result::ok).map(|e| e.path()).find(|p| {
-                p.file_name()
-                    .is_some_and(|n| n.to_string_lossy().starts_with("seed_"))
-            })
-        })
-        .unwrap_or_else(|| dir.to_path_buf());
-    let path = realization.join("summary.json");
-    let bad = |e: String| FederateCliError::Usage(format!("{}: {e}", path.display()));
-    let read = |p: std::path::PathBuf| -> Result<serde_json::Value, FederateCliError> {
-        let text = std::fs::read_to_string(&p).map_err(|e| bad(e.to_string()))?;
-        serde_json::from_str(&text).map_err(|e| bad(e.to_string()))
-    };
-    let v = read(path.clone())?;
-    let timings = read(realization.join("timings.json"))?;
-    let p1 = &v["problems"]["P1"];
-    let num = |x: &serde_json::Value| x.as_f64().ok_or_else(|| bad("P1 figures missing".into()));
-    let wall = num(&timings["P1"]["wall_time_s"])?;
-    let rounds = num(&p1["iterations"]["mean"])? * num(&p1["iterations"]["calls"])?;
-    Ok((wall, rounds, p1["steps"].as_u64().unwrap_or(0)))
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// `--bench`: the federation's overhead against the in-process P1 on the same window.
-fn bench(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
-    let root = args.out.clone().unwrap_or_else(|| {
-        std::env::temp_dir().join(format!("ies-federate-bench-{}", std::process::id()))
-    });
-    let (t0, duration) = window(args)?;
-    let site = site(args)?;
-    let (mut in_walls, mut fed_walls, mut rounds, mut samples) = (Vec::new(), Vec::new(), 0.0, 0);
-    let mut peaks = Vec::new();
-    for rep in 0..repeats.max(1) {
-        let in_dir = root.join(format!("inprocess_{rep}"));
-        run::execute(&Study {
-            case: Case::from_number(args.case).map_err(SiteError::from)?,
-            kinds: vec![Kind::Problem(Problem::P1)],
-            seeds: vec![site.seed],
-            start_s: t0,
-            duration_s: duration,
-            fmu: run::locate_fmu(args.fmu.as_deref())?,
-            out: in_dir.clone(),
-            progress: ProgressMode::Hidden,
-            jobs: None,
-            shard: None,
-            interrupt: Interrupt::new(),
-            step_timeout_s: 600.0,
-        })?;
-        let fed_dir = root.join(format!("federated_{rep}"));
-        let fed_args = Args {
-            out: Some(fed_dir.clone()),
-            local: true,
-            bench: None,
-            ..args.clone()
-        };
-        let reports = local(&fed_args)?;
-        let (w_in, r_in, n) = loop_figures(&in_dir)?;
-        let (w_fed, r_fed, _) = loop_figures(&fed_dir)?;
-        if r_in != r_fed {
-            return Err(FederateCliError::Usage(format!(
-                "the runs differ: {r_in} rounds in-process, {r_fed} federated"
-            )));
+    let run = run_local(&helics, port, &children, grace, join)?;
+    if args.sites.is_none() || n <= 2 {
+        for r in &run.children {
+            eprintln!(
+                "{:>14}: {:.1} s, peak {:.0} MB",
+                r.label,
+                r.wall.as_secs_f64(),
+                r.peak_rss_kb as f64 / 1024.0
+            );
         }
-        in_walls.push(w_in);
-        fed_walls.push(w_fed);
-        rounds = r_fed;
-        samples = n;
-        peaks = reports;
     }
-    let (w_in, w_fed) = (median(in_walls), median(fed_walls));
-    let n = samples.max(1) as f64;
-    println!(
-        "P1 {:.2} h from {:.2} h, {samples} samples, {rounds:.0} coordination rounds, median of {} runs:",
-        duration / 3600.0,
-        t0 / 3600.0,
-        repeats.max(1)
+    eprintln!(
+        "{} federates: {:.1} s, peak memory of the process tree {:.0} MB",
+        children.len(),
+        run.wall.as_secs_f64(),
+        run.peak_tree_rss_kb as f64 / 1024.0
     );
-    println!(
-        "  in-process closed loop {w_in:.2} s ({:.2} ms per sample)",
-        1e3 * w_in / n
-    );
-    println!(
-        "  federated closed loop  {w_fed:.2} s ({:.2} ms per sample)",
-        1e3 * w_fed / n
-    );
-    println!(
-        "  federation overhead    {:.2} ms per sample, {:.3} ms per coordination round",
-        1e3 * (w_fed - w_in) / n,
-        1e3 * (w_fed - w_in) / rounds.max(1.0)
-    );
-    for r in &peaks {
-        println!(
-            "  {:>6} peak memory {:.0} MB",
-            r.label,
-            r.peak_rss_kb as f64 / 1024.0
-        );
-    }
-    println!("(results in {})", root.display());
-    Ok(())
+    Ok(run)
 }
