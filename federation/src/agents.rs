@@ -71,6 +71,8 @@ pub struct Run {
     pub connect: FederateConfig,
     /// A fault to commit (tests).
     pub fault: Option<Fault>,
+    /// The day-ahead plan computed once for the federation (none: planned here).
+    pub plan: Option<schedule::Schedule>,
 }
 
 /// Figures of an agent's run.
@@ -92,7 +94,7 @@ pub fn run_agent(
     run: &Run,
     ready: impl FnOnce(),
 ) -> Result<AgentSummary, FederateError> {
-    let setup = run.site.setup()?;
+    let setup = run.site.setup(run.plan.as_ref())?;
     let mut dempc = Dempc::new(&setup)?;
     ready();
     let clock = Clock::new(run.t0, run.duration, run.step, dempc.settings().c_max)?;

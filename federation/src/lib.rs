@@ -17,6 +17,7 @@
 //! - [`wire`] and [`messages`]: the messages as bytes (f64 bit for bit);
 //! - [`clock`]: where in HELICS time each federate acts (the rounds' sub-sample slots);
 //! - [`agents`]: the slow EMPC and the fast agents as federates, with the DEMPC's own steps;
+//! - [`plan`]: the day-ahead plan as bytes, computed once for every federate;
 //! - [`plant`]: the plant side, a controller for the harness's closed-loop master;
 //! - [`launch`]: a broker and every federate as its own process on one machine;
 //! - [`grid`]: many sites under one grid operator, the aggregator federate;
@@ -29,6 +30,7 @@ pub mod grid;
 pub mod helics;
 pub mod launch;
 pub mod messages;
+pub mod plan;
 pub mod plant;
 pub mod role;
 pub mod site;

@@ -6,7 +6,7 @@ use controllers::closed_loop::ControlError;
 use controllers::problems::Setup;
 use plant_model::Plant;
 use scenario::{Case, Scenario, ScenarioError};
-use schedule::{plan_day, ScheduleSettings};
+use schedule::{plan_day, Schedule, ScheduleSettings};
 
 /// Errors of building a site.
 #[derive(Debug, thiserror::Error)]
@@ -54,15 +54,40 @@ impl Site {
         }
     }
 
-    /// The controllers' set-up, as `ies run` builds it for this case and seed.
-    pub fn setup(&self) -> Result<Setup, SiteError> {
+    /// The day-ahead plan of this case (the same for every site and seed: it is made from the
+    /// day-ahead forecast), as `ies run` plans it.
+    pub fn plan(&self) -> Result<Schedule, SiteError> {
         let capacity = self.capacity()?;
-        let plant = Plant::default();
+        plan_day(
+            &Plant::default(),
+            &Scenario::default_day()?,
+            &ScheduleSettings::for_capacity(capacity),
+        )
+        .map_err(|e| SiteError::Plan(e.to_string()))
+    }
+
+    /// The controllers' set-up, as `ies run` builds it for this case and seed, with `plan`
+    /// (planned here when none is given).
+    pub fn setup(&self, plan: Option<&Schedule>) -> Result<Setup, SiteError> {
+        let capacity = self.capacity()?;
+        let schedule = match plan {
+            Some(p) if p.capacity == capacity => p.clone(),
+            Some(p) => {
+                return Err(SiteError::Plan(format!(
+                    "the plan given offers capacity {}, the case {capacity}",
+                    p.capacity
+                )))
+            }
+            None => self.plan()?,
+        };
         let scenario = Scenario::default_day()?;
         let realization = scenario::realize(&scenario, capacity, self.seed)?;
-        let schedule = plan_day(&plant, &scenario, &ScheduleSettings::for_capacity(capacity))
-            .map_err(|e| SiteError::Plan(e.to_string()))?;
-        Ok(Setup::new(plant, scenario, realization, schedule)?)
+        Ok(Setup::new(
+            Plant::default(),
+            scenario,
+            realization,
+            schedule,
+        )?)
     }
 
     /// The publication key of `what` (`measurement`, `slow`, `fast1`, `action`) at this site.

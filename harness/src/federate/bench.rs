@@ -51,6 +51,8 @@ pub fn overhead(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
     });
     let (t0, duration) = window(args)?;
     let site = site(args)?;
+    // Fails before the in-process runs when HELICS is missing.
+    federation::helics::Helics::load()?;
     let (mut in_walls, mut fed_walls, mut rounds, mut samples) = (Vec::new(), Vec::new(), 0.0, 0);
     let mut peaks = Vec::new();
     for rep in 0..repeats.max(1) {
@@ -148,6 +150,7 @@ pub fn sites(args: &Args, list: &str) -> Result<(), FederateCliError> {
     });
     let (t0, duration) = window(args)?;
     let hours = duration / 3600.0;
+    federation::helics::Helics::load()?;
     let mut rows = Vec::new();
     for &n in &counts {
         let out = root.join(format!("sites_{n}"));

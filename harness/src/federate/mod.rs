@@ -53,6 +53,10 @@ pub struct Args {
     /// With --role and --sites: the site (0-based) this federate belongs to.
     #[arg(long, default_value_t = 0)]
     pub site: usize,
+    /// The day-ahead plan computed once for the federation (`federation::plan` bytes; `--local`
+    /// writes it and passes it to every federate). Without it each federate plans the day.
+    #[arg(long)]
+    pub plan: Option<PathBuf>,
     /// The broker, HOST[:PORT] (HELICS zmq; default port 23405).
     #[arg(long, default_value = "127.0.0.1")]
     pub broker: String,
@@ -167,6 +171,7 @@ pub fn main(args: &Args) -> Result<(), FederateCliError> {
     let connect = connect(args)?;
     let (t0, duration) = window(args)?;
     let clock = Clock::new(t0, duration, STEP_S, DempcSettings::default().c_max)?;
+    let plan = args.plan.as_deref().map(read_plan).transpose()?;
     match (role, args.sites) {
         (Role::Aggregator, None) => Err(FederateCliError::Usage(
             "the aggregator needs --sites N".into(),
@@ -184,6 +189,7 @@ pub fn main(args: &Args) -> Result<(), FederateCliError> {
             sites::site_plant(
                 &helics,
                 &site,
+                plan.as_ref(),
                 &connect,
                 clock,
                 &run::locate_fmu(args.fmu.as_deref())?,
@@ -199,6 +205,7 @@ pub fn main(args: &Args) -> Result<(), FederateCliError> {
                 step: STEP_S,
                 connect,
                 fault,
+                plan,
             };
             run_agent(&helics, role, &run, ready)?;
             Ok(())
@@ -244,6 +251,26 @@ fn fleet(args: &Args, n: usize) -> Result<Vec<Site>, FederateCliError> {
         .collect();
     sites[0].capacity()?;
     Ok(sites)
+}
+
+/// Reads a plan written by [`write_plan`].
+fn read_plan(path: &std::path::Path) -> Result<schedule::Schedule, FederateCliError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| FederateCliError::Usage(format!("--plan {}: {e}", path.display())))?;
+    federation::plan::decode(&bytes)
+        .map_err(|e| FederateCliError::Usage(format!("--plan {}: {e}", path.display())))
+}
+
+/// Plans the day once for a local federation and writes it to a file of its own (removed by
+/// the caller).
+fn write_plan(site: &Site, port: u16) -> Result<PathBuf, FederateCliError> {
+    let plan = site.plan()?;
+    let path = std::env::temp_dir().join(format!(
+        "ies-federate-plan-{}-{port}.bin",
+        std::process::id()
+    ));
+    crate::outdir::write_atomic(&path, &federation::plan::encode(&plan))?;
+    Ok(path)
 }
 
 /// This federate's site.
@@ -412,6 +439,9 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
         crate::outdir::claim(dir, false)?;
     }
     let fast = DempcSettings::default().fast_horizons.len();
+    // The day-ahead plan once for every federate (the single site's plant plans inside
+    // `ies run`'s own study).
+    let plan = write_plan(&site(args)?, port)?;
     let mut children: Vec<ChildSpec> = Vec::new();
     if args.sites.is_some() {
         let mut a = shared_args(args, seed, port);
@@ -432,6 +462,7 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
             if args.sites.is_some() {
                 a.extend(["--site".into(), i.to_string()]);
             }
+            a.extend(["--plan".into(), plan.display().to_string()]);
             if role == Role::Plant {
                 a.extend(["--problems".into(), args.problems.clone()]);
                 a.extend(["--fmu".into(), fmu.display().to_string()]);
@@ -460,7 +491,9 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
     }
     let grace = seconds("--timeout", args.timeout)? + Duration::from_secs(15);
     let join = seconds("--join-timeout", args.join_timeout)?;
-    let run = run_local(&helics, port, &children, grace, join)?;
+    let run = run_local(&helics, port, &children, grace, join);
+    let _ = std::fs::remove_file(&plan);
+    let run = run?;
     if args.sites.is_none() || n <= 2 {
         for r in &run.children {
             eprintln!(

@@ -18,6 +18,7 @@ use federation::plant::RemoteDempc;
 use federation::site::Site;
 use fmi_import::Fmu;
 use scenario::Curve;
+use schedule::Schedule;
 use serde::Serialize;
 
 use super::{ready, FederateCliError};
@@ -54,13 +55,14 @@ struct SiteKpis {
 pub fn site_plant(
     helics: &Helics,
     site: &Site,
+    plan: Option<&Schedule>,
     connect: &FederateConfig,
     clock: Clock,
     fmu: &Path,
     out: &Path,
 ) -> Result<(), FederateCliError> {
     let fail = |m: String| FederateCliError::Usage(m);
-    let setup = site.setup()?;
+    let setup = site.setup(plan)?;
     let capacity = site.capacity()?;
     let fmu = Fmu::open(fmu).map_err(|e| fail(format!("{}: {e}", fmu.display())))?;
     let dir = site_dir(out, site.index);
