@@ -430,7 +430,8 @@ impl Federate {
         Ok(InputId(self.inputs.len() - 1))
     }
 
-    /// Polls HELICS's pending asynchronous operation until it completes or the timeout.
+    /// Polls HELICS's pending asynchronous operation until it completes or the timeout (then
+    /// [`left_pending`] is true for the rest of the process).
     fn wait_async(
         &mut self,
         timeout: Duration,
@@ -451,6 +452,7 @@ impl Federate {
                 return Ok(());
             }
             if start.elapsed() > timeout {
+                LEFT_PENDING.store(true, std::sync::atomic::Ordering::SeqCst);
                 return Err(HelicsError::Timeout {
                     federate: self.name.clone(),
                     what: what(),
@@ -542,6 +544,13 @@ impl Federate {
     /// Reports `message` to every federate of the federation as an error (the others' next
     /// HELICS call fails with it), then leaves.
     pub fn global_error(&mut self, message: &str) {
+        // HELICS's global error first completes a pending asynchronous call (a time request
+        // that timed out because a federate hangs) and would block with it: then the others
+        // learn of the failure from their own timeouts and this process's exit.
+        if self.pending {
+            self.finalized = true;
+            return;
+        }
         let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
         let api = &self.helics.api;
         // Best effort: the federation may be gone already, which is what the error says.
@@ -585,6 +594,26 @@ impl Drop for Federate {
         // SAFETY: not used after this; publications and inputs are owned by the federate.
         unsafe { (self.helics.api.federate_free)(self.handle) };
     }
+}
+
+static LEFT_PENDING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether a HELICS call of this process timed out and is still pending. Then the library's own
+/// clean-up at exit (its global destructors finalize every federate, which first completes the
+/// pending call) would block for ever: leave with [`exit_now`].
+pub fn left_pending() -> bool {
+    LEFT_PENDING.load(std::sync::atomic::Ordering::SeqCst)
+}
+
+/// Ends the process at once with `code`, without the C++ library's exit-time clean-up (after
+/// flushing Rust's stdout and stderr).
+pub fn exit_now(code: i32) -> ! {
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    // SAFETY: _exit ends the process without running atexit handlers or destructors; nothing
+    // of this process is used after it.
+    unsafe { libc::_exit(code) }
 }
 
 #[cfg(test)]

@@ -147,8 +147,21 @@ pub enum FederateCliError {
     Out(#[from] crate::outdir::OutError),
 }
 
-/// `ies federate` from the command line.
+/// `ies federate` from the command line. A federate whose HELICS call timed out reports its
+/// error and leaves at once ([`federation::helics::exit_now`]): HELICS's own exit-time clean-up
+/// would wait for the pending call for ever.
 pub fn main(args: &Args) -> Result<(), FederateCliError> {
+    let result = dispatch(args);
+    if let Err(e) = &result {
+        if federation::helics::left_pending() {
+            eprintln!("error: {}", crate::run::error_chain(e));
+            federation::helics::exit_now(1);
+        }
+    }
+    result
+}
+
+fn dispatch(args: &Args) -> Result<(), FederateCliError> {
     if let Some(repeats) = args.bench {
         return bench::overhead(args, repeats);
     }
