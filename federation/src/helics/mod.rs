@@ -585,6 +585,7 @@ impl Drop for Federate {
         // A call still pending after its timeout may never return: the handle is leaked
         // (the process is on its way out with the timeout's error).
         if self.pending {
+            LEFT_PENDING.store(true, std::sync::atomic::Ordering::SeqCst);
             return;
         }
         // A federate dropped on an error path leaves without waiting for anyone.

@@ -147,13 +147,14 @@ pub enum FederateCliError {
     Out(#[from] crate::outdir::OutError),
 }
 
-/// `ies federate` from the command line. A federate whose HELICS call timed out reports its
-/// error and leaves at once ([`federation::helics::exit_now`]): HELICS's own exit-time clean-up
-/// would wait for the pending call for ever.
+/// `ies federate` from the command line. A federate that fails reports its error and leaves
+/// at once ([`federation::helics::exit_now`]): a HELICS call of it may still be pending (one
+/// that timed out, or one the failure interrupted), and HELICS's own exit-time clean-up would
+/// wait for it for ever.
 pub fn main(args: &Args) -> Result<(), FederateCliError> {
     let result = dispatch(args);
     if let Err(e) = &result {
-        if federation::helics::left_pending() {
+        if args.role.is_some() || federation::helics::left_pending() {
             eprintln!("error: {}", crate::run::error_chain(e));
             federation::helics::exit_now(1);
         }
