@@ -50,6 +50,20 @@ pub struct Decision {
     pub metrics: Vec<(String, f64)>,
 }
 
+/// Name of P1's slow EMPC in [`Decision::solve_times`].
+pub const SLOW_AGENT: &str = "slow";
+/// Name of the supervisory upper layer of P2 to P4 in [`Decision::solve_times`].
+pub const UPPER_AGENT: &str = "upper";
+/// The [`Decision::metrics`] entry under which the supervisory controllers report their upper
+/// layer's planned P_sl at the current sample, kW.
+pub const UPPER_PLAN_METRIC: &str = "upper P_sl plan kW";
+
+/// Whether `agent` (a name in [`Decision::solve_times`]) plans at the slow sample: P1's slow
+/// EMPC and the supervisory upper layer.
+pub fn plans_at_slow_sample(agent: &str) -> bool {
+    agent == SLOW_AGENT || agent == UPPER_AGENT
+}
+
 /// Errors a controller may return; the master records them and stops the run.
 #[derive(Debug, thiserror::Error)]
 pub enum ControlError {
@@ -61,14 +75,41 @@ pub enum ControlError {
         /// What went wrong.
         message: String,
     },
+    /// A step of the controller failed; the cause is kept as the error's source.
+    #[error("{controller}: {step}: {source}")]
+    Step {
+        /// Controller name.
+        controller: String,
+        /// The step that failed (which problem, which solve).
+        step: String,
+        /// The cause.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// The in-process plant could not be stepped ([`run_on_plant`]).
     #[error("plant model at t = {t} s: {source}")]
     Plant {
         /// Time of the failed step, s.
         t: f64,
         /// The model's error.
+        #[source]
         source: ModelError,
     },
+}
+
+impl ControlError {
+    /// The failure of `step` of `controller`, caused by `source`.
+    pub fn step(
+        controller: impl Into<String>,
+        step: impl Into<String>,
+        source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> Self {
+        ControlError::Step {
+            controller: controller.into(),
+            step: step.into(),
+            source: source.into(),
+        }
+    }
 }
 
 /// A controller of the plant, called at every communication point.
@@ -131,7 +172,6 @@ pub struct LoopRecord {
 /// and its action is held while the plant is integrated to the next point (Dormand-Prince at
 /// `rtol` 1e-8). `before` is the action assumed applied up to `t0` (it sets the first output
 /// reading). The controllers' own tests use it; the harness closes the loop through the FMU.
-#[allow(clippy::too_many_arguments)]
 pub fn run_on_plant(
     plant: &Plant,
     realization: &Realization,

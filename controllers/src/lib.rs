@@ -5,9 +5,13 @@
 //! `Controller` trait and an in-process loop ([`closed_loop`]), and the export of their solve
 //! calls for other solver stacks ([`export`]).
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 pub mod closed_loop;
 pub mod dempc;
 pub mod export;
 pub mod prediction;
 pub mod problems;
+pub mod shared;
 pub mod supervisory;

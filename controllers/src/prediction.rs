@@ -394,7 +394,7 @@ pub fn power_agent(
         u_max,
         rate_limits,
         state_bounds: Vec::new(),
-        slack_weight: 1e3,
+        slack_weight: crate::shared::SLACK_WEIGHT,
     };
     Ocp::new(
         Rk4::new(sub, spec.dt, substeps)?,

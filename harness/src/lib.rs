@@ -2,6 +2,8 @@
 //! subcommands share (performance indices, records, reports, the study's folder, statistics,
 //! shards).
 
+#![forbid(unsafe_code)]
+
 pub mod aggregate;
 pub mod bench;
 pub mod closed_loop;

@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::str::FromStr;
 
+use controllers::closed_loop::{plans_at_slow_sample, UPPER_PLAN_METRIC};
 use controllers::problems::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -81,7 +82,7 @@ pub struct SolveTimeStats {
 /// sample (P1's slow EMPC `slow`, the supervisory upper layer `upper` of P2 to P4) have 60 s;
 /// every other agent (P1's fast agents, the supervisory lower layers) acts every 5 s.
 pub fn budget_s(agent: &str) -> f64 {
-    if matches!(agent, "slow" | "upper") {
+    if plans_at_slow_sample(agent) {
         60.0
     } else {
         STEP_S
@@ -136,9 +137,6 @@ impl PowerSplit {
         (terms > 0).then_some(split)
     }
 }
-
-/// The metric the supervisory controllers report their upper plan's P_sl under.
-const UPPER_PLAN_METRIC: &str = "upper P_sl plan kW";
 
 /// The records that carry a controller call (every one but the last, which has no action).
 fn calls(out: &RunOutput) -> &[Record] {

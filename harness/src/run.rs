@@ -419,7 +419,16 @@ fn execute_in_pool(study: &Study, factory: &ControllerFactory) -> Result<StudyOu
         };
         let dir = def.realization_dir(&study.out, id.seed, id.capacity);
         outdir::create_dir(&dir)?;
-        crate::settings_file::write(study, &def, &dir, &md, id, &setup)?;
+        crate::settings_file::write(
+            &study.fmu,
+            study.start_s,
+            study.duration_s,
+            &def,
+            &dir,
+            &md,
+            id,
+            &setup,
+        )?;
         setups.push((id.seed, id.capacity, setup));
     }
 

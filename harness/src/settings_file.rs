@@ -16,7 +16,6 @@ use crate::layout::{RunId, StudyDef};
 use crate::locate::workspace_root;
 use crate::outdir::write_json;
 use crate::results::STEP_S;
-use crate::run::Study;
 
 /// Settings, git revision and versions of a realization (`settings.json`).
 #[derive(Debug, Serialize)]
@@ -61,8 +60,12 @@ fn git(args: &[&str]) -> Option<String> {
         .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
+/// `settings.json` of realization `id` of study `def` into `dir`: runs of `duration_s` from
+/// `start_s` through the FMU at `fmu` (described by `md`), built from `setup`.
 pub(crate) fn write(
-    study: &Study,
+    fmu: &Path,
+    start_s: f64,
+    duration_s: f64,
     def: &StudyDef,
     dir: &Path,
     md: &fmi_import::ModelDescription,
@@ -89,8 +92,8 @@ pub(crate) fn write(
             capacity: id.capacity,
             seed: id.seed,
             run: RunSettings {
-                t0: study.start_s,
-                duration: study.duration_s,
+                t0: start_s,
+                duration: duration_s,
                 step: STEP_S,
             },
             schedule: ScheduleSettings::for_capacity(id.capacity),
@@ -101,7 +104,7 @@ pub(crate) fn write(
                 .as_ref()
                 .map(|p| p.display().to_string()),
             fmu: FmuInfo {
-                path: study.fmu.display().to_string(),
+                path: fmu.display().to_string(),
                 guid: md.guid.clone(),
                 fmi_version: md.fmi_version.clone(),
                 generation_tool: md.generation_tool.clone(),

@@ -9,14 +9,15 @@
 //! `IES_UPDATE_GOLDEN=1 cargo test -p harness --test golden` and give the reason in the
 //! commit message.
 //!
-//! Needs the packed FMU (`cargo xtask fmu`; `tests/run-all.sh` builds it first): `$IES_FMU`,
-//! else `<target dir>/fmu/ies.fmu`.
+//! Needs the packed FMU, found as `ies run` finds it: `$IES_FMU`, else
+//! `<target dir>/fmu/ies.fmu` (`cargo xtask fmu`; `tests/run-all.sh` builds it first).
 
 use std::path::PathBuf;
 
 use controllers::problems::{build, Problem, Setup};
 use fmi_import::Fmu;
 use harness::closed_loop::{run, RunOutput, RunSettings};
+use harness::locate::locate_fmu;
 use plant_model::index::{u, x};
 use plant_model::Plant;
 use scenario::Scenario;
@@ -31,22 +32,6 @@ const DURATION_S: f64 = 120.0;
 const CAPACITY: f64 = 0.25;
 /// The samples compared besides the final indices.
 const SAMPLES: [usize; 4] = [1, 6, 12, 24];
-
-fn fmu_path() -> PathBuf {
-    if let Some(p) = std::env::var_os("IES_FMU") {
-        return PathBuf::from(p);
-    }
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target"));
-    let path = target.join("fmu/ies.fmu");
-    assert!(
-        path.is_file(),
-        "{} is missing: build it with `cargo xtask fmu` (tests/run-all.sh does)",
-        path.display()
-    );
-    path
-}
 
 fn golden_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/closed_loop.json")
@@ -99,7 +84,7 @@ fn snapshot(out: &RunOutput) -> Value {
         .collect();
     json!({
         "records": out.records.len(),
-        "kpis": serde_json::to_value(&out.kpis).unwrap(),
+        "kpis": serde_json::to_value(out.kpis).unwrap(),
         "samples": samples,
     })
 }
@@ -137,7 +122,7 @@ fn differences(path: &str, want: &Value, got: &Value, out: &mut Vec<String>) {
 
 #[test]
 fn p1_and_p2_closed_loops_match_the_committed_snapshot() {
-    let fmu = Fmu::open(fmu_path()).expect("open ies.fmu");
+    let fmu = Fmu::open(locate_fmu(None).expect("ies.fmu")).expect("open ies.fmu");
     let got = json!({
         "window": {"t0_s": T0_S, "duration_s": DURATION_S, "capacity": CAPACITY},
         "P1": snapshot(&closed_loop(&fmu, Problem::P1)),

@@ -7,9 +7,121 @@
 //! The iteration constraint (13h) and the prediction constraint (13i) are per-stage input
 //! bounds that the coordinator sets at every solve ([`stage_bounds`]).
 
-use crate::prediction::{PowerObjective, POWER_DATA};
-use mpc::problem::Objective;
-use mpc::Scalar;
+use decomposition::{Decomposition, NodeKind};
+use mpc::problem::{Objective, Ocp, ProblemError, Rk4};
+use mpc::{Scalar, SqpSettings};
+use plant_model::{OperatingPoint, Plant};
+
+use super::settings::DempcSettings;
+use crate::prediction::{power_agent, PlantSubsystem, PowerAgentSpec, PowerObjective, POWER_DATA};
+use crate::shared::{agent_sqp_settings, input_range, plant_indices};
+
+/// A fast subsystem of the decomposition as a DEMPC agent sees it: its name, its plant states
+/// and inputs (0-based plant indices, Table 3) and its horizon.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FastSubsystem {
+    /// The subsystem's name in the decomposition.
+    pub name: String,
+    /// Plant indices of its states.
+    pub states: Vec<usize>,
+    /// Plant indices of its inputs.
+    pub inputs: Vec<usize>,
+    /// Its horizon `N` (Table 4).
+    pub horizon: usize,
+}
+
+/// The DEMPC's fast agents: the decomposition's fast subsystems in order, each with its horizon
+/// from `settings.fast_horizons` (one per subsystem).
+pub fn fast_subsystems(
+    d: &Decomposition,
+    settings: &DempcSettings,
+) -> Result<Vec<FastSubsystem>, ProblemError> {
+    let subs = d.fast_subsystems();
+    if subs.len() != settings.fast_horizons.len() {
+        return Err(ProblemError::Invalid {
+            what: "fast horizons",
+            why: format!(
+                "{} fast subsystems but {} fast horizons",
+                subs.len(),
+                settings.fast_horizons.len()
+            ),
+        });
+    }
+    Ok(subs
+        .iter()
+        .zip(&settings.fast_horizons)
+        .map(|(sub, &horizon)| FastSubsystem {
+            name: sub.name.clone(),
+            states: plant_indices(d, &sub.states, NodeKind::State),
+            inputs: plant_indices(d, &sub.inputs, NodeKind::Input),
+            horizon,
+        })
+        .collect())
+}
+
+/// A fast agent's power problem under the DEMPC's `settings`: the power agent of
+/// [`power_agent`] (prediction model 13b, objective 12a to 12c, input bounds 13d, rate limits
+/// 13e), without the (13g) slack and the coordination bounds 13h, 13i.
+pub fn agent_problem(
+    plant: &Plant,
+    op: &OperatingPoint,
+    settings: &DempcSettings,
+    sub: &FastSubsystem,
+) -> Result<Ocp<Rk4<PlantSubsystem>, PowerObjective>, ProblemError> {
+    let spec = PowerAgentSpec {
+        states: sub.states.clone(),
+        inputs: sub.inputs.clone(),
+        dt: settings.fast_dt,
+        horizon: sub.horizon,
+        alpha_1: settings.fast_alpha_1,
+        alpha_2: settings.fast_alpha_2,
+        r_x: settings.fast_r_1.0,
+        r_u: settings.fast_r_1.1,
+        rate_fraction: settings.fast_rate_fraction,
+        substep_factor: 1,
+    };
+    power_agent(plant, op, &spec)
+}
+
+/// The problem a fast agent solves (eqs. 12 and 13b to 13g): [`agent_problem`] with the (13g)
+/// slack term of [`FastObjective`].
+pub fn fast_ocp(
+    plant: &Plant,
+    op: &OperatingPoint,
+    settings: &DempcSettings,
+    sub: &FastSubsystem,
+) -> Result<Ocp<Rk4<PlantSubsystem>, FastObjective>, ProblemError> {
+    let Ocp {
+        dynamics,
+        objective,
+        horizon,
+        constraints,
+        x_scale,
+        u_scale,
+    } = agent_problem(plant, op, settings, sub)?;
+    let objective = FastObjective {
+        power: objective,
+        r_2: sub
+            .inputs
+            .iter()
+            .map(|&i| settings.fast_r_2 / (input_range(i) * input_range(i)))
+            .collect(),
+        du_s: sub
+            .inputs
+            .iter()
+            .map(|&i| {
+                let w = settings.du_s_fraction * input_range(i);
+                (-w, w)
+            })
+            .collect(),
+    };
+    Ocp::new(dynamics, objective, horizon, constraints)?.with_scaling(x_scale, u_scale)
+}
+
+/// The SQP settings of the fast agents' solves.
+pub fn fast_sqp_settings(settings: &DempcSettings) -> SqpSettings {
+    agent_sqp_settings(settings.fast_sqp_iterations)
+}
 
 /// A fast agent's objective: eq. (12a) to (12c) from [`PowerObjective`], and (12d) with (13g).
 ///

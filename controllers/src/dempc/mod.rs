@@ -17,266 +17,25 @@
 //! `cargo test -p controllers dempc -- --nocapture` prints how both behave on the plant.
 
 pub mod fast;
+pub mod settings;
 pub mod slow;
+pub mod steps;
 
-use plant_model::variables::INPUTS;
+use decomposition::NodeKind;
 use plant_model::{Plant, NU, NW, NX, NZ};
 use rayon::prelude::*;
-use scenario::Scenario;
-use serde::Serialize;
 
-use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
-use crate::prediction::{power_agent, rate_limits, PowerAgentSpec};
+use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement, SLOW_AGENT};
 use crate::prediction::{PlantSubsystem, PowerObjective, PowerStage};
-use crate::problems::{plant_indices, Setup};
+use crate::shared::{gated_bounds, input_range, plant_indices, power_stage, Setup};
+use fast::{fast_ocp, fast_sqp_settings, fast_subsystems};
 use fast::{stage_bounds, FastObjective};
-use mpc::problem::{Constraints, Ocp, ProblemError, Rk4, StageInput};
-use mpc::{HessianOptions, Mode, NextCall, Plan, Sqp, SqpSettings, CONTROLLER_QP_TOL};
+use mpc::problem::{ProblemError, Rk4, StageInput};
+use mpc::{NextCall, Plan, Sqp};
+pub use settings::{DempcSettings, Exchange};
+use slow::{slow_ocp, slow_sqp_settings};
 use slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA, Y_SP};
-
-/// How the fast agents combine their new solution with the previous iterate.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub enum Exchange {
-    /// Each agent adopts its new solution (Jacobi); convergence is helped by (13h).
-    Jacobi,
-    /// Each agent moves to `w u_new + (1 - w) u_prev` with `w = 1 / (number of agents)`.
-    ConvexCombination,
-}
-
-/// Tuning of the DEMPC. Defaults: Table 4 (60 s / N 12 slow; 5 s / N 10, 12, 10 fast),
-/// `c_max = 12`, `psi = 5 %`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct DempcSettings {
-    /// Slow sampling time, s.
-    pub slow_dt: f64,
-    /// Slow horizon.
-    pub slow_horizon: usize,
-    /// Fast sampling time, s.
-    pub fast_dt: f64,
-    /// Fast horizons, in the order of the decomposition's fast subsystems.
-    pub fast_horizons: Vec<usize>,
-    /// Iteration limit `c_max`.
-    pub c_max: u32,
-    /// Convergence threshold `psi` on every agent's relative cost change.
-    pub psi: f64,
-    /// Exchange step.
-    pub exchange: Exchange,
-    /// Slow EMPC weights: power 1/kW^2, comfort 1/K^2, profit h/CAD.
-    pub slow_alpha: [f64; 3],
-    /// Slow EMPC storage reference weights (C_soc, C_sot).
-    pub slow_r_storage: [f64; 2],
-    /// Slow EMPC regularization towards the day-ahead inputs, per squared input range.
-    pub slow_r_u: f64,
-    /// Slow rate limits per sample, fraction of each input's range.
-    pub slow_rate_fraction: f64,
-    /// Fast agents' power weight alpha_1, 1/kW^2.
-    pub fast_alpha_1: f64,
-    /// Fast agents' profit weight alpha_2, h/CAD.
-    pub fast_alpha_2: f64,
-    /// Fast agents' reference weights R_1 relative to squared typical magnitudes (states, inputs).
-    pub fast_r_1: (f64, f64),
-    /// Weight of the (13g) slack per squared input range, R_2.
-    pub fast_r_2: f64,
-    /// Half-width of the (13g) neighbourhood, fraction of each input's range.
-    pub du_s_fraction: f64,
-    /// Half-width of the (13h) iteration bound, fraction of each input's range.
-    pub du_c_fraction: f64,
-    /// Half-width of the (13i) prediction bound, fraction of each input's range.
-    pub du_p_fraction: f64,
-    /// Fast rate limits (13e) per sample, fraction of each input's range.
-    pub fast_rate_fraction: f64,
-    /// SQP iterations per fast solve (1 = real-time iteration).
-    pub fast_sqp_iterations: usize,
-    /// SQP iterations per slow solve (1 = real-time iteration).
-    pub slow_sqp_iterations: usize,
-}
-
-impl Default for DempcSettings {
-    fn default() -> Self {
-        Self {
-            slow_dt: 60.0,
-            slow_horizon: 12,
-            fast_dt: 5.0,
-            fast_horizons: vec![10, 12, 10],
-            c_max: 12,
-            psi: 0.05,
-            exchange: Exchange::ConvexCombination,
-            slow_alpha: [1.0, 50.0, 1.0],
-            slow_r_storage: [2000.0, 2000.0],
-            slow_r_u: 0.01,
-            slow_rate_fraction: 0.5,
-            fast_alpha_1: 1.0,
-            fast_alpha_2: 1.0,
-            fast_r_1: (1e-2, 50.0),
-            fast_r_2: 10.0,
-            du_s_fraction: 0.05,
-            du_c_fraction: 0.1,
-            du_p_fraction: 0.2,
-            fast_rate_fraction: 0.1,
-            fast_sqp_iterations: 1,
-            slow_sqp_iterations: 2,
-        }
-    }
-}
-
-/// z-gated input bounds of eq. (11f)/(13d) as lower and upper vectors: a unit that is off has
-/// its inputs at zero ([`crate::supervisory::upper::input_bounds`], the one gating table).
-pub fn gated_bounds(z: &[i32; NZ]) -> ([f64; NU], [f64; NU]) {
-    let b = crate::supervisory::upper::input_bounds(z);
-    (b.map(|r| r[0]), b.map(|r| r[1]))
-}
-
-/// The money terms of eq. (5) at time `t` (s since 00:00) on the baseline `y_b` (kW; the
-/// day-ahead plan's `y_e^b`) with the instruction factor `xi` held: the instruction
-/// `(1 + xi) y_b`, the scenario's prices, and the compensation `p_cm |xi| y_b`
-/// (CAD/MWh * kW / 1000 = CAD/h). One construction for the slow and fast EMPCs, the
-/// supervisory upper layer and the benchmark instances.
-pub fn power_stage(scenario: &Scenario, y_b: f64, t: f64, xi: f64) -> PowerStage {
-    let prices = &scenario.prices;
-    PowerStage {
-        p_target: (1.0 + xi) * y_b,
-        p_se: prices.p_se(t),
-        p_mg: prices.p_mg,
-        p_pn: prices.p_pn(t),
-        p_f: prices.p_f,
-        c_cm: prices.p_cm(t) * xi.abs() * y_b / 1000.0,
-    }
-}
-
-/// SQP settings of the DEMPC's agents: `iterations` SQP steps per call (one: real-time
-/// iteration), step tolerance 1e-6, no curvature from the economic terms (they are nearly
-/// linear in the decisions, and the slow model's implicit steady state has no exact second
-/// derivatives), QPs at [`CONTROLLER_QP_TOL`].
-pub fn agent_sqp_settings(iterations: usize) -> SqpSettings {
-    SqpSettings {
-        mode: if iterations <= 1 {
-            Mode::RealTime
-        } else {
-            Mode::Converged
-        },
-        max_iter: iterations.max(1),
-        tol_step: 1e-6,
-        hessian: HessianOptions {
-            economic_exact: false,
-            ..HessianOptions::default()
-        },
-        qp_tol: CONTROLLER_QP_TOL,
-        ..SqpSettings::default()
-    }
-}
-
-/// [`agent_sqp_settings`] for the whole-plant problems (the slow EMPC and the supervisory upper
-/// layer), which run alone: their stages are linearized and evaluated in parallel
-/// ([`SqpSettings::parallel_stages`]).
-pub fn whole_plant_sqp_settings(iterations: usize) -> SqpSettings {
-    SqpSettings {
-        parallel_stages: true,
-        ..agent_sqp_settings(iterations)
-    }
-}
-
-/// The slow EMPC's problem (eqs. 10 and 11) over the plant's `slow_states`: the model with the
-/// other states at steady state (11c), the objective J1 to J4, all seven inputs and `y_sp,t` as
-/// decisions (nominal bounds; the per-stage z gating and comfort band are set per solve), rate
-/// limits (11g), and typical magnitudes at `op` (1 K for `y_sp,t`).
-pub fn slow_ocp(
-    plant: &Plant,
-    op: &plant_model::OperatingPoint,
-    slow_states: &[usize],
-    settings: &DempcSettings,
-) -> Result<Ocp<SlowModel, SlowObjective>, ProblemError> {
-    let mag = plant.typical_magnitudes(op);
-    let scale: [f64; NX] = std::array::from_fn(|i| mag[i]);
-    let model = SlowModel::new(plant.clone(), slow_states.to_vec(), scale, settings.slow_dt);
-    let pos = |i: usize| {
-        slow_states
-            .iter()
-            .position(|&s| s == i)
-            .ok_or_else(|| ProblemError::Invalid {
-                what: "slow states",
-                why: format!("state x{} is not slow", i + 1),
-            })
-    };
-    let objective = SlowObjective {
-        model: model.clone(),
-        alpha_1: settings.slow_alpha[0],
-        alpha_2: settings.slow_alpha[1],
-        alpha_3: settings.slow_alpha[2],
-        r_storage: settings.slow_r_storage,
-        r_u: std::array::from_fn(|i| settings.slow_r_u / (range(i) * range(i))),
-        storage_index: [pos(16)?, pos(18)?],
-        t_br_index: pos(22)?,
-    };
-    let (band_lo, band_hi) = (10.0, 35.0);
-    let mut u_min: Vec<f64> = INPUTS.iter().map(|v| v.min.min(0.0)).collect();
-    let mut u_max: Vec<f64> = INPUTS.iter().map(|v| v.max).collect();
-    u_min.push(band_lo);
-    u_max.push(band_hi);
-    let all: Vec<usize> = (0..NU).collect();
-    let rate_limits = rate_limits(&all, settings.slow_rate_fraction);
-    let constraints = Constraints {
-        u_min,
-        u_max,
-        rate_limits,
-        state_bounds: Vec::new(),
-        slack_weight: 1e3,
-    };
-    let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
-    u_scale.push(1.0);
-    let x_scale = slow_states.iter().map(|&i| mag[i]).collect();
-    Ocp::new(model, objective, settings.slow_horizon, constraints)?.with_scaling(x_scale, u_scale)
-}
-
-/// The problem of a fast agent over plant `states` and `inputs` (eqs. 12 and 13b to 13g): the
-/// power agent of [`power_agent`] with the (13g) slack term of [`FastObjective`].
-fn fast_ocp(
-    plant: &Plant,
-    op: &plant_model::OperatingPoint,
-    settings: &DempcSettings,
-    states: &[usize],
-    inputs: &[usize],
-    horizon: usize,
-) -> Result<Ocp<Rk4<PlantSubsystem>, FastObjective>, ProblemError> {
-    let spec = PowerAgentSpec {
-        states: states.to_vec(),
-        inputs: inputs.to_vec(),
-        dt: settings.fast_dt,
-        horizon,
-        alpha_1: settings.fast_alpha_1,
-        alpha_2: settings.fast_alpha_2,
-        r_x: settings.fast_r_1.0,
-        r_u: settings.fast_r_1.1,
-        rate_fraction: settings.fast_rate_fraction,
-        substep_factor: 1,
-    };
-    let Ocp {
-        dynamics,
-        objective,
-        horizon,
-        constraints,
-        x_scale,
-        u_scale,
-    } = power_agent(plant, op, &spec)?;
-    let objective = FastObjective {
-        power: objective,
-        r_2: inputs
-            .iter()
-            .map(|&i| settings.fast_r_2 / (range(i) * range(i)))
-            .collect(),
-        du_s: inputs
-            .iter()
-            .map(|&i| {
-                let w = settings.du_s_fraction * range(i);
-                (-w, w)
-            })
-            .collect(),
-    };
-    Ocp::new(dynamics, objective, horizon, constraints)?.with_scaling(x_scale, u_scale)
-}
-
-fn range(i: usize) -> f64 {
-    INPUTS[i].max - INPUTS[i].min
-}
+pub use steps::{converged, AgentRound, AgentShape, Iterate, SlowDecision, SlowSolve};
 
 fn failed(message: impl Into<String>) -> ControlError {
     ControlError::Failed {
@@ -286,7 +45,7 @@ fn failed(message: impl Into<String>) -> ControlError {
 }
 
 fn problem_error(what: &str) -> impl Fn(ProblemError) -> ControlError + '_ {
-    move |e| failed(format!("{what}: {e}"))
+    move |e| ControlError::step("P1", what, e)
 }
 
 /// One fast agent: its problem, its variables and its memory between samples.
@@ -302,86 +61,6 @@ struct FastAgent {
     last_plan: Option<Vec<Vec<f64>>>,
     /// z at the previous sample.
     last_z: Option<[i32; NZ]>,
-}
-
-/// What the slow EMPC hands to the fast agents (held until its next sample).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SlowDecision {
-    /// Full input vector of the first stage (u_s applied; u_f^s as references).
-    pub u: [f64; NU],
-    /// Full state with the fast states at steady state (x_f^s), slow states measured.
-    pub x: [f64; NX],
-    /// y_sp,t of the first stage, degC.
-    pub y_sp: f64,
-    /// Planned P_sl of the first stage, kW.
-    pub p_sl: f64,
-}
-
-/// The figures of a slow EMPC solve that the sample's [`Decision`] reports.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SlowSolve {
-    /// Solve time, s.
-    pub solve_time: f64,
-    /// The solve fell back to the shifted previous plan.
-    pub fallback: bool,
-    /// The plan's cost.
-    pub cost: f64,
-}
-
-/// One fast agent's outcome of one coordination round (section 4.2, steps b to d): its new
-/// trajectory after the exchange step, what the other agents receive.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AgentRound {
-    /// The agent's trajectory after the exchange step (its own states and inputs).
-    pub plan: Plan,
-    /// The solve's cost.
-    pub cost: f64,
-    /// The relative cost change is at most `psi` (step d).
-    pub settled: bool,
-    /// Solve time, s.
-    pub solve_time: f64,
-    /// The solve fell back to the shifted previous plan.
-    pub fallback: bool,
-}
-
-/// The fast agents' iterate within one sample: every agent's latest trajectory and cost, and
-/// the sample's running figures. Each agent's round reads the others' entries
-/// ([`Dempc::agent_round`]) and its result is [`Iterate::record`]ed, in one process or in many.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Iterate {
-    /// Latest trajectory of every agent.
-    pub plans: Vec<Plan>,
-    /// Latest cost of every agent (NaN before the first round).
-    pub costs: Vec<f64>,
-    /// Solve time of every agent summed over the rounds, s.
-    pub solve_times: Vec<f64>,
-    /// Fallbacks of the rounds (solves that fell back, messages that came late).
-    pub fallbacks: u32,
-    /// Rounds run.
-    pub rounds: u32,
-}
-
-impl Iterate {
-    /// Takes agent `j`'s round.
-    pub fn record(&mut self, j: usize, round: AgentRound) {
-        self.costs[j] = round.cost;
-        self.solve_times[j] += round.solve_time;
-        if round.fallback {
-            self.fallbacks += 1;
-        }
-        self.plans[j] = round.plan;
-    }
-}
-
-/// Shape of a fast agent's trajectories: horizon, own states, own inputs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct AgentShape {
-    /// Horizon N (N + 1 states, N inputs).
-    pub horizon: usize,
-    /// Own states.
-    pub states: usize,
-    /// Own inputs.
-    pub inputs: usize,
 }
 
 /// The DEMPC controller (P1).
@@ -420,51 +99,35 @@ impl Dempc {
         let plant: &Plant = &setup.plant;
         let op = plant
             .nominal()
-            .map_err(|e| failed(format!("nominal point: {e}")))?;
+            .map_err(|e| ControlError::step("P1", "nominal point", e))?;
         let d = &setup.decomposition;
-        let slow_sub = d.slow_subsystem();
-        let slow_states = plant_indices(d, &slow_sub.states, 'x');
-        let fast_subs = d.fast_subsystems();
-        if fast_subs.len() != settings.fast_horizons.len() {
-            return Err(failed(format!(
-                "{} fast subsystems but {} fast horizons",
-                fast_subs.len(),
-                settings.fast_horizons.len()
-            )));
-        }
+        let slow_states = plant_indices(d, &d.slow_subsystem().states, NodeKind::State);
         let ocp =
             slow_ocp(plant, &op, &slow_states, &settings).map_err(problem_error("slow EMPC"))?;
-        let slow = Sqp::new(ocp, whole_plant_sqp_settings(settings.slow_sqp_iterations));
+        let slow = Sqp::new(ocp, slow_sqp_settings(&settings));
 
         // Fast agents.
-        let mut agents = Vec::with_capacity(fast_subs.len());
-        for (j, sub) in fast_subs.iter().enumerate() {
-            let states = plant_indices(d, &sub.states, 'x');
-            let inputs = plant_indices(d, &sub.inputs, 'u');
-            let ocp = fast_ocp(
-                plant,
-                &op,
-                &settings,
-                &states,
-                &inputs,
-                settings.fast_horizons[j],
-            )
-            .map_err(problem_error(&sub.name))?;
-            let sqp = Sqp::new(ocp, agent_sqp_settings(settings.fast_sqp_iterations));
+        let subs = fast_subsystems(d, &settings).map_err(problem_error("fast agents"))?;
+        let mut agents = Vec::with_capacity(subs.len());
+        for sub in subs {
+            let ocp = fast_ocp(plant, &op, &settings, &sub).map_err(problem_error(&sub.name))?;
+            let sqp = Sqp::new(ocp, fast_sqp_settings(&settings));
             agents.push(FastAgent {
-                name: sub.name.clone(),
                 sqp,
-                du_c: inputs
+                du_c: sub
+                    .inputs
                     .iter()
-                    .map(|&i| settings.du_c_fraction * range(i))
+                    .map(|&i| settings.du_c_fraction * input_range(i))
                     .collect(),
-                du_p: inputs
+                du_p: sub
+                    .inputs
                     .iter()
-                    .map(|&i| settings.du_p_fraction * range(i))
+                    .map(|&i| settings.du_p_fraction * input_range(i))
                     .collect(),
-                states,
-                inputs,
-                horizon: settings.fast_horizons[j],
+                name: sub.name,
+                states: sub.states,
+                inputs: sub.inputs,
+                horizon: sub.horizon,
                 last_plan: None,
                 last_z: None,
             });
@@ -617,7 +280,6 @@ impl Dempc {
     }
 
     /// Builds agent `j`'s stage input from the others' current trajectories.
-    #[allow(clippy::too_many_arguments)]
     fn fast_input(
         &self,
         j: usize,
@@ -868,7 +530,7 @@ impl Dempc {
     ) -> (Action, Decision) {
         let mut decision = Decision::default();
         if let Some(s) = slow_solve {
-            decision.solve_times.push(("slow".into(), s.solve_time));
+            decision.solve_times.push((SLOW_AGENT.into(), s.solve_time));
             if s.fallback {
                 decision.fallbacks += 1;
             }
@@ -906,12 +568,6 @@ impl Dempc {
         decision.metrics.push(("slow P_sl kW".into(), slow.p_sl));
         (action, decision)
     }
-}
-
-/// Whether the agents stop after round `c` (step d): every agent settled, from the second
-/// round on.
-pub fn converged(c: usize, mut settled: impl Iterator<Item = bool>) -> bool {
-    c > 0 && settled.all(|s| s)
 }
 
 impl FastAgent {

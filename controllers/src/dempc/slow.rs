@@ -23,9 +23,14 @@ use nalgebra::{DMatrix, SVector};
 use num_dual::{jacobian, DualVec};
 use plant_model::{Plant, NU, NW, NX, NZ};
 
-use crate::prediction::{P_U, P_W, P_X, P_Z};
-use mpc::problem::{DiscreteDynamics, Objective};
-use mpc::Scalar;
+use plant_model::index::x;
+use plant_model::variables::INPUTS;
+
+use super::settings::DempcSettings;
+use crate::prediction::{rate_limits, P_U, P_W, P_X, P_Z};
+use crate::shared::{input_range, whole_plant_sqp_settings, SLACK_WEIGHT};
+use mpc::problem::{Constraints, DiscreteDynamics, Objective, Ocp, ProblemError};
+use mpc::{Scalar, SqpSettings};
 
 /// Index of `y_sp,t` in the slow EMPC's decision vector.
 pub const Y_SP: usize = NU;
@@ -362,4 +367,61 @@ pub fn slow_stage_params(
     p.extend_from_slice(data);
     debug_assert_eq!(P_U, NX);
     p
+}
+
+/// The slow EMPC's problem (eqs. 10 and 11) over the plant's `slow_states`: the model with the
+/// other states at steady state (11c), the objective J1 to J4, all seven inputs and `y_sp,t` as
+/// decisions (nominal bounds; the per-stage z gating and comfort band are set per solve), rate
+/// limits (11g), and typical magnitudes at `op` (1 K for `y_sp,t`).
+pub fn slow_ocp(
+    plant: &Plant,
+    op: &plant_model::OperatingPoint,
+    slow_states: &[usize],
+    settings: &DempcSettings,
+) -> Result<Ocp<SlowModel, SlowObjective>, ProblemError> {
+    let mag = plant.typical_magnitudes(op);
+    let scale: [f64; NX] = std::array::from_fn(|i| mag[i]);
+    let model = SlowModel::new(plant.clone(), slow_states.to_vec(), scale, settings.slow_dt);
+    let pos = |i: usize| {
+        slow_states
+            .iter()
+            .position(|&s| s == i)
+            .ok_or_else(|| ProblemError::Invalid {
+                what: "slow states",
+                why: format!("state x{} is not slow", i + 1),
+            })
+    };
+    let objective = SlowObjective {
+        model: model.clone(),
+        alpha_1: settings.slow_alpha[0],
+        alpha_2: settings.slow_alpha[1],
+        alpha_3: settings.slow_alpha[2],
+        r_storage: settings.slow_r_storage,
+        r_u: std::array::from_fn(|i| settings.slow_r_u / (input_range(i) * input_range(i))),
+        storage_index: [pos(x::C_SOC)?, pos(x::C_SOT)?],
+        t_br_index: pos(x::T_BR)?,
+    };
+    let (band_lo, band_hi) = (10.0, 35.0);
+    let mut u_min: Vec<f64> = INPUTS.iter().map(|v| v.min.min(0.0)).collect();
+    let mut u_max: Vec<f64> = INPUTS.iter().map(|v| v.max).collect();
+    u_min.push(band_lo);
+    u_max.push(band_hi);
+    let all: Vec<usize> = (0..NU).collect();
+    let rate_limits = rate_limits(&all, settings.slow_rate_fraction);
+    let constraints = Constraints {
+        u_min,
+        u_max,
+        rate_limits,
+        state_bounds: Vec::new(),
+        slack_weight: SLACK_WEIGHT,
+    };
+    let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
+    u_scale.push(1.0);
+    let x_scale = slow_states.iter().map(|&i| mag[i]).collect();
+    Ocp::new(model, objective, settings.slow_horizon, constraints)?.with_scaling(x_scale, u_scale)
+}
+
+/// The SQP settings of the slow EMPC's solves (a whole-plant problem, stages in parallel).
+pub fn slow_sqp_settings(settings: &DempcSettings) -> SqpSettings {
+    whole_plant_sqp_settings(settings.slow_sqp_iterations)
 }

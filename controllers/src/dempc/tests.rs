@@ -9,8 +9,9 @@ use scenario::{Curve, Realization, Scenario};
 
 use super::*;
 use crate::closed_loop::run_on_plant;
-use crate::problems::{paper_decomposition, Setup};
+use crate::shared::{paper_decomposition, Setup};
 use mpc::problem::DiscreteDynamics;
+use mpc::SqpSettings;
 use schedule::{Schedule, SolveStats};
 use slow::N_DECISIONS;
 
@@ -419,7 +420,13 @@ fn gap_at(
     states.sort_unstable();
     inputs.sort_unstable();
     let n = 10;
-    let ocp = fast_ocp(&setup.plant, op, settings, &states, &inputs, n).unwrap();
+    let sub = fast::FastSubsystem {
+        name: "centralized".into(),
+        states,
+        inputs: inputs.clone(),
+        horizon: n,
+    };
+    let ocp = fast_ocp(&setup.plant, op, settings, &sub).unwrap();
     let model = ocp.objective.power.model.clone();
     let mut central = Sqp::new(
         ocp,

@@ -12,8 +12,8 @@ use plant_model::variables::{input_index, state_index, INPUTS, STATES};
 use plant_model::{NU, NX};
 use serde::Deserialize;
 
-use crate::problems::plant_indices;
-use decomposition::Decomposition;
+use crate::shared::plant_indices;
+use decomposition::{Decomposition, NodeKind};
 
 /// The configuration file of P3 and P4, compiled in.
 pub const CONFIG_TOML: &str = include_str!("../../configs/supervisory.toml");
@@ -249,8 +249,8 @@ pub fn from_decomposition(name: &str, d: &Decomposition) -> Result<Configuration
         .enumerate()
         .map(|(j, s)| SubsystemSpec {
             name: s.name.clone(),
-            states: plant_indices(d, &s.states, 'x'),
-            inputs: plant_indices(d, &s.inputs, 'u'),
+            states: plant_indices(d, &s.states, NodeKind::State),
+            inputs: plant_indices(d, &s.inputs, NodeKind::Input),
             horizon: if j == 0 {
                 SLOW_HORIZON
             } else {

@@ -14,8 +14,9 @@ use plant_model::variables::INPUTS;
 use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
 
 use super::config::SubsystemSpec;
-use super::upper::{bounded_states, input_bounds, UpperPlan};
+use super::upper::{bounded_states, UpperPlan};
 use crate::prediction::{rate_limits, PlantSubsystem};
+use crate::shared::{input_bounds, SLACK_WEIGHT};
 use mpc::{Constraints, Objective, Ocp, ProblemError, Rk4, Scalar, StageInput};
 
 /// Least-squares tracking of the subsystem's own states and inputs; stage data
@@ -132,7 +133,7 @@ pub fn lower_ocp(
         u_max,
         rate_limits: rate_limits(&spec.inputs, s.rate_fraction),
         state_bounds,
-        slack_weight: 1e3,
+        slack_weight: SLACK_WEIGHT,
     };
     Ocp::new(
         Rk4::new(sub, s.dt, substeps)?,
@@ -149,7 +150,6 @@ pub fn lower_ocp(
 /// References and held variables of one lower solve at time `t`: stage `k` at `t + k dt`
 /// reads the upper layer's plan (states linear in time, inputs held), the schedule's modes
 /// `z_at` and the disturbance forecast `w_at`.
-#[allow(clippy::too_many_arguments)]
 pub fn lower_input(
     ocp: &LowerOcp,
     plan: &UpperPlan,

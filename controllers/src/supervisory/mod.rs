@@ -28,9 +28,12 @@ use std::sync::Arc;
 use plant_model::{ModelError, Plant, NU};
 use scenario::{Realization, Scenario};
 
-use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
-use crate::dempc::DempcSettings;
-use crate::problems::{Problem, Setup};
+use crate::closed_loop::{
+    Action, ControlError, Controller, Decision, Measurement, UPPER_AGENT, UPPER_PLAN_METRIC,
+};
+use crate::shared::{
+    input_bounds, whole_plant_sqp_settings, Problem, Setup, WHOLE_PLANT_SQP_ITERATIONS,
+};
 use mpc::{Mode, NextCall, ProblemError, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use schedule::Schedule;
 
@@ -72,13 +75,9 @@ impl Default for SupervisorySettings {
     fn default() -> Self {
         Self {
             upper: UpperSettings::default(),
-            // The slow EMPC's solver settings (two SQP iterations per 60 s sample from the
-            // shifted plan, no curvature from the economic terms). Measured on Case 1,
-            // 09:00-13:00, P2: one real-time iteration with the exact Hessian (the settings
-            // before) gave E_glb 4199 against 2127 with these, at the same weights.
-            upper_sqp: crate::dempc::whole_plant_sqp_settings(
-                DempcSettings::default().slow_sqp_iterations,
-            ),
+            // The slow EMPC's solver settings: two SQP iterations per 60 s sample from the
+            // shifted plan, no curvature from the economic terms.
+            upper_sqp: whole_plant_sqp_settings(WHOLE_PLANT_SQP_ITERATIONS),
             lower: LowerSettings::default(),
             // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge. The
             // tolerances are in typical magnitudes (a step below 1e-4 of each variable's size).
@@ -198,6 +197,10 @@ impl Supervisory {
         )
     }
 
+    fn fail_at(&self, step: &str, e: ProblemError) -> ControlError {
+        ControlError::step(self.name.clone(), step, e)
+    }
+
     fn fail(&self, e: impl std::fmt::Display) -> ControlError {
         ControlError::Failed {
             controller: self.name.clone(),
@@ -209,7 +212,7 @@ impl Supervisory {
     /// bounds of the current modes.
     fn before(&self, t: f64) -> Action {
         let z = self.schedule.z_at(t);
-        let b = upper::input_bounds(&z);
+        let b = input_bounds(&z);
         let u = self.schedule.inputs_at(t);
         Action {
             u: std::array::from_fn(|i| u[i].clamp(b[i][0], b[i][1])),
@@ -244,7 +247,7 @@ impl Supervisory {
             &prev.u,
             (!first).then_some(prev.z),
         )
-        .map_err(|e| self.fail(e))?;
+        .map_err(|e| self.fail_at("upper-layer input", e))?;
         Ok((stages, input))
     }
 
@@ -260,7 +263,10 @@ impl Supervisory {
         let first = self.last.is_none();
         let prev = self.last.unwrap_or_else(|| self.before(m.t));
         let (_, input) = self.upper_call(m, &prev, first)?;
-        let warm_start = self.upper.warm_start(&input).map_err(|e| self.fail(e))?;
+        let warm_start = self
+            .upper
+            .warm_start(&input)
+            .map_err(|e| self.fail_at("upper-layer warm start", e))?;
         Ok(NextCall { input, warm_start })
     }
 
@@ -272,11 +278,14 @@ impl Supervisory {
     ) -> Result<SolveReport, ControlError> {
         let dt = self.settings.upper.dt;
         let (stages, input) = self.upper_call(m, prev, first)?;
-        let report = self.upper.solve(&input).map_err(|e| self.fail(e))?;
+        let report = self
+            .upper
+            .solve(&input)
+            .map_err(|e| self.fail_at("upper-layer solve", e))?;
         let mut plan = upper::to_plan(m.t, dt, &report.plan.x, &report.plan.u);
         // As for the applied inputs: the references are exactly within z_r u_min..z_r u_max.
         for (u, s) in plan.u.iter_mut().zip(&stages) {
-            let b = upper::input_bounds(&s.z);
+            let b = input_bounds(&s.z);
             for (v, b) in u.iter_mut().zip(b) {
                 *v = v.clamp(b[0], b[1]);
             }
@@ -306,7 +315,7 @@ impl Controller for Supervisory {
             let report = self.solve_upper(m, &prev, first)?;
             decision
                 .solve_times
-                .push(("upper".into(), report.stats.total_time));
+                .push((UPPER_AGENT.into(), report.stats.total_time));
             decision.fallbacks += u32::from(report.is_fallback());
             upper_iterations = report.stats.sqp_iterations as f64;
             upper_fallback = f64::from(u8::from(report.is_fallback()));
@@ -322,7 +331,7 @@ impl Controller for Supervisory {
             .clone()
             .ok_or_else(|| self.fail("no upper plan"))?;
         let z = self.schedule.z_at(m.t);
-        let bounds = upper::input_bounds(&z);
+        let bounds = input_bounds(&z);
         let mut u = [0.0; NU];
         let (schedule, realization) = (self.schedule.clone(), self.realization.clone());
         let z_at = |t: f64| schedule.z_at(t);
@@ -340,14 +349,11 @@ impl Controller for Supervisory {
                 &z_at,
                 &w_at,
             )
-            .map_err(|e| ControlError::Failed {
-                controller: self.name.clone(),
-                message: e.to_string(),
-            })?;
-            let report = agent.sqp.solve(&input).map_err(|e| ControlError::Failed {
-                controller: self.name.clone(),
-                message: e.to_string(),
-            })?;
+            .map_err(|e| ControlError::step(self.name.clone(), "lower-layer input", e))?;
+            let report = agent
+                .sqp
+                .solve(&input)
+                .map_err(|e| ControlError::step(self.name.clone(), "lower-layer solve", e))?;
             decision
                 .solve_times
                 .push((agent.time_name.clone(), report.stats.total_time));
@@ -368,12 +374,11 @@ impl Controller for Supervisory {
             decision.metrics.push((name, e));
         }
         let ev = self.plant.evaluate(&x_ref, &u_ref, &z, &m.w);
-        decision
-            .metrics
-            .push(("upper P_sl plan kW".into(), ev.y[0]));
-        decision
-            .metrics
-            .push(("upper t_br plan degC".into(), x_ref[upper::T_BR]));
+        decision.metrics.push((UPPER_PLAN_METRIC.into(), ev.y[0]));
+        decision.metrics.push((
+            "upper t_br plan degC".into(),
+            x_ref[plant_model::index::x::T_BR],
+        ));
         decision
             .metrics
             .push(("upper y_sp degC".into(), plan.y_sp_at(m.t)));
@@ -387,8 +392,5 @@ impl Controller for Supervisory {
 pub fn build(problem: Problem, setup: &Setup) -> Result<Box<dyn Controller>, ControlError> {
     Supervisory::for_problem(problem, setup)
         .map(|c| Box::new(c) as Box<dyn Controller>)
-        .map_err(|e| ControlError::Failed {
-            controller: problem.name().into(),
-            message: e.to_string(),
-        })
+        .map_err(|e| ControlError::step(problem.name(), "construction", e))
 }

@@ -1,7 +1,7 @@
 use super::config::{from_decomposition, from_toml, ConfigError, CONFIG_TOML};
 use super::*;
 use crate::closed_loop::{run_on_plant, LoopRecord};
-use crate::problems::paper_decomposition;
+use crate::shared::paper_decomposition;
 use plant_model::variables::{state_index, INPUTS, STATES};
 use plant_model::NX;
 use schedule::{plan_day, ScheduleSettings};
@@ -115,7 +115,7 @@ fn configuration_errors_are_typed() {
 
 #[test]
 fn off_units_have_their_inputs_at_zero() {
-    let b = upper::input_bounds(&[0, 1, 0, 1]);
+    let b = crate::shared::input_bounds(&[0, 1, 0, 1]);
     assert_eq!(b[0], [0.0, 0.0]);
     assert_eq!(b[1], [INPUTS[1].min, INPUTS[1].max]);
     assert_eq!(b[3], [0.0, 0.0]);
@@ -137,7 +137,7 @@ pub(super) fn case1_setup() -> Setup {
 pub(super) fn initial_state(setup: &Setup, t0: f64) -> ([f64; NX], Action) {
     let plant = &setup.plant;
     let mut x = plant.nominal().unwrap().x;
-    x[upper::C_SOC] = setup.schedule.soc_ref_at(t0);
+    x[plant_model::index::x::C_SOC] = setup.schedule.soc_ref_at(t0);
     let before = Action {
         u: setup.schedule.inputs_at(t0),
         z: setup.schedule.z_at(t0),
@@ -209,7 +209,7 @@ fn a_short_closed_loop_of_each_configuration_follows_the_instruction() {
             assert!(metric(r, "upper P_sl plan kW").is_finite());
             // The modes are the day-ahead plan's; units that are off get no input.
             assert_eq!(r.action.z, setup.schedule.z_at(r.t));
-            let b = upper::input_bounds(&r.action.z);
+            let b = crate::shared::input_bounds(&r.action.z);
             for (u, b) in r.action.u.iter().zip(b) {
                 assert!(*u >= b[0] && *u <= b[1], "{problem}: {u} outside {b:?}");
             }
@@ -249,14 +249,14 @@ fn the_next_upper_call_is_the_closed_loops_without_solving_it() {
     let m = |t: f64, x: [f64; NX]| Measurement {
         t,
         x,
-        y: [0.0, x[upper::T_BR]],
+        y: [0.0, x[plant_model::index::x::T_BR]],
         w: setup.realization.disturbance(t),
         xi: setup.realization.xi(t),
     };
     // Before the first call: the cold start, the plan's inputs held over the horizon.
     let cold = c.next_upper_call(&m(t0, x0)).unwrap();
     cold.input.validate(c.upper_solver().ocp()).unwrap();
-    let b = upper::input_bounds(&before.z);
+    let b = crate::shared::input_bounds(&before.z);
     for u in &cold.warm_start.u {
         for i in 0..NU {
             assert_eq!(u[i], before.u[i].clamp(b[i][0], b[i][1]));
@@ -267,7 +267,7 @@ fn the_next_upper_call_is_the_closed_loops_without_solving_it() {
     // One upper sample later: the shifted plan from the new measurement, and asking twice
     // changes nothing.
     let mut x1 = plan.x[1];
-    x1[upper::T_BR] += 0.05;
+    x1[plant_model::index::x::T_BR] += 0.05;
     let warm = c.next_upper_call(&m(t0 + 60.0, x1)).unwrap();
     let again = c.next_upper_call(&m(t0 + 60.0, x1)).unwrap();
     assert_eq!(warm.warm_start, again.warm_start);

@@ -21,26 +21,21 @@
 //! cooling comes from) are undetermined and the real-time iteration wanders. Its weight is
 //! 1e-3 per squared typical magnitude, far below the other terms.
 
+use plant_model::index::x::{C_SOC, C_SOT, T_BR};
 use plant_model::variables::{INPUTS, STATES};
 use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
 
 use scenario::{Realization, Scenario};
 
-use crate::dempc::DempcSettings;
 use crate::prediction::P_W;
 use crate::prediction::{rate_limits, PlantSubsystem};
+use crate::shared::{input_bounds, power_stage, ECONOMIC_WEIGHTS, SLACK_WEIGHT};
 use mpc::{
     Constraints, ContinuousDynamics, Objective, Ocp, ProblemError, Rk4, Scalar, StageInput,
     StateBound,
 };
 use schedule::Schedule;
 
-/// Index of the building temperature t_br (x23).
-pub const T_BR: usize = 22;
-/// Index of the battery's state of charge C_soc (x17).
-pub const C_SOC: usize = 16;
-/// Index of the cold storage's capacity state C_sot (x19).
-pub const C_SOT: usize = 18;
 /// Index of the set-point decision `y_sp,t` in the upper layer's input vector.
 pub const Y_SP: usize = NU;
 
@@ -173,20 +168,18 @@ pub struct UpperSettings {
 }
 
 impl Default for UpperSettings {
-    /// The paper's sample time and horizon, and the slow EMPC's weights
-    /// ([`DempcSettings::slow_alpha`], [`DempcSettings::slow_r_storage`]): P2 to P4 are
-    /// compared with P1 on the same global objective (eq. 5). Measured on Case 1, 09:00-13:00,
-    /// P2: alpha_2 = 10 and storage weight 1000 (the settings before) gave E_glb 3147 against
-    /// 2127 with these, both with the solver settings of [`super::SupervisorySettings`].
+    /// The paper's sample time and horizon, and the weights of the global objective that P1's
+    /// slow EMPC optimizes too ([`ECONOMIC_WEIGHTS`]): P2 to P4 are compared with P1 on the
+    /// same objective (eq. 5).
     fn default() -> Self {
-        let p1 = DempcSettings::default();
+        let [alpha_1, alpha_2, alpha_3] = ECONOMIC_WEIGHTS.alpha;
         Self {
             dt: 60.0,
             horizon: 12,
-            alpha_1: p1.slow_alpha[0],
-            alpha_2: p1.slow_alpha[1],
-            alpha_3: p1.slow_alpha[2],
-            w_storage: p1.slow_r_storage[0],
+            alpha_1,
+            alpha_2,
+            alpha_3,
+            w_storage: ECONOMIC_WEIGHTS.r_storage[0],
             r_day_ahead: 1e-3,
             rate_fraction: 0.5,
             substep_factor: 1,
@@ -236,7 +229,7 @@ pub fn upper_ocp(
         u_max,
         rate_limits: rate_limits(&all, s.rate_fraction),
         state_bounds: bounded_states(&[T_BR]),
-        slack_weight: 1e3,
+        slack_weight: SLACK_WEIGHT,
     };
     // Typical magnitudes at the nominal point; 1 K for y_sp.
     let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();
@@ -262,22 +255,6 @@ pub fn bounded_states(skip: &[usize]) -> Vec<StateBound> {
             max: v.max,
         })
         .collect()
-}
-
-/// Input bounds `z_r u_min <= u <= z_r u_max` (eq. 11f) of the plant's inputs under modes `z`:
-/// a unit that is off has its inputs at zero. The cold storage's flow and the battery's power
-/// have no on/off switch (`z_st` selects charging or discharging, not whether the storage runs).
-pub fn input_bounds(z: &[i32; NZ]) -> [[f64; 2]; NU] {
-    // Which switch gates each input: G_ff by z_fc, G_fm and G_ab by z_ma, N_ec and G_ec by z_ec.
-    const GATE: [Option<usize>; NU] = [Some(0), Some(1), Some(1), Some(2), Some(2), None, None];
-    std::array::from_fn(|i| {
-        let on = GATE[i].is_none_or(|g| z[g] != 0);
-        if on {
-            [INPUTS[i].min, INPUTS[i].max]
-        } else {
-            [0.0, 0.0]
-        }
-    })
 }
 
 /// The upper layer's plan on its own time grid: `x_k` at `t0 + k dt` (`N + 1` points), inputs
@@ -359,7 +336,7 @@ impl UpperStage {
         xi: f64,
     ) -> Self {
         let [p_target, p_se, p_mg, p_pn, p_f, c_cm] =
-            crate::dempc::power_stage(scenario, schedule.baseline_at(t), t, xi).money();
+            power_stage(scenario, schedule.baseline_at(t), t, xi).money();
         Self {
             z: schedule.z_at(t),
             w: realization.disturbance(t),

@@ -3,7 +3,7 @@
 
 use serde_json::{Map, Value};
 
-use super::{cell, inline_script, render, Figure, Page, Series, Table};
+use super::html::{cell, inline_script, render, Figure, Page, Series, Table};
 use crate::testcase::columns::Columns;
 
 fn figure(columns: &Columns, title: &str, y_title: &str, lines: &[(&str, &str, bool)]) -> Figure {

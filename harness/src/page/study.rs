@@ -6,9 +6,10 @@ use std::path::Path;
 use scenario::Scenario;
 use serde_json::Value;
 
-use super::{cell, Figure, Page, Series, Table};
+use super::html::{cell, Figure, Page, Series, Table};
 use crate::closed_loop::{Record, RunOutput};
-use crate::run::{Kind, StudyError, Summary};
+use crate::error::StudyError;
+use crate::results::{Kind, Summary};
 
 fn output_error(dir: &Path, e: std::io::Error) -> StudyError {
     StudyError::Output {
@@ -171,7 +172,7 @@ pub fn capacity_page(
             summary.start_h,
             summary.step_s,
             summary.fmu_guid,
-            super::MAX_POINTS
+            super::html::MAX_POINTS
         ),
         tables,
         figures: vec![power, temperature, battery, cold, battery_power],
@@ -187,7 +188,7 @@ pub fn write_capacity(
     scenario: &Scenario,
 ) -> Result<(), StudyError> {
     let page = capacity_page(dir, summary, runs, scenario);
-    super::write(dir, &page)
+    super::html::write(dir, &page)
         .map(|_| ())
         .map_err(|e| output_error(dir, e))
 }
@@ -257,7 +258,7 @@ pub fn write_sweep(dir: &Path, summaries: &[&Summary]) -> Result<(), StudyError>
             "capacities": summaries.iter().map(|s| s.capacity).collect::<Vec<_>>(),
         }),
     };
-    super::write(dir, &page)
+    super::html::write(dir, &page)
         .map(|_| ())
         .map_err(|e| output_error(dir, e))
 }

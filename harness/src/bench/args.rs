@@ -1,0 +1,59 @@
+//! The command line of `ies bench` and the constants of its instances.
+
+use std::path::PathBuf;
+
+/// Relative difference of the optimal costs below which a timing comparison counts.
+pub const COST_TOL: f64 = 1e-4;
+
+/// Arguments of `ies bench`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Few repeats, 1 h of FMU steps, no closed-loop runs.
+    #[arg(long)]
+    pub quick: bool,
+    /// Only write the instances (one `<kind>.json` each) into this directory and stop.
+    #[arg(long, value_name = "DIR")]
+    pub export: Option<PathBuf>,
+    /// Instance kinds to run (default: all).
+    #[arg(long, value_delimiter = ',')]
+    pub kinds: Vec<String>,
+    /// Time of day of the instances, s (default: the scenario's design hour).
+    #[arg(long)]
+    pub time: Option<f64>,
+    /// Override every instance's horizon N (small instances for quick cross-checks).
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// Solves per instance and solver (default 30, 5 with --quick).
+    #[arg(long)]
+    pub repeats: Option<usize>,
+    /// ies.fmu (default: $IES_FMU, else <target>/fmu/ies.fmu, built if missing).
+    #[arg(long)]
+    pub fmu: Option<PathBuf>,
+    /// Python with casadi (default: $IES_PYTHON, else <workspace>/.venv/bin/python).
+    #[arg(long)]
+    pub python: Option<PathBuf>,
+}
+
+/// Instance kinds `ies bench` knows.
+pub const KINDS: [&str; 7] = [
+    "fast1",
+    "fast2",
+    "fast3",
+    "upper",
+    "slow",
+    "upper_cold",
+    "slow_cold",
+];
+
+/// The kinds run when `--kinds` is not given (the cold whole-plant solves take IPOPT minutes).
+pub const DEFAULT_KINDS: [&str; 5] = ["fast1", "fast2", "fast3", "upper", "slow"];
+
+/// How long the closed loop runs before the `upper` and `slow` instances are taken from it, s:
+/// ten samples of the layer, so that the call starts from the controller's shifted warm start.
+pub const RUN_LEAD_S: f64 = 600.0;
+
+/// Regulation capacity of Case 1 (the instruction's scale).
+pub const CASE1_CAPACITY: f64 = 0.25;
