@@ -7,6 +7,7 @@
 pub mod aggregate;
 pub mod bench;
 pub mod closed_loop;
+pub mod controller_name;
 pub mod error;
 pub mod federate;
 pub mod interrupt;

@@ -21,10 +21,7 @@ use crate::kpi::FinalKpis;
 /// Communication step of every run, s (the paper's fast sample).
 pub const STEP_S: f64 = 5.0;
 
-/// A name that is no controller of the study.
-#[derive(Debug, Clone, thiserror::Error)]
-#[error("unknown controller {0:?} (expected P1, P2, P3, P4 or schedule)")]
-pub struct UnknownController(pub String);
+pub use crate::controller_name::UnknownController;
 
 /// A controller the study can run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
