@@ -32,10 +32,12 @@ pub const TIME_MAXTIME: f64 = 9.223_372_036e18;
 
 macro_rules! api {
     ($($field:ident = $symbol:literal : fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
-        /// The loaded functions (the library stays loaded while this lives).
+        /// The loaded functions. The library is never unloaded: its C++ destructors, run by
+        /// dlclose, finalize every federate and wait for pending calls (a hang after a
+        /// timeout), and loading it again after unloading crashed (`--bench`).
         pub struct Api {
             $(pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
-            _lib: Library,
+            _lib: std::mem::ManuallyDrop<Library>,
         }
 
         impl Api {
@@ -54,7 +56,7 @@ macro_rules! api {
                             .map_err(|e| (String::from_utf8_lossy(&$symbol[..$symbol.len() - 1]).into_owned(), e))?
                     };
                 )*
-                Ok(Self { $($field,)* _lib: lib })
+                Ok(Self { $($field,)* _lib: std::mem::ManuallyDrop::new(lib) })
             }
         }
     };
