@@ -151,7 +151,6 @@ fn a_dead_fast_agent_is_noticed_by_the_others() {
 }
 
 #[test]
-#[ignore = "the fix that makes a timed-out federate leave (_exit) is not yet verified end to end: before it, the others blocked in HELICS's exit-time clean-up and the federation never ended"]
 fn a_hanging_fast_agent_times_the_others_out_and_is_killed() {
     assert_fails_clearly(
         "fast2:hang@30",
