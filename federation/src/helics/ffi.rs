@@ -74,6 +74,7 @@ api! {
     federate_info_free = b"helicsFederateInfoFree\0": fn(Handle);
     federate_info_set_core_type_from_string = b"helicsFederateInfoSetCoreTypeFromString\0": fn(Handle, *const c_char, *mut RawError);
     federate_info_set_core_init_string = b"helicsFederateInfoSetCoreInitString\0": fn(Handle, *const c_char, *mut RawError);
+    federate_info_set_core_name = b"helicsFederateInfoSetCoreName\0": fn(Handle, *const c_char, *mut RawError);
     federate_info_set_flag_option = b"helicsFederateInfoSetFlagOption\0": fn(Handle, c_int, c_int, *mut RawError);
     federate_info_set_integer_property = b"helicsFederateInfoSetIntegerProperty\0": fn(Handle, c_int, c_int, *mut RawError);
     create_value_federate = b"helicsCreateValueFederate\0": fn(*const c_char, Handle, *mut RawError) -> Handle;

@@ -244,6 +244,14 @@ impl Helics {
                 // SAFETY: valid info handle and C string.
                 unsafe { (api.federate_info_set_core_type_from_string)(info, core.as_ptr(), e) }
             })?;
+            // A core of its own: without a core name HELICS joins any core of the same type
+            // that this process already runs and that still accepts federates, so two
+            // federations in one process (the tests, the in-process benchmarks) would mix.
+            let core_name = cstring("core name", &own_core_name(name))?;
+            self.call("helicsFederateInfoSetCoreName", |e| {
+                // SAFETY: valid info handle and C string.
+                unsafe { (api.federate_info_set_core_name)(info, core_name.as_ptr(), e) }
+            })?;
             let init = cstring("core options", &config.core_init)?;
             self.call("helicsFederateInfoSetCoreInitString", |e| {
                 // SAFETY: valid info handle and C string.
@@ -294,6 +302,14 @@ impl Helics {
             pending: false,
         })
     }
+}
+
+/// A core name no other core of this machine has: the federate's name, the process and a
+/// counter of the cores this process made.
+fn own_core_name(federate: &str) -> String {
+    static CORES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = CORES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    format!("{federate}_core_{}_{n}", std::process::id())
 }
 
 /// How a federate connects.

@@ -122,3 +122,42 @@ fn a_silent_peer_is_a_timeout_error() {
     tx.send(()).unwrap();
     silent.join().unwrap();
 }
+
+#[test]
+fn two_federations_in_one_process_do_not_mix() {
+    // Each broker waits for one federate. Were the second federate to join the first one's
+    // core (HELICS's default without a core name), the first broker would see two federates
+    // and the second none, and the second federate could not enter executing mode.
+    let h = helics();
+    let ports = [free_port().unwrap(), free_port().unwrap()];
+    let brokers: Vec<_> = ports
+        .iter()
+        .enumerate()
+        .map(|(i, port)| {
+            h.broker(
+                "zmq",
+                &format!("test_apart_{i}"),
+                &format!("--federates=1 --localinterface=127.0.0.1 --port={port} --loglevel=error"),
+            )
+            .unwrap()
+        })
+        .collect();
+    let config_short = |port| {
+        let mut c = config(port, 5_000);
+        c.join_timeout = Duration::from_secs(10);
+        c
+    };
+    let mut a = h.federate("apart_a", &config_short(ports[0])).unwrap();
+    let mut b = h.federate("apart_b", &config_short(ports[1])).unwrap();
+    let _ = a.publish("apart/a").unwrap();
+    let _ = b.publish("apart/b").unwrap();
+    a.enter_executing().unwrap();
+    b.enter_executing().unwrap();
+    a.request_time(1.0).unwrap();
+    b.request_time(2.0).unwrap();
+    a.finalize().unwrap();
+    b.finalize().unwrap();
+    for broker in &brokers {
+        assert!(broker.wait_for_disconnect(Duration::from_secs(10)).unwrap());
+    }
+}
