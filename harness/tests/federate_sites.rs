@@ -3,7 +3,8 @@
 //! instruction is split between the sites: both get the same regulation factor (same
 //! capacity, the rule of `federation::grid`), their own disturbances (their own seeds), and
 //! site 0, which has the base seed, runs exactly the single-site study (its CSV equals the
-//! in-process P1's, every column but the solve times). The fleet's figures add up.
+//! in-process P1's, every column but the solve times). The fleet's figures add up. A fault
+//! sent to one site (a late round message at site 1) stays there.
 
 use std::path::Path;
 use std::process::Command;
@@ -14,6 +15,8 @@ use scenario::{Case, Scenario};
 const START_HOUR: f64 = 13.0;
 /// Three simulated minutes: 36 fast samples, 3 slow samples.
 const HOURS: f64 = 0.05;
+/// When site 1's fast2 sends a round message late, s after the start.
+const LATE_S: f64 = 30.0;
 
 fn rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut rd = csv::Reader::from_path(path).unwrap();
@@ -39,6 +42,8 @@ fn two_sites_under_one_aggregator() {
         .args(["--start-hour", &START_HOUR.to_string()])
         .args(["--hours", &HOURS.to_string()])
         .args(["--out", fleet.to_str().unwrap()])
+        // Site 1's fast2 misses one round message: a fallback counted at site 1 only.
+        .args(["--fault", &format!("site1_fast2:late@{LATE_S}")])
         .output()
         .expect("ies runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -60,6 +65,24 @@ fn two_sites_under_one_aggregator() {
     assert!(r0.iter().zip(&r1).all(|(a, b)| a[xi] == b[xi]));
     assert!(r0.iter().any(|r| r[xi].parse::<f64>().unwrap() != 0.0));
     assert!(r0.iter().zip(&r1).any(|(a, b)| a[p_d] != b[p_d]));
+
+    // The late message reached site 1's fallbacks; site 0, equal to the in-process run below
+    // in every column (its fallbacks included), did not see it.
+    let fallbacks = col("fallbacks");
+    let late_t = START_HOUR * 3600.0 + LATE_S;
+    let count = |r: &[Vec<String>], after: bool| {
+        r.iter()
+            .filter(|row| (row[col("time")].parse::<f64>().unwrap() >= late_t) == after)
+            .map(|row| row[fallbacks].parse::<u32>().unwrap())
+            .max()
+            .unwrap()
+    };
+    assert!(
+        count(&r1, true) > count(&r1, false),
+        "site 1: fallbacks {} from the late sample, {} before",
+        count(&r1, true),
+        count(&r1, false)
+    );
 
     // Site 0 is the single-site study.
     let seed = Scenario::default_day().unwrap().generator.seed;

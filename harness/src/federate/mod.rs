@@ -106,8 +106,9 @@ pub struct Args {
     /// the whole process tree.
     #[arg(long, conflicts_with_all = ["role", "bench"])]
     pub bench_sites: Option<String>,
-    /// A fault to commit, for tests: KIND@SECONDS with --role, ROLE:KIND@SECONDS with --local
-    /// (KIND: die, hang, garbage, late; seconds after the run's start).
+    /// A fault to commit, for tests: KIND@SECONDS with --role; with --local ROLE:KIND@SECONDS
+    /// (the role of site 0, or of the only site) or siteI_ROLE:KIND@SECONDS (site I of
+    /// --sites) (KIND: die, hang, garbage, late; seconds after the run's start).
     #[arg(long)]
     pub fault: Option<String>,
 }
@@ -423,6 +424,42 @@ fn shared_args(args: &Args, seed: u64, port: u16) -> Vec<String> {
     a
 }
 
+/// A fault of `--local --fault`: which federate commits it, and what.
+#[derive(Debug, Clone, PartialEq)]
+struct LocalFault {
+    site: usize,
+    role: Role,
+    fault: Fault,
+}
+
+/// `ROLE:KIND@SECONDS` (site 0) or `siteI_ROLE:KIND@SECONDS`, for a federation of `sites`.
+fn local_fault(f: &str, sites: usize) -> Result<LocalFault, FederateCliError> {
+    let usage = || {
+        FederateCliError::Usage(format!(
+            "--fault {f}: expected ROLE:KIND@SECONDS or siteI_ROLE:KIND@SECONDS"
+        ))
+    };
+    let (who, fault) = f.split_once(':').ok_or_else(usage)?;
+    let (site, role) = match who.strip_prefix("site") {
+        Some(rest) => {
+            let (i, role) = rest.split_once('_').ok_or_else(usage)?;
+            (i.parse::<usize>().map_err(|_| usage())?, role)
+        }
+        None => (0, who),
+    };
+    if site >= sites {
+        return Err(FederateCliError::Usage(format!(
+            "--fault {f}: site {site} does not exist (sites 0 to {})",
+            sites - 1
+        )));
+    }
+    Ok(LocalFault {
+        site,
+        role: role.parse()?,
+        fault: fault.parse()?,
+    })
+}
+
 /// `--local`: a broker and every federate (of every site, and the aggregator with --sites) as
 /// child processes.
 fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
@@ -431,15 +468,11 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
     fleet(args, n)?;
     window(args)?;
     connect(args)?;
-    let faults: Option<(Role, Fault)> = match &args.fault {
-        None => None,
-        Some(f) => {
-            let (role, fault) = f.split_once(':').ok_or_else(|| {
-                FederateCliError::Usage(format!("--fault {f}: expected ROLE:KIND@SECONDS"))
-            })?;
-            Some((role.parse()?, fault.parse()?))
-        }
-    };
+    let faults = args
+        .fault
+        .as_deref()
+        .map(|f| local_fault(f, n))
+        .transpose()?;
     let helics = Helics::load()?;
     let port = free_port()?;
     let exe = std::env::current_exe()
@@ -484,8 +517,13 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
                     a.extend(["--out".into(), out.display().to_string()]);
                 }
             }
-            if let Some((r, f)) = &faults {
-                if *r == role && i == 0 {
+            if let Some(LocalFault {
+                site,
+                role: r,
+                fault: f,
+            }) = &faults
+            {
+                if *r == role && *site == i {
                     a.extend([
                         "--fault".into(),
                         format!("{:?}@{}", f.kind, f.after_s).to_lowercase(),
@@ -525,4 +563,33 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
         run.peak_tree_rss_kb as f64 / 1024.0
     );
     Ok(run)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_local_fault_names_its_site_or_site_0() {
+        let f = local_fault("fast2:late@30", 1).unwrap();
+        assert_eq!((f.site, f.role), (0, Role::Fast(1)));
+        assert_eq!(f.fault, "late@30".parse().unwrap());
+        let f = local_fault("site3_plant:die@5", 4).unwrap();
+        assert_eq!((f.site, f.role), (3, Role::Plant));
+        assert_eq!(f.fault, "die@5".parse().unwrap());
+    }
+
+    #[test]
+    fn a_local_fault_outside_the_fleet_or_malformed_is_refused() {
+        for (f, sites, says) in [
+            ("site2_fast1:hang@10", 2, "site 2 does not exist"),
+            ("site_fast1:hang@10", 2, "expected ROLE:KIND@SECONDS"),
+            ("sitex_fast1:hang@10", 2, "expected ROLE:KIND@SECONDS"),
+            ("fast1hang@10", 1, "expected ROLE:KIND@SECONDS"),
+        ] {
+            let e = local_fault(f, sites).unwrap_err().to_string();
+            assert!(e.contains(says), "{f}: {e}");
+        }
+        assert!(local_fault("site0_boss:die@1", 1).is_err());
+    }
 }
