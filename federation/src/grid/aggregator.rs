@@ -50,8 +50,9 @@ pub struct FleetFigures {
     /// The grid's tracking error: sum over samples of |sum_i y1_i - sum_i (1 + xi_i) y_i^b|, kW
     /// (E_p of the fleet as one; at most the sum of the sites' E_p, deviations may cancel).
     pub grid_tracking_kw: f64,
-    /// The same as a mean per sample relative to the fleet's mean instruction.
-    pub grid_tracking_relative: f64,
+    /// The same relative to the fleet's instruction summed over the samples; `None` when that
+    /// sum is 0 kW (no sale to track, as in Case 2's hours without a baseline).
+    pub grid_tracking_relative: Option<f64>,
     /// The fleet's mean instruction, kW.
     pub mean_instruction_kw: f64,
 }
@@ -88,11 +89,7 @@ pub fn fleet_figures(sites: &[Site], capacities: &[f64], reports: &[ReportMsg]) 
         sum,
         samples,
         grid_tracking_kw: tracking,
-        grid_tracking_relative: if instruction != 0.0 {
-            tracking / instruction.abs()
-        } else {
-            0.0
-        },
+        grid_tracking_relative: (instruction != 0.0).then(|| tracking / instruction.abs()),
         mean_instruction_kw: instruction / n,
     }
 }
@@ -244,6 +241,31 @@ mod tests {
         // Sample 0 cancels (+5, -5); sample 1 is +2.
         assert_eq!(f.grid_tracking_kw, 2.0);
         assert_eq!(f.mean_instruction_kw, 150.0);
+        assert_eq!(f.grid_tracking_relative, Some(2.0 / 300.0));
         assert_eq!(f.sites[1].seed, 1);
+    }
+
+    #[test]
+    fn no_instruction_has_no_relative_tracking_error() {
+        // Case 2 (capacity 0) in hours without a baseline: 0 kW instructed, power delivered.
+        let sites: Vec<Site> = (0..2)
+            .map(|i| Site {
+                index: i,
+                case: 2,
+                seed: i as u64,
+            })
+            .collect();
+        let reports: Vec<ReportMsg> = (0..2)
+            .map(|i| ReportMsg {
+                site: i,
+                kpis: [5.0, 0.0, 0.0, 1.0],
+                delivered: vec![2.5, -2.5],
+                instructed: vec![0.0, 0.0],
+            })
+            .collect();
+        let f = fleet_figures(&sites, &[0.0, 0.0], &reports);
+        assert_eq!(f.grid_tracking_kw, 10.0);
+        assert_eq!(f.mean_instruction_kw, 0.0);
+        assert_eq!(f.grid_tracking_relative, None);
     }
 }

@@ -155,7 +155,7 @@ struct FleetFile {
     sites: Vec<FleetSite>,
     fleet: FleetSite,
     grid_tracking_error_kw: f64,
-    grid_tracking_error_relative: f64,
+    grid_tracking_error_relative: Option<f64>,
     mean_instruction_kw: f64,
 }
 
@@ -220,12 +220,14 @@ pub fn write_fleet(
         md.push_str(&row(s, &s.site.to_string()));
     }
     md.push_str(&row(&file.fleet, "fleet"));
+    let relative = f.grid_tracking_relative.map_or_else(
+        || "no relative figure: the fleet's instruction is 0 kW throughout".to_string(),
+        |r| format!("{:.2} % of the fleet's instruction", 100.0 * r),
+    );
     md.push_str(&format!(
         "\nGrid tracking error sum_k |sum_i y1_i - sum_i (1 + xi_i) y_i^b| = {:.0} kW \
-         ({:.2} % of the fleet's instruction; mean instruction {:.0} kW)\n",
-        f.grid_tracking_kw,
-        100.0 * f.grid_tracking_relative,
-        f.mean_instruction_kw
+         ({relative}; mean instruction {:.0} kW)\n",
+        f.grid_tracking_kw, f.mean_instruction_kw
     ));
     write_atomic(&out.join("fleet.md"), md.as_bytes())?;
     Ok(md)
