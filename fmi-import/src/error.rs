@@ -154,6 +154,28 @@ pub enum Error {
     /// The instance returned fmi2Error or fmi2Fatal earlier; only a few calls remain allowed.
     #[error("the instance is unusable after an earlier {0:?}")]
     Unusable(Status),
+    /// `fmi2DoStep` did not return within its limit ([`crate::Instance::do_step_within`]): the
+    /// instance is abandoned, no FMI function is called on it again.
+    #[error("fmi2DoStep from t = {time} s (step {step} s) did not return within {limit_s} s; the instance \"{instance}\" is abandoned")]
+    StepTimedOut {
+        /// The instance name.
+        instance: String,
+        /// The step's communication point, s.
+        time: f64,
+        /// The step size, s.
+        step: f64,
+        /// The limit, s.
+        limit_s: f64,
+    },
+    /// An earlier step did not return within its limit: nothing may be called any more.
+    #[error("the instance \"{instance}\" was abandoned: an earlier step did not return within its limit")]
+    Abandoned {
+        /// The instance name.
+        instance: String,
+    },
+    /// The thread that makes a step with a limit could not be started.
+    #[error("starting the thread of fmi2DoStep")]
+    StepThread(#[source] std::io::Error),
 }
 
 fn time_suffix(t: &Option<f64>) -> String {

@@ -83,6 +83,12 @@ pub(crate) struct CallbackFunctions {
     pub component_environment: *mut c_void,
 }
 
+// SAFETY: function pointers and an opaque environment pointer, never written after
+// `fmi2Instantiate` and read only by the FMU; the environment is the instance's `LogEnv`, which
+// is thread-safe (a mutex). Shared with a step that runs on another thread (`watchdog`).
+unsafe impl Send for CallbackFunctions {}
+unsafe impl Sync for CallbackFunctions {}
+
 unsafe extern "C" {
     // The C allocator, handed to the FMU as allocateMemory/freeMemory (FMI 2.0 requires both).
     pub(crate) fn calloc(n: usize, size: usize) -> *mut c_void;

@@ -17,6 +17,7 @@ use crate::ffi::{
 use crate::fmu::Shared;
 use crate::logging::{self, LogEnv};
 use crate::model_description::{ModelDescription, Value, VarType};
+use crate::watchdog;
 
 static NEXT_INSTANCE_ID: AtomicU64 = AtomicU64::new(1);
 
@@ -36,6 +37,9 @@ pub enum Phase {
     Error,
     /// After a call returned `fmi2Fatal` (nothing may be called any more).
     Fatal,
+    /// After a step did not return within its limit ([`Instance::do_step_within`]): the call
+    /// may still be running, nothing may be called any more, the instance is never freed.
+    Abandoned,
 }
 
 /// A handle to an FMU state held by an [`Instance`] (`fmi2FMUstate`). The instance owns the
@@ -96,8 +100,9 @@ pub struct Instance {
     shared: Arc<Shared>,
     component: Component,
     // Kept alive for the life of the component: pre-2.0.2 FMUs may keep these pointers.
-    _callbacks: Box<CallbackFunctions>,
-    log_env: Box<LogEnv>,
+    // Shared with a step running on another thread (`watchdog`), which keeps them alive.
+    callbacks: Arc<CallbackFunctions>,
+    log_env: Arc<LogEnv>,
     _name: CString,
     name: String,
     id: u64,
@@ -132,8 +137,8 @@ impl Instance {
             .map_err(|_| Error::InvalidValue("GUID contains NUL".into()))?;
         let resources = CString::new(shared.resource_uri.as_str())
             .map_err(|_| Error::InvalidValue("resource path contains NUL".into()))?;
-        let log_env = Box::new(LogEnv::new());
-        let callbacks = Box::new(CallbackFunctions {
+        let log_env = Arc::new(LogEnv::new());
+        let callbacks = Arc::new(CallbackFunctions {
             logger: Some(logging::c_logger()),
             allocate_memory: Some(ffi::calloc),
             free_memory: Some(ffi::free),
@@ -163,7 +168,7 @@ impl Instance {
         Ok(Self {
             shared,
             component,
-            _callbacks: callbacks,
+            callbacks,
             log_env,
             _name: name,
             name: instance_name.to_owned(),
@@ -215,6 +220,9 @@ impl Instance {
     fn guard(&self, allowed_after_error: bool) -> Result<()> {
         match self.phase {
             Phase::Fatal => Err(Error::Unusable(Status::Fatal)),
+            Phase::Abandoned => Err(Error::Abandoned {
+                instance: self.name.clone(),
+            }),
             Phase::Error if !allowed_after_error => Err(Error::Unusable(Status::Error)),
             _ => Ok(()),
         }
@@ -312,6 +320,52 @@ impl Instance {
         let raw = unsafe {
             (self.shared.api.do_step)(self.component, current_communication_point, step_size, 0)
         };
+        self.step_outcome(raw)
+    }
+
+    /// [`Instance::do_step`] that waits at most `limit` for the step to return.
+    ///
+    /// The step runs on a thread of its own. When it has not returned at the limit, the instance
+    /// is abandoned ([`Phase::Abandoned`], see [`crate::abandoned_instances`]): the call goes on
+    /// running, every later call on the instance is refused, and the instance is never freed
+    /// (nothing may be called while the step runs, and it may never end).
+    ///
+    /// # Errors
+    /// As [`Instance::do_step`]; [`Error::StepTimedOut`] at the limit; [`Error::StepThread`]
+    /// when no thread could be started (the step was not made).
+    pub fn do_step_within(
+        &mut self,
+        current_communication_point: f64,
+        step_size: f64,
+        limit: std::time::Duration,
+    ) -> Result<Status> {
+        self.guard(false)?;
+        self.log_env.clear();
+        let call = watchdog::StepCall {
+            shared: self.shared.clone(),
+            callbacks: self.callbacks.clone(),
+            log_env: self.log_env.clone(),
+            component: self.component,
+            time: current_communication_point,
+            step: step_size,
+        };
+        match watchdog::do_step(call, limit).map_err(Error::StepThread)? {
+            watchdog::Outcome::Returned(raw) => self.step_outcome(raw),
+            watchdog::Outcome::StillRunning => {
+                self.phase = Phase::Abandoned;
+                Err(Error::StepTimedOut {
+                    instance: self.name.clone(),
+                    time: current_communication_point,
+                    step: step_size,
+                    limit_s: limit.as_secs_f64(),
+                })
+            }
+        }
+    }
+
+    /// The result of `fmi2DoStep`'s raw status: on fmi2Discard or fmi2Error with the FMU's last
+    /// successful time.
+    fn step_outcome(&mut self, raw: c_int) -> Result<Status> {
         match self.check("fmi2DoStep", raw) {
             Ok(s) => Ok(s),
             Err(Error::Call {
@@ -949,6 +1003,15 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        if self.phase == Phase::Abandoned {
+            // The step may still be running: nothing may be called, and the memory it uses is
+            // kept by its thread (`watchdog`).
+            log::warn!(
+                "instance {} dropped while a step may be running: not freed",
+                self.name
+            );
+            return;
+        }
         if self.phase == Phase::Fatal {
             // FMI 2.0.5 §2.1.3: after fmi2Fatal no function may be called; the memory is lost.
             log::warn!("instance {} dropped after fmi2Fatal: not freed", self.name);

@@ -38,6 +38,7 @@ mod instance;
 mod logging;
 pub mod model_description;
 pub mod simulation;
+mod watchdog;
 
 pub use error::{Error, Result};
 pub use ffi::Status;
@@ -49,3 +50,4 @@ pub use model_description::{
     VarType, Variability,
 };
 pub use simulation::{simulate, InputTable, SimulationOptions, SimulationResult};
+pub use watchdog::abandoned_instances;

@@ -369,18 +369,7 @@ fn guid_mismatch_is_reported_with_the_fmus_reason() {
 
 #[test]
 fn missing_symbol_is_named() {
-    let path = scratch("fmu").join("nostep.fmu");
-    let bin = common::compile_lag("lag-nostep", &["-DOMIT_DOSTEP"]);
-    zip_entries(
-        &path,
-        &[
-            (
-                "modelDescription.xml",
-                model_description(GUID, "2.0", "lag").into_bytes(),
-            ),
-            ("binaries/linux64/lag.so", std::fs::read(bin).unwrap()),
-        ],
-    );
+    let path = common::lag_variant_fmu("nostep", &["-DOMIT_DOSTEP"]);
     assert!(matches!(
         Fmu::open(&path),
         Err(Error::MissingSymbol {
@@ -515,4 +504,76 @@ fn simulate_follows_fmpy_rules_for_grid_events_and_inputs() {
         simulate(&fmu, &bad, &mut |_| {}),
         Err(Error::UnknownVariable { .. })
     ));
+}
+
+#[test]
+fn a_step_within_its_limit_equals_a_plain_step() {
+    let fmu = Fmu::open(lag_fmu("within")).unwrap();
+    let (mut plain, mut limited) = (initialized(&fmu, "plain"), initialized(&fmu, "limited"));
+    for inst in [&mut plain, &mut limited] {
+        inst.set_real_by_name("u", 3.0).unwrap();
+    }
+    let limit = std::time::Duration::from_secs(30);
+    for k in 0..10 {
+        let t = f64::from(k) * 0.1;
+        assert_eq!(plain.do_step(t, 0.1).unwrap(), Status::Ok);
+        assert_eq!(limited.do_step_within(t, 0.1, limit).unwrap(), Status::Ok);
+    }
+    assert_eq!(
+        plain.get_real_by_name("x").unwrap().to_bits(),
+        limited.get_real_by_name("x").unwrap().to_bits()
+    );
+    // Errors of the FMU arrive as from a plain step: a communication point off the FMU's time.
+    let e = limited.do_step_within(5.0, 0.1, limit).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::Call {
+                function: "fmi2DoStep",
+                status: Status::Error,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(limited.phase(), Phase::Error);
+}
+
+#[test]
+fn a_step_that_never_returns_abandons_its_instance_at_the_limit() {
+    let fmu = Fmu::open(common::lag_variant_fmu("hang", &["-DHANG_PAST_DISCARD"])).unwrap();
+    let mut inst = initialized(&fmu, "hang");
+    inst.set_real_by_name("discard_at", 0.25).unwrap();
+    let limit = std::time::Duration::from_millis(200);
+    assert_eq!(inst.do_step_within(0.0, 0.1, limit).unwrap(), Status::Ok);
+    let before = fmi_import::abandoned_instances();
+    let start = std::time::Instant::now();
+    let e = inst.do_step_within(0.1, 0.2, limit).unwrap_err();
+    let waited = start.elapsed();
+    assert!(
+        matches!(e, Error::StepTimedOut { time, step, .. } if time == 0.1 && step == 0.2),
+        "{e}"
+    );
+    assert!(e.to_string().contains("did not return within 0.2 s"), "{e}");
+    // It waited for the limit, not for the step (which never ends).
+    assert!(waited >= limit, "{waited:?}");
+    assert!(waited < std::time::Duration::from_secs(20), "{waited:?}");
+    assert_eq!(inst.phase(), Phase::Abandoned);
+    assert!(fmi_import::abandoned_instances() > before);
+    // Nothing may be called on it any more, not even a query.
+    let e = inst.get_real_by_name("x").unwrap_err();
+    assert!(matches!(e, Error::Abandoned { .. }), "{e}");
+    let e = inst.do_step(0.1, 0.2).unwrap_err();
+    assert!(matches!(e, Error::Abandoned { .. }), "{e}");
+    // Dropping it and the FMU frees nothing under the running call: another instance of the
+    // same binary still works afterwards.
+    drop(inst);
+    let dir = fmu.unpacked_dir().to_path_buf();
+    drop(fmu);
+    assert!(dir.is_dir(), "the running step's FMU stays extracted");
+    let again = Fmu::open(common::lag_variant_fmu("hang", &["-DHANG_PAST_DISCARD"])).unwrap();
+    let mut other = initialized(&again, "after");
+    assert_eq!(other.do_step(0.0, 0.1).unwrap(), Status::Ok);
+    // The stuck step's folder is the caller's to remove before it exits.
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -251,6 +251,7 @@ pub fn run(
         schedule,
         controller,
         settings,
+        None,
         |k, steps, kpis| {
             progress(k, steps, kpis);
             ControlFlow::Continue(())
@@ -265,6 +266,10 @@ pub fn run(
 /// [`run`] that keeps what was computed: after the set-up (errors there are `Err`), a failed
 /// step or a `ControlFlow::Break` of `progress` ends the run with the records up to it and the
 /// indices over them ([`RunEnd`] says how it ended).
+///
+/// With `step_limit`, a step of the FMU that has not returned within it ends the run as failed
+/// at its time ([`fmi_import::Instance::do_step_within`]: the instance is abandoned, and the
+/// program should end as [`fmi_import::abandoned_instances`] says).
 pub fn run_with(
     fmu: &Fmu,
     scenario: &Scenario,
@@ -272,6 +277,7 @@ pub fn run_with(
     schedule: &Schedule,
     controller: &mut dyn Controller,
     settings: &RunSettings,
+    step_limit: Option<std::time::Duration>,
     mut progress: impl FnMut(u64, u64, &Kpis) -> ControlFlow<()>,
 ) -> Result<(RunOutput, RunEnd), RunError> {
     if !(settings.step > 0.0 && settings.duration > 0.0) {
@@ -369,7 +375,15 @@ pub fn run_with(
                 decision,
             });
             if k < steps {
-                inst.do_grid_step(&grid, k)?;
+                match step_limit {
+                    Some(limit) => {
+                        let (t, t_next) = (grid.time(k), grid.time(k + 1));
+                        inst.do_step_within(t, t_next - t, limit)?;
+                    }
+                    None => {
+                        inst.do_grid_step(&grid, k)?;
+                    }
+                }
             }
             Ok(progress(k, steps, &kpis))
         };

@@ -589,6 +589,9 @@ fn run_one(
         &setup.schedule,
         controller.as_mut(),
         settings,
+        // A step that does not return at all is cut at the limit too (the check below sees
+        // only steps that returned).
+        Some(std::time::Duration::from_secs_f64(study.step_timeout_s)),
         |k, steps, kpis| {
             // Since the previous call: the controller's call at t_k and the step from t_k
             // (none after the last point).

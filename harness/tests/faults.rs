@@ -126,14 +126,24 @@ fn a_failed_step_is_reported_with_its_time() {
 
 #[test]
 fn a_stalled_step_ends_its_run_over_the_step_timeout() {
-    let (o, cwd) = run("stall@60:3", &["--step-timeout", "1"]);
+    // The step from 60 s to 65 s sleeps ten minutes, a step that in practice never returns: it
+    // is cut at the 1 s limit (it runs on a thread of its own, its instance is abandoned), the
+    // records up to t = 60 s kept (as for a failed step), and `ies` exits without waiting for
+    // it.
+    let start = std::time::Instant::now();
+    let (o, cwd) = run("stall@60:600", &["--step-timeout", "1"]);
+    let took = start.elapsed();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    // The step from 60 s to 65 s sleeps 3 s: reported when it returns, the records up to
-    // t = 60 s kept (as for a failed step).
+    assert!(
+        took < std::time::Duration::from_secs(300),
+        "ies waited for the stalled step ({took:?})"
+    );
     assert!(err.contains("failed at 00:01 (t = 60 s)"), "{err}");
-    assert!(err.contains("the step from t = 60 s (00:01) took"), "{err}");
-    assert!(err.contains("over the 1 s limit"), "{err}");
+    assert!(
+        err.contains("fmi2DoStep from t = 60 s (step 5 s) did not return within 1 s"),
+        "{err}"
+    );
     let (run, rows) = kept(cwd.path());
     assert_eq!(run["complete"], false);
     assert_eq!(rows, 13);

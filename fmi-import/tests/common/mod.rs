@@ -101,6 +101,24 @@ pub fn lag_fmu(name: &str) -> PathBuf {
     path
 }
 
+/// A lag FMU (without resources) whose binary is compiled with extra flags, written to
+/// `<scratch>/<name>.fmu`.
+pub fn lag_variant_fmu(name: &str, flags: &[&str]) -> PathBuf {
+    let path = scratch("fmu").join(format!("{name}.fmu"));
+    let bin = compile_lag(&format!("lag-{name}"), flags);
+    zip_entries(
+        &path,
+        &[
+            (
+                "modelDescription.xml",
+                model_description(GUID, "2.0", "lag").into_bytes(),
+            ),
+            ("binaries/linux64/lag.so", std::fs::read(bin).unwrap()),
+        ],
+    );
+    path
+}
+
 /// Resident set size of this process in bytes, from /proc/self/statm (field 2, in pages).
 pub fn rss_bytes() -> u64 {
     let statm = std::fs::read_to_string("/proc/self/statm").unwrap();

@@ -87,6 +87,7 @@ pub fn site_plant(
             &setup.schedule,
             &mut remote,
             &settings,
+            None,
             |_, _, _| ControlFlow::Continue(()),
         )
         .map_err(|e| fail(format!("site {}: {e}", site.index)))?;
