@@ -130,6 +130,20 @@ impl Factorization {
         &self.normals.as_slice()[c * n..(c + 1) * n]
     }
 
+    /// `H` as given (without the proximal weights; its lower triangle is the one read).
+    pub fn hessian(&self) -> &DMatrix<f64> {
+        &self.h
+    }
+
+    /// The non-zeros `(column, value)` of row `r` of `A`.
+    pub fn row(&self, r: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let span = self.row_start[r]..self.row_start[r + 1];
+        self.cols[span.clone()]
+            .iter()
+            .copied()
+            .zip(self.vals[span].iter().copied())
+    }
+
     /// First entry of constraint `c`'s normal that can be non-zero.
     pub fn start(&self, c: usize) -> usize {
         if c < self.n {

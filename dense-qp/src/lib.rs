@@ -57,6 +57,7 @@
 
 mod error;
 mod factor;
+mod finish;
 mod ldl;
 mod settings;
 mod solution;

@@ -23,6 +23,12 @@ pub struct Settings {
     pub proximal_tol: f64,
     /// Limit of proximal iterations per solve.
     pub max_proximal: usize,
+    /// With proximal weights: once the working set of two proximal iterations in a row is the
+    /// same (once per solve), and again when a limit is reached, the QP itself is solved on that
+    /// working set (its KKT system); the point is accepted as the optimum when every constraint
+    /// holds to `finish_tol (1 + |a^T x|)` and every inequality multiplier has its side's sign to
+    /// `finish_tol (1 + max |y|)`.
+    pub finish_tol: f64,
 }
 
 impl Default for Settings {
@@ -34,6 +40,7 @@ impl Default for Settings {
             max_iter: 2000,
             proximal_tol: 1e-11,
             max_proximal: 200,
+            finish_tol: 1e-9,
         }
     }
 }
@@ -65,6 +72,7 @@ impl Settings {
             ("dual_tol", self.dual_tol),
             ("pivot_tol", self.pivot_tol),
             ("proximal_tol", self.proximal_tol),
+            ("finish_tol", self.finish_tol),
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(SettingsError::NotPositive { name, value });

@@ -4,6 +4,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::QpError;
 use crate::factor::Factorization;
+use crate::finish;
 use crate::ldl::Ldl;
 use crate::settings::Settings;
 use crate::solution::{ActiveConstraint, Constraint, Side, Solution, Status};
@@ -173,6 +174,10 @@ impl Solver {
                 let mut shifted = v.f.to_vec();
                 let mut iterations = 0;
                 let mut outer = 0;
+                // The working set of the proximal iteration before, sorted, and whether the QP
+                // was already tried on a settled working set (once per solve).
+                let mut before: Option<Vec<(Constraint, bool)>> = None;
+                let mut tried = false;
                 loop {
                     for ((s, f), (p, c)) in
                         shifted.iter_mut().zip(v.f).zip(prox.iter().zip(&centre))
@@ -194,13 +199,33 @@ impl Solver {
                             .zip(prox)
                             .fold(0.0f64, |a, ((x, c), p)| a.max(p * (x - c).abs()));
                     s.iterations = iterations;
-                    if s.status != Status::Optimal || change <= tol {
+                    if s.status == Status::PrimalInfeasible
+                        || (s.status == Status::Optimal && change <= tol)
+                    {
                         break s;
                     }
-                    if outer >= settings.max_proximal || iterations >= settings.max_iter {
+                    let set = sorted_set(&s.active_set);
+                    let settled = !tried && before.as_ref() == Some(&set);
+                    let limit = s.status == Status::IterationLimit
+                        || outer >= settings.max_proximal
+                        || iterations >= settings.max_iter;
+                    if settled || limit {
+                        tried = true;
+                        if let Some(done) = finish::on_working_set(
+                            fz,
+                            v,
+                            &s.active_set,
+                            settings.finish_tol,
+                            iterations,
+                        ) {
+                            break done;
+                        }
+                    }
+                    if limit {
                         s.status = Status::IterationLimit;
                         break s;
                     }
+                    before = Some(set);
                     centre.copy_from_slice(&s.x);
                 }
             }
@@ -208,6 +233,16 @@ impl Solver {
         self.previous.clone_from(&solution.active_set);
         Ok(solution)
     }
+}
+
+/// A working set in a canonical order (constraint, upper side), to compare two of them.
+fn sorted_set(set: &[ActiveConstraint]) -> Vec<(Constraint, bool)> {
+    let mut v: Vec<(Constraint, bool)> = set
+        .iter()
+        .map(|a| (a.constraint, a.side == Side::Upper))
+        .collect();
+    v.sort_unstable();
+    v
 }
 
 /// The index of a constraint in the solver's numbering (bounds first, then rows).

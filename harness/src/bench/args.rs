@@ -55,5 +55,11 @@ pub const DEFAULT_KINDS: [&str; 5] = ["fast1", "fast2", "fast3", "upper", "slow"
 /// ten samples of the layer, so that the call starts from the controller's shifted warm start.
 pub const RUN_LEAD_S: f64 = 600.0;
 
+/// The time of day of the instances when `--time` is not given: half past the scenario's design
+/// hour, s.
+pub fn default_time(scenario: &scenario::Scenario) -> f64 {
+    scenario.design_hour as f64 * 3600.0 + 1800.0
+}
+
 /// Regulation capacity of Case 1 (the instruction's scale).
 pub const CASE1_CAPACITY: f64 = 0.25;

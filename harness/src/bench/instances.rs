@@ -15,7 +15,7 @@ use controllers::shared::{input_bounds, power_stage};
 use controllers::supervisory::upper::UpperOcp;
 use controllers::supervisory::{self, Supervisory, SupervisorySettings};
 use fmi_import::Fmu;
-use mpc::{Mode, Ocp, Plan, Rk4, SqpSettings, StageInput};
+use mpc::{Mode, Ocp, Plan, QpComparison, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use plant_model::index::x::{C_SOC, C_SOT, T_BR};
 use plant_model::{OperatingPoint, Plant, NU};
 use scenario::{Realization, Scenario};
@@ -93,6 +93,33 @@ impl BenchInstance {
     /// Our solver's figures over `repeats` solves.
     pub fn time(&self, repeats: usize) -> Result<OursFigures, BenchError> {
         on_ocp!(&self.nlp, o => time_ours(o, &self.input, self.start.as_ref(), self.settings, repeats))
+    }
+
+    /// Our solve with the condensed path's QPs also solved on the sparse path (clarabel), the
+    /// figures of the pairs ([`mpc::compare_qp_paths`]).
+    pub fn compare_qp_paths(&self) -> Result<QpComparison, BenchError> {
+        Ok(on_ocp!(&self.nlp, o => mpc::compare_qp_paths(
+            o.clone(),
+            self.settings,
+            &self.input,
+            self.start.as_ref(),
+        ))?)
+    }
+
+    /// One of our solves from the instance's start with the instance's SQP settings changed by
+    /// `edit` (e.g. the QP path).
+    pub fn solve_with(
+        &self,
+        edit: impl FnOnce(SqpSettings) -> SqpSettings,
+    ) -> Result<SolveReport, BenchError> {
+        let settings = edit(self.settings);
+        Ok(on_ocp!(&self.nlp, o => {
+            let mut sqp = Sqp::new(o.clone(), settings);
+            if let Some(p) = &self.start {
+                sqp.set_initial_point(p)?;
+            }
+            sqp.solve(&self.input)?
+        }))
     }
 
     /// Decision variables `(N+1) nx + N nu + N ns`.

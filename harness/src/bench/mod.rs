@@ -53,7 +53,7 @@ use plant_model::Plant;
 use scenario::Scenario;
 
 use crate::locate::locate_fmu;
-pub use args::{Args, CASE1_CAPACITY, COST_TOL, DEFAULT_KINDS, KINDS, RUN_LEAD_S};
+pub use args::{default_time, Args, CASE1_CAPACITY, COST_TOL, DEFAULT_KINDS, KINDS, RUN_LEAD_S};
 pub use error::BenchError;
 use instances::{collect_instances, write_json};
 pub use ipopt::IpoptHessian;
@@ -77,9 +77,7 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
     let plant = Plant::default();
     let scenario = Scenario::default_day()?;
     let realization = scenario.realize(CASE1_CAPACITY)?;
-    let t = args
-        .time
-        .unwrap_or(scenario.design_hour as f64 * 3600.0 + 1800.0);
+    let t = args.time.unwrap_or_else(|| default_time(&scenario));
     // As `ies run` finds it: --fmu, $IES_FMU, else <target>/fmu/ies.fmu, built if missing.
     let fmu = locate_fmu(args.fmu.as_deref()).map_err(|e| BenchError::NoFmu(e.to_string()))?;
     let instances = collect_instances(args, &plant, &scenario, &realization, t, &fmu)?;

@@ -24,7 +24,12 @@ pub struct OursFigures {
     pub p95_ms: f64,
     /// SQP iterations of one solve.
     pub sqp_iterations: usize,
-    /// Interior-point iterations of one solve, summed over its QPs.
+    /// SQP iterations per solve, median over the repeats.
+    pub sqp_iterations_median: f64,
+    /// QPs of one solve the condensed path did not solve (sent to clarabel).
+    pub qp_fallbacks: usize,
+    /// QP iterations of one solve (the dense solver's working-set changes, or clarabel's
+    /// interior-point iterations), summed over its QPs.
     pub qp_iterations: u32,
     /// Share of the solve time in the QP backend (its own timer), over all repeats.
     pub qp_share: f64,
@@ -102,6 +107,13 @@ where
         p95_ms: percentile(&times, 0.95),
         solve_ms: times,
         sqp_iterations: stats[0].sqp_iterations,
+        sqp_iterations_median: median(
+            &stats
+                .iter()
+                .map(|s| s.sqp_iterations as f64)
+                .collect::<Vec<_>>(),
+        ),
+        qp_fallbacks: stats[0].qp_fallbacks,
         qp_iterations: stats[0].qp_iterations,
         qp_share: share(&|s| s.qp_time),
         linearize_share: share(&|s| s.linearize_time),

@@ -38,6 +38,21 @@ pub struct InstanceRow {
     /// IPOPT's Hessian setting in these figures (`exact` or `limited-memory`, see
     /// [`super::IpoptHessian`]).
     pub ipopt_hessian: Option<String>,
+    /// Median over the QPs of one of our solves of clarabel's time on the sparse QP over the
+    /// condensed path's (condensing and expansion included) on the same QP, both solved in this
+    /// run ([`mpc::compare_qp_paths`]); `None` when no QP took the condensed path.
+    pub qp_speedup_vs_clarabel: Option<f64>,
+    /// Largest relative difference of the two paths' QP steps over those QPs, in the problem's
+    /// typical magnitudes ([`mpc::QpComparison::max_rel_diff`]).
+    pub qp_max_rel_diff: Option<f64>,
+    /// Largest relative difference of the two paths' QP objectives over those QPs.
+    pub qp_max_rel_objective_diff: Option<f64>,
+    /// Largest relative difference of the two paths' multipliers of the dynamics rows.
+    pub qp_max_rel_multiplier_diff: Option<f64>,
+    /// QPs of that solve the condensed path did not solve (sent to clarabel).
+    pub qp_fallbacks: usize,
+    /// Our SQP iterations per solve, median over the repeats.
+    pub sqp_iterations: f64,
     /// Our figures in detail.
     pub ours: OursFigures,
 }
@@ -87,6 +102,14 @@ pub fn rows(
         let ipopt_cost = ip.and_then(|v| v["cost"].as_f64());
         let cost_rel_diff = ipopt_cost.map(|c| (c - ours.cost).abs() / ours.cost.abs().max(1e-12));
         let comparable = cost_rel_diff.is_some_and(|d| d < COST_TOL);
+        let paths = inst.compare_qp_paths()?;
+        let measured = paths.qps > 0;
+        if paths.fallbacks > 0 {
+            notes.push(format!(
+                "{}: the condensed path sent {} of its QPs to clarabel: {:?}",
+                inst.kind, paths.fallbacks, paths.fallback_reasons
+            ));
+        }
         rows.insert(
             inst.kind.clone(),
             InstanceRow {
@@ -101,6 +124,12 @@ pub fn rows(
                 ipopt_iterations: ip.and_then(|v| v["iterations"].as_u64()),
                 ipopt_status: ip.and_then(|v| v["status"].as_str().map(String::from)),
                 ipopt_hessian: ip.and_then(|v| v["hessian"].as_str().map(String::from)),
+                qp_speedup_vs_clarabel: measured.then_some(paths.speedup),
+                qp_max_rel_diff: measured.then_some(paths.max_rel_diff),
+                qp_max_rel_objective_diff: measured.then_some(paths.max_rel_objective_diff),
+                qp_max_rel_multiplier_diff: measured.then_some(paths.max_rel_multiplier_diff),
+                qp_fallbacks: paths.fallbacks,
+                sqp_iterations: ours.sqp_iterations_median,
                 ours,
             },
         );
@@ -115,7 +144,7 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 /// The report as a table on stdout.
 pub fn print_table(r: &Report) {
     println!(
-        "{:<7} {:>5} {:>10} {:>10} {:>11} {:>7} {:>8} {:>10} {:>5}  {:>17}",
+        "{:<7} {:>5} {:>10} {:>10} {:>11} {:>7} {:>8} {:>10} {:>5}  {:>17} {:>5} {:>9} {:>8}",
         "kind",
         "vars",
         "ours med",
@@ -125,7 +154,10 @@ pub fn print_table(r: &Report) {
         "speedup",
         "cost diff",
         "ok",
-        "ours QP/lin/other"
+        "ours QP/lin/other",
+        "SQP",
+        "QP vs cl.",
+        "QP diff"
     );
     for (kind, row) in &r.instances {
         let hessian = match row.ipopt_hessian.as_deref() {
@@ -134,7 +166,7 @@ pub fn print_table(r: &Report) {
             Some(_) | None => "-",
         };
         println!(
-            "{:<7} {:>5} {:>8.2}ms {:>8.2}ms {:>9}ms {:>7} {:>7}x {:>10} {:>5}  {:>5.0}%/{:.0}%/{:.0}%",
+            "{:<7} {:>5} {:>8.2}ms {:>8.2}ms {:>9}ms {:>7} {:>7}x {:>10} {:>5}  {:>5.0}%/{:.0}%/{:.0}% {:>5} {:>8}x {:>8}",
             kind,
             row.variables,
             row.ours_median_ms,
@@ -148,6 +180,10 @@ pub fn print_table(r: &Report) {
             100.0 * row.ours.qp_share,
             100.0 * row.ours.linearize_share,
             100.0 * row.ours.other_share,
+            row.sqp_iterations,
+            opt(row.qp_speedup_vs_clarabel, 1),
+            row.qp_max_rel_diff
+                .map_or_else(|| "-".into(), |d| format!("{d:.1e}")),
         );
     }
     println!(

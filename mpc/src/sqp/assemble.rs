@@ -128,24 +128,51 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     }
 
     pub(super) fn solve_qp(&mut self) -> Result<QpSolution, QpError> {
+        self.solve_qp_on(None)
+    }
+
+    /// The last QP solved by `oracle`, set up afresh (as [`Self::solve_qp`] hands it to the
+    /// backend).
+    pub(super) fn solve_qp_by(
+        &mut self,
+        oracle: &mut impl QpSolver,
+    ) -> Result<QpSolution, QpError> {
+        self.solve_qp_on(Some(oracle))
+    }
+
+    /// The last QP on the SQP's backend (`None`; set up once, then updated) or on `oracle` (set
+    /// up afresh), handed in the QP's scaling.
+    fn solve_qp_on(&mut self, oracle: Option<&mut dyn QpSolver>) -> Result<QpSolution, QpError> {
         let qp = self.qp.as_ref().ok_or(QpError::NotSetUp)?;
-        let scale = self.settings.scale_qp;
-        let handed = if scale {
+        let handed = if self.settings.scale_qp {
             let scaled = self.scaled.get_or_insert_with(|| qp.clone());
             scale_into(qp, &self.w_scale, &self.row_scale, scaled);
             &*scaled
         } else {
             qp
         };
-        if self.backend_ready {
-            self.backend.update(handed)?;
-        } else {
-            self.backend.setup(handed)?;
-            self.backend_ready = true;
-        }
-        let mut sol = self.backend.solve()?;
-        if scale {
-            // d = S e; y = R^-1 y~ for the rows divided by R.
+        let sol = match oracle {
+            Some(o) => {
+                o.setup(handed)?;
+                o.solve()?
+            }
+            None => {
+                if self.backend_ready {
+                    self.backend.update(handed)?;
+                } else {
+                    self.backend.setup(handed)?;
+                    self.backend_ready = true;
+                }
+                self.backend.solve()?
+            }
+        };
+        Ok(self.unscaled(sol))
+    }
+
+    /// A backend's solution of the handed QP in the SQP's variables: `d = S e`, `y = R^-1 y~`
+    /// for the rows divided by `R` (when the QP is scaled).
+    fn unscaled(&self, mut sol: QpSolution) -> QpSolution {
+        if self.settings.scale_qp {
             for (x, s) in sol.x.iter_mut().zip(&self.w_scale) {
                 *x *= s;
             }
@@ -153,7 +180,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 *y /= r;
             }
         }
-        Ok(sol)
+        sol
     }
 
     /// Rate-limit bypass constant `V` of stage `k`: larger than any change the input bounds allow.

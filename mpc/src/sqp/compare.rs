@@ -4,7 +4,7 @@
 use super::report::{Plan, SolveStatus};
 use super::Sqp;
 use crate::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, StageInput};
-use crate::qp::{QpData, QpSolution};
+use crate::qp::{ClarabelQp, QpData, QpSolution, QpStatus, ENGINE_QP_TOL};
 use crate::sqp::SqpSettings;
 
 /// What [`compare_qp_paths`] measured.
@@ -14,6 +14,8 @@ pub struct QpComparison {
     pub qps: usize,
     /// QPs the condensed path did not solve (sent to the sparse backend).
     pub fallbacks: usize,
+    /// Why the condensed path failed on each of them (the typed failure, printed).
+    pub fallback_reasons: Vec<String>,
     /// Median over the QPs of the sparse backend's wall time over the condensed path's
     /// (condensing and expansion included).
     pub speedup: f64,
@@ -22,7 +24,12 @@ pub struct QpComparison {
     /// See [`Self::condensed_time`].
     pub sparse_time: f64,
     /// Largest difference of the two steps over the QPs, `||d_c - d_s||_inf / (1 +
-    /// ||d_s||_inf)` in the problem's typical magnitudes.
+    /// ||d_s||_inf)` in the problem's typical magnitudes. The differences are taken against
+    /// clarabel at the engine's tolerance [`ENGINE_QP_TOL`] (or the SQP's, if tighter), the
+    /// oracle, and against the timed solve at the SQP's own tolerance where the oracle does not
+    /// solve a QP. Along the nearly flat directions of the Gauss-Newton Hessians (an input with
+    /// curvature from the regularization only) an interior point stopped at 1e-9 leaves step
+    /// errors far above its tolerance, at the same objective to 1e-10.
     pub max_rel_diff: f64,
     /// Largest relative difference of the two QP objectives.
     pub max_rel_objective_diff: f64,
@@ -30,6 +37,8 @@ pub struct QpComparison {
     /// the SQP carries between iterations), `||y_c - y_s||_inf / (1 + ||y_s||_inf)`, each in its
     /// state's typical magnitude.
     pub max_rel_multiplier_diff: f64,
+    /// QPs the oracle did not solve (compared with the timed sparse solve instead).
+    pub oracle_failures: usize,
     /// SQP iterations of the solve (on the condensed steps).
     pub sqp_iterations: usize,
     /// How the solve ended.
@@ -49,17 +58,28 @@ pub(super) struct Observer {
     max_rel_objective_diff: f64,
     max_rel_multiplier_diff: f64,
     fallbacks: usize,
+    fallback_reasons: Vec<String>,
+    /// The accurate sparse solve the differences are taken against.
+    pub oracle: ClarabelQp,
+    oracle_failures: usize,
 }
 
 impl Observer {
-    /// A QP solved both ways (the condensed solution's `solve_time` is its wall time).
+    /// A QP solved both ways (the condensed solution's `solve_time` is its wall time), with the
+    /// oracle's solution of it if it solved it.
     pub fn record(
         &mut self,
         qp: &QpData,
         condensed: &QpSolution,
-        sparse: &QpSolution,
+        timed: &QpSolution,
         sparse_time: f64,
+        oracle: Option<QpSolution>,
     ) {
+        let oracle = oracle.filter(|s| s.status == QpStatus::Solved);
+        if oracle.is_none() {
+            self.oracle_failures += 1;
+        }
+        let sparse = oracle.as_ref().unwrap_or(timed);
         self.ratios
             .push(sparse_time / condensed.solve_time.max(1e-12));
         self.condensed_time += condensed.solve_time;
@@ -86,8 +106,9 @@ impl Observer {
     }
 
     /// A QP the condensed path did not solve.
-    pub fn fallback(&mut self) {
+    pub fn fallback(&mut self, reason: String) {
         self.fallbacks += 1;
+        self.fallback_reasons.push(reason);
     }
 }
 
@@ -122,6 +143,9 @@ pub fn compare_qp_paths<D: DiscreteDynamics, O: Objective>(
         max_rel_objective_diff: 0.0,
         max_rel_multiplier_diff: 0.0,
         fallbacks: 0,
+        fallback_reasons: Vec::new(),
+        oracle: ClarabelQp::with_tolerance(settings.qp_tol.min(ENGINE_QP_TOL)),
+        oracle_failures: 0,
     };
     let report = sqp.solve_observed(input, Some(&mut observer))?;
     let mut ratios = observer.ratios;
@@ -134,12 +158,14 @@ pub fn compare_qp_paths<D: DiscreteDynamics, O: Objective>(
     Ok(QpComparison {
         qps: ratios.len(),
         fallbacks: observer.fallbacks,
+        fallback_reasons: observer.fallback_reasons,
         speedup,
         condensed_time: observer.condensed_time,
         sparse_time: observer.sparse_time,
         max_rel_diff: observer.max_rel_diff,
         max_rel_objective_diff: observer.max_rel_objective_diff,
         max_rel_multiplier_diff: observer.max_rel_multiplier_diff,
+        oracle_failures: observer.oracle_failures,
         sqp_iterations: report.stats.sqp_iterations,
         status: report.status,
     })

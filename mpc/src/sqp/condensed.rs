@@ -128,13 +128,29 @@ impl std::fmt::Debug for CondensedQp {
     }
 }
 
+/// Where the dense solver starts a condensed QP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum QpStart {
+    /// From the empty working set.
+    Cold,
+    /// From the working set of the QP before (another SQP iteration of the same sample).
+    SameSample,
+    /// From the last QP's working set shifted one stage earlier (the first QP of a new sample).
+    NewSample,
+}
+
 /// Why the condensed path did not give a step (the SQP then solves the sparse QP with clarabel).
 #[derive(Debug, Clone, PartialEq)]
 pub(super) enum CondensedFailure {
     /// The dense solver rejected the data (e.g. a Hessian that is not positive definite).
     Data(String),
-    /// The dense solver ended without an optimum.
-    Status(Status),
+    /// The dense solver ended without an optimum, after `iterations` working-set changes with
+    /// `working_set` constraints in its last working set.
+    Status {
+        status: Status,
+        iterations: usize,
+        working_set: usize,
+    },
 }
 
 /// Two rows `a^T d <= b` that are each other's negation (the two sides of one constraint).
@@ -260,8 +276,8 @@ impl CondensedQp {
     ///
     /// `rows`: the sparse inequality rows with their right-hand sides in step form
     /// (`a^T d <= rhs - a^T w`, already subtracted); `var_scale` and `row_scale`: the typical
-    /// magnitude of every sparse column and row (inequality rows only); `shift`: whether this is
-    /// the first QP of a new sample (warm start from the last sample's working set, shifted).
+    /// magnitude of every sparse column and row (inequality rows only); `start`: where the dense
+    /// solver starts.
     #[allow(clippy::too_many_lines)]
     pub fn solve(
         &mut self,
@@ -269,9 +285,10 @@ impl CondensedQp {
         rows: &[(Vec<(usize, f64)>, f64)],
         var_scale: &[f64],
         row_scale: &[f64],
-        shift: bool,
+        start: QpStart,
     ) -> Result<QpSolution, CondensedFailure> {
-        let start = std::time::Instant::now();
+        let shift = start == QpStart::NewSample;
+        let clock = std::time::Instant::now();
         let sh = self.shape;
         let (nx, nu, n) = (sh.nx, sh.nu, sh.horizon);
         let nuv = nu * n;
@@ -410,10 +427,10 @@ impl CondensedQp {
             upper: &upper,
         };
         let warm_set = if shift { self.shifted() } else { Vec::new() };
-        let warm = match (&self.last, shift) {
-            (Some(_), false) => WarmStart::Previous,
-            (Some(_), true) => WarmStart::ActiveSet(&warm_set),
-            (None, _) => WarmStart::Cold,
+        let warm = match (&self.last, start) {
+            (Some(_), QpStart::SameSample) => WarmStart::Previous,
+            (Some(_), QpStart::NewSample) => WarmStart::ActiveSet(&warm_set),
+            (None, _) | (_, QpStart::Cold) => WarmStart::Cold,
         };
         let sol = self
             .solver
@@ -421,7 +438,11 @@ impl CondensedQp {
             .map_err(|e| CondensedFailure::Data(e.to_string()))?;
         if sol.status != Status::Optimal {
             self.last = None;
-            return Err(CondensedFailure::Status(sol.status));
+            return Err(CondensedFailure::Status {
+                status: sol.status,
+                iterations: sol.iterations,
+                working_set: sol.active_set.len(),
+            });
         }
         self.last = Some(sol.active_set.clone());
 
@@ -539,7 +560,7 @@ impl CondensedQp {
             y,
             objective: sol.objective,
             iterations: u32::try_from(sol.iterations).unwrap_or(u32::MAX),
-            solve_time: start.elapsed().as_secs_f64(),
+            solve_time: clock.elapsed().as_secs_f64(),
         })
     }
 }

@@ -1,7 +1,7 @@
 //! The QP of one SQP iteration: on the condensed path ([`super::condensed`]) when it is on,
 //! on the sparse backend otherwise or when the condensed path fails (counted).
 
-use super::condensed::{CondensedFailure, CondensedQp, Shape, StageData};
+use super::condensed::{CondensedFailure, CondensedQp, QpStart, Shape, StageData};
 use super::linearize::Linearization;
 use super::Sqp;
 use crate::problem::{DiscreteDynamics, Objective, StageInput};
@@ -33,16 +33,17 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                         let start = std::time::Instant::now();
                         let sparse = self.solve_qp()?;
                         let sparse_time = start.elapsed().as_secs_f64();
+                        let oracle = self.solve_qp_by(&mut obs.oracle).ok();
                         if let Some(qp) = self.qp.as_ref() {
-                            obs.record(qp, &sol, &sparse, sparse_time);
+                            obs.record(qp, &sol, &sparse, sparse_time, oracle);
                         }
                     }
                     return Ok(sol);
                 }
-                Err(_) => {
+                Err(failure) => {
                     stats.qp_fallbacks += 1;
                     if let Some(obs) = observer {
-                        obs.fallback();
+                        obs.fallback(format!("{failure:?}"));
                     }
                 }
             }
@@ -109,8 +110,13 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         };
         let n_eq = (n + 1) * l.nx;
         let row_scale = &self.row_scale[n_eq..];
+        let start = match (self.settings.condensed_warm_start, shift) {
+            (false, _) => QpStart::Cold,
+            (true, false) => QpStart::SameSample,
+            (true, true) => QpStart::NewSample,
+        };
         let mut sol = match self.condensed.as_mut() {
-            Some(c) => c.solve(&data, &rows, &self.w_scale, row_scale, shift)?,
+            Some(c) => c.solve(&data, &rows, &self.w_scale, row_scale, start)?,
             None => return Err(CondensedFailure::Data("condensed QP not set up".into())),
         };
         if let Some(qp) = self.qp.as_ref() {

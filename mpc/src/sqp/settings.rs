@@ -81,6 +81,10 @@ pub struct SqpSettings {
     /// (the default until it is measured equal on every MPC of the controllers): every QP goes
     /// to the sparse backend.
     pub condensed: bool,
+    /// Warm start the dense solver on the condensed path (from the previous SQP iteration's
+    /// working set, and at a new sample from the last one shifted by a stage); off, every
+    /// condensed QP starts from the empty working set.
+    pub condensed_warm_start: bool,
     /// Iteration limit of the dense solver on the condensed path (one iteration adds or removes
     /// one constraint of the working set).
     pub condensed_max_iter: usize,
@@ -108,6 +112,7 @@ impl Default for SqpSettings {
             scale_qp: true,
             parallel_stages: false,
             condensed: false,
+            condensed_warm_start: true,
             condensed_max_iter: 2000,
         }
     }
