@@ -12,7 +12,7 @@ use scenario::Scenario;
 use serde::Serialize;
 
 use crate::closed_loop::RunOutput;
-use crate::error::StudyError;
+use crate::error::{ReadFileError, StudyError};
 use crate::kpi::percent_of;
 use crate::layout::{csv_path, read_run_file, run_file_path, StudyDef};
 use crate::outdir::{write_atomic, write_json, Staging};
@@ -89,17 +89,17 @@ struct CapacitySummary<'a> {
     stats: &'a CapacityStats,
 }
 
-fn read_err(path: &Path, message: impl ToString) -> StudyError {
+fn read_err(path: &Path, source: impl Into<ReadFileError>) -> StudyError {
     StudyError::Read {
         path: path.to_path_buf(),
-        message: message.to_string(),
+        source: source.into(),
     }
 }
 
-fn plot_err(path: &Path, e: impl ToString) -> StudyError {
+fn plot_err(path: &Path, source: Box<dyn std::error::Error + Send + Sync>) -> StudyError {
     StudyError::Plot {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        source,
     }
 }
 

@@ -20,7 +20,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::StudyError;
+use crate::error::{ReadFileError, StudyError};
 use crate::kpi::FinalKpis;
 use crate::results::Kind;
 
@@ -214,16 +214,16 @@ pub fn run_file_path(dir: &Path, kind: Kind) -> PathBuf {
 
 /// The JSON file at `path` as a `T`, if there is one.
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Option<T>, StudyError> {
-    let err = |message: String| StudyError::Read {
+    let err = |source: ReadFileError| StudyError::Read {
         path: path.to_path_buf(),
-        message,
+        source,
     };
     match std::fs::read_to_string(path) {
         Ok(text) => serde_json::from_str(&text)
             .map(Some)
-            .map_err(|e| err(e.to_string())),
+            .map_err(|e| err(e.into())),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(err(e.to_string())),
+        Err(e) => Err(err(e.into())),
     }
 }
 

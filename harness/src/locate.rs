@@ -31,11 +31,9 @@ pub fn locate_fmu(explicit: Option<&Path>) -> Result<PathBuf, StudyError> {
         .env("CARGO_TARGET_DIR", &target)
         .stdout(std::process::Stdio::null())
         .status()
-        .map_err(|e| StudyError::Fmu(format!("cannot start cargo xtask fmu: {e}")))?;
+        .map_err(StudyError::FmuBuildStart)?;
     if !status.success() {
-        return Err(StudyError::Fmu(format!(
-            "cargo xtask fmu failed ({status})"
-        )));
+        return Err(StudyError::FmuBuild(status));
     }
     existing(path)
 }
@@ -44,7 +42,7 @@ fn existing(p: PathBuf) -> Result<PathBuf, StudyError> {
     if p.is_file() {
         Ok(p)
     } else {
-        Err(StudyError::Fmu(format!("{} does not exist", p.display())))
+        Err(StudyError::FmuMissing(p))
     }
 }
 

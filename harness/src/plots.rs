@@ -18,7 +18,7 @@ use crate::closed_loop::RunOutput;
 use crate::results::{Kind, ProblemSummary, Summary};
 
 /// Result of drawing a figure.
-pub type PlotResult = Result<(), Box<dyn Error>>;
+pub type PlotResult = Result<(), Box<dyn Error + Send + Sync>>;
 
 const FONT: &str = "sans-serif";
 const WIDTH: u32 = 1400;

@@ -256,8 +256,7 @@ pub fn main(args: &Args) -> Result<(), StudyError> {
         progress: ProgressMode::Auto,
         jobs: args.jobs.map(|j| j as usize),
         shard: args.shard,
-        interrupt: Interrupt::on_signals()
-            .map_err(|e| StudyError::Usage(format!("cannot handle SIGINT/SIGTERM: {e}")))?,
+        interrupt: Interrupt::on_signals().map_err(StudyError::Signals)?,
         step_timeout_s: args.step_timeout,
     };
     let result = match args.inject_controller_failure {
@@ -335,7 +334,7 @@ pub fn execute_with(study: &Study, factory: &ControllerFactory) -> Result<StudyO
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(study.jobs.unwrap_or(0))
         .build()
-        .map_err(|e| StudyError::Usage(format!("thread pool: {e}")))?;
+        .map_err(StudyError::ThreadPool)?;
     pool.install(|| execute_in_pool(study, factory))
 }
 
@@ -387,10 +386,7 @@ fn execute_in_pool(study: &Study, factory: &ControllerFactory) -> Result<StudyOu
         .map(|&capacity| {
             plan_day(&plant, &scenario, &ScheduleSettings::for_capacity(capacity))
                 .map(|s| (capacity, Arc::new(s)))
-                .map_err(|e| StudyError::Plan {
-                    capacity,
-                    message: error_chain(&e),
-                })
+                .map_err(|source| StudyError::Plan { capacity, source })
         })
         .collect::<Result<_, _>>()?;
     let plan_of = |c: f64| {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use scenario::Scenario;
 
 use crate::aggregate::{aggregate, Aggregate};
-use crate::error::StudyError;
+use crate::error::{MergeError, StudyError};
 use crate::layout::{csv_path, read_run_file, read_study, run_file_path, RunId, StudyDef};
 use crate::outdir::{self, write_atomic, write_json};
 
@@ -43,7 +43,7 @@ pub fn main(args: &MergeArgs) -> Result<(), StudyError> {
 fn copy_atomic(from: &Path, to: &Path) -> Result<(), StudyError> {
     let bytes = std::fs::read(from).map_err(|e| StudyError::Read {
         path: from.to_path_buf(),
-        message: e.to_string(),
+        source: e.into(),
     })?;
     write_atomic(to, &bytes)?;
     Ok(())
@@ -70,22 +70,17 @@ fn holder<'a>(
 pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Aggregate, StudyError> {
     let mut shards = Vec::new();
     for d in dirs {
-        let def = read_study(d)?.ok_or_else(|| {
-            StudyError::Merge(format!(
-                "{} has no study.json: not a shard's folder",
-                d.display()
-            ))
-        })?;
+        let def = read_study(d)?.ok_or_else(|| MergeError::NotAShard(d.clone()))?;
         shards.push((d.clone(), def));
     }
     let whole = shards[0].1.whole();
     for (d, def) in &shards {
         if def.whole() != whole {
-            return Err(StudyError::Merge(format!(
-                "{} is a shard of another study than {} (their study.json differ beyond the shard)",
-                d.display(),
-                shards[0].0.display()
-            )));
+            return Err(MergeError::OtherStudy {
+                shard: d.clone(),
+                first: shards[0].0.clone(),
+            }
+            .into());
         }
     }
     let mut missing = Vec::new();
@@ -97,11 +92,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Aggregate, Stu
         }
     }
     if !missing.is_empty() {
-        return Err(StudyError::Merge(format!(
-            "{} run(s) are in none of the folders (run their shards first):\n{}",
-            missing.len(),
-            missing.join("\n")
-        )));
+        return Err(MergeError::Missing { runs: missing }.into());
     }
     outdir::claim(out, force)?;
     write_json(&out.join("study.json"), &whole)?;

@@ -58,17 +58,57 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// The input CSV could not be parsed.
-    #[error("{path}: {message}")]
+    /// The input CSV could not be used.
+    #[error("input {}", .path.display())]
     Input {
         /// The file.
         path: PathBuf,
         /// What is wrong and where.
-        message: String,
+        #[source]
+        source: InputError,
     },
     /// A `--set` argument is not `name=value`.
     #[error("--set {0:?}: expected NAME=VALUE")]
     BadSet(String),
+}
+
+/// What is wrong with an input CSV (the cause of [`Error::Input`]).
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    /// The file could not be read as CSV.
+    #[error(transparent)]
+    Csv(#[from] csv::Error),
+    /// No header row.
+    #[error("no columns")]
+    NoColumns,
+    /// A field that is not a number.
+    #[error("line {line}: column {column:?}: {field:?} is not a number")]
+    NotANumber {
+        /// 1-based line of the file.
+        line: u64,
+        /// The column's header.
+        column: String,
+        /// The field as written.
+        field: String,
+        /// The parser's error.
+        #[source]
+        source: std::num::ParseFloatError,
+    },
+    /// A fractional value in a column of an Integer or Boolean variable.
+    #[error("line {line}: column {column:?}: {value} is not a whole number ({column} is an {kind} variable)")]
+    Fractional {
+        /// 1-based line of the file.
+        line: u64,
+        /// The column's header (the variable's name).
+        column: String,
+        /// The value.
+        value: f64,
+        /// `Integer` or `Boolean`.
+        kind: &'static str,
+    },
+    /// The columns do not make an input table (the importer's check).
+    #[error(transparent)]
+    Table(fmi_import::Error),
 }
 
 /// Prints the FMU's log messages (warnings and errors; everything with `--debug-logging`) on
@@ -189,10 +229,12 @@ fn check_input_types(
             ..
         }) => Err(Error::Input {
             path: path.to_path_buf(),
-            message: format!(
-                "line {}: column {name:?}: {value} is not a whole number ({name} is an {kind} variable)",
-                lines.get(row).copied().unwrap_or(row as u64 + 2)
-            ),
+            source: InputError::Fractional {
+                line: lines.get(row).copied().unwrap_or(row as u64 + 2),
+                column: name,
+                value,
+                kind,
+            },
         }),
         other => other.map_err(Error::from),
     }
@@ -201,38 +243,40 @@ fn check_input_types(
 /// Reads an input CSV: a header row, the first column time (s), the others numeric (booleans
 /// as 0/1), as `fmpy.util.read_csv` reads it. Also returns the line of each row.
 fn read_input(path: &Path) -> Result<(InputTable, Vec<u64>), Error> {
-    let err = |message: String| Error::Input {
+    let err = |source: InputError| Error::Input {
         path: path.to_path_buf(),
-        message,
+        source,
     };
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
-        .map_err(|e| err(e.to_string()))?;
+        .map_err(|e| err(e.into()))?;
     let headers: Vec<String> = reader
         .headers()
-        .map_err(|e| err(e.to_string()))?
+        .map_err(|e| err(e.into()))?
         .iter()
         .map(str::to_owned)
         .collect();
     if headers.is_empty() {
-        return Err(err("no columns".into()));
+        return Err(err(InputError::NoColumns));
     }
     let mut time = Vec::new();
     let mut lines = Vec::new();
     let mut columns = vec![Vec::new(); headers.len() - 1];
     for (row, record) in reader.records().enumerate() {
-        let record = record.map_err(|e| err(e.to_string()))?;
+        let record = record.map_err(|e| err(e.into()))?;
         let line = record
             .position()
             .map_or(row as u64 + 2, csv::Position::line);
         lines.push(line);
         for (j, field) in record.iter().enumerate() {
-            let v: f64 = field.parse().map_err(|_| {
-                err(format!(
-                    "line {line}: column {:?}: {field:?} is not a number",
-                    headers[j]
-                ))
+            let v: f64 = field.parse().map_err(|source| {
+                err(InputError::NotANumber {
+                    line,
+                    column: headers[j].clone(),
+                    field: field.to_owned(),
+                    source,
+                })
             })?;
             if j == 0 {
                 time.push(v);
@@ -241,8 +285,8 @@ fn read_input(path: &Path) -> Result<(InputTable, Vec<u64>), Error> {
             }
         }
     }
-    let table =
-        InputTable::new(time, headers[1..].to_vec(), columns).map_err(|e| err(e.to_string()))?;
+    let table = InputTable::new(time, headers[1..].to_vec(), columns)
+        .map_err(|e| err(InputError::Table(e)))?;
     Ok((table, lines))
 }
 
@@ -302,11 +346,11 @@ mod tests {
         assert_eq!(table.columns, vec![vec![1.5, 2.5], vec![1.0, 0.0]]);
         std::fs::write(&path, "time,u\n0,abc\n").unwrap();
         assert!(
-            matches!(read_input(&path), Err(Error::Input { message, .. }) if message.contains("line 2"))
+            matches!(read_input(&path), Err(Error::Input { source: InputError::NotANumber { line: 2, column, .. }, .. }) if column == "u")
         );
         std::fs::write(&path, "time,u\n1,0\n0,1\n").unwrap();
         assert!(
-            matches!(read_input(&path), Err(Error::Input { message, .. }) if message.contains("decrease"))
+            matches!(read_input(&path), Err(Error::Input { source: InputError::Table(e), .. }) if e.to_string().contains("decrease"))
         );
         std::fs::remove_file(&path).unwrap();
     }

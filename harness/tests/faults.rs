@@ -2,9 +2,13 @@
 //! `fmu-plant/src/fault.rs`): the harness reports each with its time and what failed, keeps the
 //! results up to it and exits non-zero.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
+
+use common::{ies, no_import_folders, run_file, seed_dir, summary};
 
 /// `<target>/fmu/ies-fault-injection.fmu` beside `ies.fmu`, (re)built once per test binary by
 /// `cargo xtask fmu --fault-injection` (incremental: seconds when it is up to date), so that a
@@ -33,9 +37,7 @@ fn fault_fmu() -> PathBuf {
 fn run(fault: &str, extra: &[&str]) -> (Output, tempfile::TempDir) {
     let cwd = tempfile::tempdir().unwrap();
     let fmu = fault_fmu();
-    let o = Command::new(env!("CARGO_BIN_EXE_ies"))
-        .current_dir(cwd.path())
-        .env("TMPDIR", cwd.path())
+    let o = ies(cwd.path())
         .env("IES_FMU_FAULT", fault)
         .args([
             "run",
@@ -55,39 +57,14 @@ fn run(fault: &str, extra: &[&str]) -> (Output, tempfile::TempDir) {
 
 /// The run file and the number of CSV rows of the schedule's run.
 fn kept(cwd: &Path) -> (serde_json::Value, usize) {
-    let dir = std::fs::read_dir(cwd.join("study"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| {
-            p.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("seed_")
-        })
-        .unwrap();
-    let run =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("schedule.run.json")).unwrap())
-            .unwrap();
-    let rows = std::fs::read_to_string(dir.join("schedule.csv"))
+    let study = cwd.join("study");
+    let rows = std::fs::read_to_string(seed_dir(&study).join("schedule.csv"))
         .unwrap()
         .lines()
         .count()
         - 1;
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(cwd.join("study/summary.json")).unwrap())
-            .unwrap();
-    assert_eq!(summary["complete"], false);
-    (run, rows)
-}
-
-fn no_import_folders(dir: &Path) {
-    for e in std::fs::read_dir(dir).unwrap() {
-        let name = e.unwrap().file_name();
-        assert!(
-            !name.to_string_lossy().starts_with("fmi-import-"),
-            "{name:?} left"
-        );
-    }
+    assert_eq!(summary(&study)["complete"], false);
+    (run_file(&study, "schedule"), rows)
 }
 
 #[test]
@@ -154,9 +131,7 @@ fn a_stalled_step_ends_its_run_over_the_step_timeout() {
 fn run_plain(extra: &[&str]) -> (Output, tempfile::TempDir) {
     let cwd = tempfile::tempdir().unwrap();
     let fmu = harness::run::locate_fmu(None).expect("ies.fmu");
-    let o = Command::new(env!("CARGO_BIN_EXE_ies"))
-        .current_dir(cwd.path())
-        .env("TMPDIR", cwd.path())
+    let o = ies(cwd.path())
         .args(["run", "--problems", "schedule", "--out", "study"])
         .args(["--fmu", fmu.to_str().unwrap()])
         .args(extra)
@@ -180,25 +155,11 @@ fn a_controller_failing_for_a_minute_holds_its_last_input_and_the_run_completes(
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(err.contains("--inject-controller-failure"), "{err}");
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(cwd.path().join("study/summary.json")).unwrap(),
-    )
-    .unwrap();
+    let study = cwd.path().join("study");
+    let summary = summary(&study);
     assert_eq!(summary["complete"], true);
     assert_eq!(summary["runs"][0]["controller_fallbacks"], 12, "{summary}");
-    let dir = std::fs::read_dir(cwd.path().join("study"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| {
-            p.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("seed_")
-        })
-        .unwrap();
-    let run: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("schedule.run.json")).unwrap())
-            .unwrap();
+    let run = run_file(&study, "schedule");
     assert_eq!(run["complete"], true);
     assert_eq!(run["controller_fallbacks"], 12);
     let first = run["first_controller_failure"].as_str().unwrap();
@@ -209,7 +170,7 @@ fn a_controller_failing_for_a_minute_holds_its_last_input_and_the_run_completes(
 
     // The inputs and modes applied from 46770 s to 46825 s are those of 46765 s, though the
     // plan changes at 46800 s; from 46830 s on the plan's again.
-    let csv = std::fs::read_to_string(dir.join("schedule.csv")).unwrap();
+    let csv = std::fs::read_to_string(seed_dir(&study).join("schedule.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let names = plant_model::variables::INPUTS
@@ -251,19 +212,7 @@ fn a_controller_failing_for_longer_than_the_limit_fails_its_run() {
         err.contains("injected solver failure at t = 900 s"),
         "{err}"
     );
-    let dir = std::fs::read_dir(cwd.path().join("study"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| {
-            p.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("seed_")
-        })
-        .unwrap();
-    let run: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("schedule.run.json")).unwrap())
-            .unwrap();
+    let run = run_file(&cwd.path().join("study"), "schedule");
     assert_eq!(run["complete"], false);
     assert_eq!(run["controller_fallbacks"], 180);
 }
@@ -274,9 +223,7 @@ fn a_second_sigint_exits_at_once_and_leaves_no_extracted_folder() {
     let fmu = fault_fmu();
     // The step from 60 s stalls for a minute: the first SIGINT cannot stop the run before it
     // returns, the second ends the process.
-    let child = Command::new(env!("CARGO_BIN_EXE_ies"))
-        .current_dir(cwd.path())
-        .env("TMPDIR", cwd.path())
+    let child = ies(cwd.path())
         .env("IES_FMU_FAULT", "stall@60:60")
         .args([
             "run",
@@ -344,9 +291,7 @@ fn a_second_sigint_exits_at_once_and_leaves_no_extracted_folder() {
 fn an_fmu_that_cannot_be_opened_is_reported_with_every_cause_once() {
     let cwd = tempfile::tempdir().unwrap();
     std::fs::write(cwd.path().join("bad.fmu"), b"not a zip archive").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_ies"))
-        .current_dir(cwd.path())
-        .env("TMPDIR", cwd.path())
+    let o = ies(cwd.path())
         .args([
             "run",
             "--problems",

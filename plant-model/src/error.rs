@@ -75,6 +75,18 @@ pub enum ModelError {
         /// Time reached, s.
         time: f64,
     },
+    /// A setting (of the nominal point) outside the range where the model is defined.
+    #[error("setting {name} = {value} is outside [{min}, {max}]")]
+    Setting {
+        /// The setting, named after its variable.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// Lowest allowed value.
+        min: f64,
+        /// Highest allowed value.
+        max: f64,
+    },
     /// An argument to an integrator or solver is invalid.
     #[error("invalid argument: {0}")]
     InvalidArgument(String),

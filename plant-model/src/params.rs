@@ -6,6 +6,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::index::x;
+use crate::variables::{DISTURBANCES, INPUTS, INTEGER_INPUTS, STATES, T_MAX, T_MIN};
+use crate::{ModelError, VarSpec};
+
 use crate::units::{
     battery::BatteryParams, building::BuildingParams, chiller::ChillerParams, mtab::MtAbParams,
     pump::PumpParams, pv::PvParams, sofc::SofcParams, storage::StorageParams,
@@ -56,6 +60,55 @@ impl Default for NominalSettings {
     }
 }
 
+impl NominalSettings {
+    /// Checks every setting against the variable table: the inputs and disturbances inside
+    /// their physical ranges (the ranges the FMU accepts), the modes 0 or 1, the state of
+    /// charge and the cold-tank fraction inside their physical ranges, the tank temperatures
+    /// inside the temperatures the model represents. [`crate::Plant::nominal`] solves only
+    /// settings that pass.
+    ///
+    /// # Errors
+    /// [`ModelError::Setting`] for the first value outside its range (NaN included),
+    /// [`ModelError::InvalidMode`] for a mode that is not 0 or 1.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let within = |spec: &VarSpec, value: f64| {
+            in_range(spec.name, value, spec.physical_min, spec.physical_max)
+        };
+        for (spec, &value) in INPUTS.iter().zip(&self.u) {
+            within(spec, value)?;
+        }
+        for (spec, &value) in DISTURBANCES.iter().zip(&self.w) {
+            within(spec, value)?;
+        }
+        for (spec, &value) in INTEGER_INPUTS.iter().zip(&self.z) {
+            if value != 0 && value != 1 {
+                return Err(ModelError::InvalidMode {
+                    name: spec.name,
+                    value,
+                });
+            }
+        }
+        within(&STATES[x::C_SOC], self.c_soc)?;
+        within(&STATES[x::C_SOT], self.c_sot)?;
+        in_range("t_stc", self.t_stc, T_MIN, T_MAX)?;
+        in_range("t_sth", self.t_sth, T_MIN, T_MAX)
+    }
+}
+
+/// `value` inside `[min, max]` (so not NaN), else [`ModelError::Setting`].
+fn in_range(name: &'static str, value: f64, min: f64, max: f64) -> Result<(), ModelError> {
+    if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(ModelError::Setting {
+            name,
+            value,
+            min,
+            max,
+        })
+    }
+}
+
 /// Every parameter of the plant.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Params {
@@ -77,4 +130,34 @@ pub struct Params {
     pub pump: PumpParams,
     /// The nominal operating point's free choices.
     pub nominal: NominalSettings,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::index::u;
+
+    #[test]
+    fn the_default_settings_are_valid_and_each_kind_of_bad_one_is_named() {
+        assert_eq!(NominalSettings::default().validate(), Ok(()));
+        let bad = |change: fn(&mut NominalSettings)| {
+            let mut s = NominalSettings::default();
+            change(&mut s);
+            s.validate().unwrap_err()
+        };
+        let name = |e: ModelError| match e {
+            ModelError::Setting { name, .. } | ModelError::InvalidMode { name, .. } => name,
+            other => panic!("{other}"),
+        };
+        assert_eq!(name(bad(|s| s.u[u::G_AB] = -1.0)), INPUTS[u::G_AB].name);
+        assert_eq!(name(bad(|s| s.u[0] = f64::NAN)), INPUTS[0].name);
+        assert_eq!(name(bad(|s| s.w[2] = -5.0)), DISTURBANCES[2].name);
+        assert_eq!(name(bad(|s| s.z[1] = 2)), INTEGER_INPUTS[1].name);
+        assert_eq!(name(bad(|s| s.c_soc = 1.5)), "C_soc");
+        assert_eq!(name(bad(|s| s.c_sot = -0.1)), "C_sot");
+        assert_eq!(name(bad(|s| s.t_sth = 400.0)), "t_sth");
+        assert!(bad(|s| s.t_stc = f64::INFINITY)
+            .to_string()
+            .contains("t_stc = inf is outside"));
+    }
 }

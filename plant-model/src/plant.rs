@@ -249,8 +249,13 @@ impl Plant {
     /// the tank enthalpies, which f leaves free when G_stu = 0 and I_ba = 0) come from
     /// [`crate::NominalSettings`]; the other 19 states are solved from a rough start that knows
     /// nothing of the answer.
+    ///
+    /// # Errors
+    /// Settings that fail [`crate::NominalSettings::validate`]; [`ModelError::NoConvergence`]
+    /// when Newton's method fails.
     pub fn nominal(&self) -> Result<OperatingPoint, ModelError> {
         let n = &self.params.nominal;
+        n.validate()?;
         let m_st = self.params.st.m_st;
         let mut x = [
             250.0, 0.25, 0.1, 2.0, 0.1, 0.0, 0.0, 0.0, 0.0, 40.0, 35.0, 32.0, 5.0, 8.0, 10.0, 0.0,

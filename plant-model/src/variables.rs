@@ -35,9 +35,9 @@ const INF: f64 = f64::INFINITY;
 
 /// The temperatures of air, water and refrigerant the model represents, degC: wider than any
 /// climate and any chilled- or cooling-water circuit; a state beyond them has left physics.
-const T_MIN: f64 = -60.0;
+pub(crate) const T_MIN: f64 = -60.0;
 /// See [`T_MIN`].
-const T_MAX: f64 = 150.0;
+pub(crate) const T_MAX: f64 = 150.0;
 /// Ambient temperature range, degC (the records of inhabited places are -68 and +57 degC).
 const T_AMBIENT_MIN: f64 = -70.0;
 /// See [`T_AMBIENT_MIN`].

@@ -1,8 +1,9 @@
 """Compares two folders written by snapshot.sh (before and after a refactoring, issue 17).
 
-Exported benchmark problems (bench/*.json) must be byte-identical; the closed loops' per-step
-CSVs (run/seed_*/P*.csv) identical in every column but the wall-clock solve times. Prints one
-line per file and exits 1 if anything differs.
+Exported benchmark problems (bench/*.json) must be identical in every field but the wall-clock
+times (`solve_ms` and the like, which differ run to run); the closed loops' per-step CSVs
+(run/seed_*/P*.csv) identical in every column but those times. Prints one line per file and
+exits 1 if anything differs.
 
     python tests/architecture/compare_snapshots.py BEFORE AFTER [--allow KIND ...]
 
@@ -15,8 +16,26 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import re
 import sys
 from pathlib import Path
+
+# A field or column that holds a wall-clock time: `solve_ms`, `solve_time_s:<agent>`,
+# `wall_time_s`, `elapsed_ms`... (`time_s`, the run time an instance is taken at, is data).
+TIMING = re.compile(r"(_ms$|solve_time|wall|elapsed)")
+
+
+def is_timing(name: str) -> bool:
+    return bool(TIMING.search(name))
+
+
+def without_timings(value):
+    """`value` (parsed JSON) with every timing field left out, at any depth."""
+    if isinstance(value, dict):
+        return {k: without_timings(v) for k, v in value.items() if not is_timing(k)}
+    if isinstance(value, list):
+        return [without_timings(v) for v in value]
+    return value
 
 
 def json_differences(a, b, path="", out=None, limit=5):
@@ -46,7 +65,11 @@ def compare_exports(before: Path, after: Path, allowed: set[str]) -> int:
         if fa.read_bytes() == fb.read_bytes():
             print(f"bench/{name}: byte-identical")
             continue
-        diffs = json_differences(json.loads(fa.read_text()), json.loads(fb.read_text()))
+        ja, jb = without_timings(json.loads(fa.read_text())), without_timings(json.loads(fb.read_text()))
+        if ja == jb:
+            print(f"bench/{name}: identical but for wall-clock times")
+            continue
+        diffs = json_differences(ja, jb)
         kind = name.removesuffix(".json")
         tag = "changed (allowed drift fix)" if kind in allowed else "DIFFERENT"
         print(f"bench/{name}: {tag}: {diffs}")
@@ -71,7 +94,7 @@ def compare_csvs(before: Path, after: Path) -> int:
             print(f"{rel}: header differs")
             bad += 1
             continue
-        keep = [i for i, n in enumerate(ra[0]) if "solve_time" not in n and "wall" not in n]
+        keep = [i for i, n in enumerate(ra[0]) if not is_timing(n)]
         diffs = [
             (k, ra[0][i], ra[k][i], rb[k][i])
             for k in range(1, min(len(ra), len(rb)))

@@ -11,10 +11,10 @@ use crate::closed_loop::{Record, RunOutput};
 use crate::error::StudyError;
 use crate::results::{Kind, Summary};
 
-fn output_error(dir: &Path, e: std::io::Error) -> StudyError {
+fn output_error(dir: &Path, source: std::io::Error) -> StudyError {
     StudyError::Output {
         path: dir.join("index.html"),
-        message: e.to_string(),
+        source,
     }
 }
 
