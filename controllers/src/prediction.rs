@@ -7,23 +7,18 @@
 //! inputs and the disturbances. That is how the held slow variables `x_s, u_s`, the other agents'
 //! latest trajectories `x_bar, u_bar` and the forecasts `omega` enter eq. (13b).
 //!
-//! Parameter layout of one stage, `p`:
-//!
-//! | slice | content |
-//! |---|---|
-//! | `p[P_X..P_X + NX]` | full state vector (other subsystems' states, held slow states) |
-//! | `p[P_U..P_U + NU]` | full continuous input vector |
-//! | `p[P_Z..P_Z + NZ]` | integer inputs as `0.0` / `1.0` |
-//! | `p[P_W..P_W + NW]` | disturbances `t_a, S_ra, P_d, Q_o` |
-//! | `p[P_PV]` | PV power at the maximum power point under those disturbances, kW (eq. 1) |
-//! | `p[P_EXTRA..]` | objective data (see [`PowerObjective`]) |
-//!
-//! `p[P_PV]` is [`Plant::pv_power`] of the stage's disturbances, found once when the stage is
-//! built rather than at every evaluation of the integrator and its sensitivities.
+//! The layout of one stage's parameters `p`, and the structs that pack and unpack them, are in
+//! [`stage_data`]. The PV power `p[P_PV]` is [`Plant::pv_power`] of the stage's disturbances,
+//! found once when the stage is built rather than at every evaluation of the integrator and
+//! its sensitivities.
+
+pub mod stage_data;
 
 use nalgebra::DMatrix;
 use plant_model::{Evaluation, OperatingPoint, Plant, NU, NW, NX, NZ};
 
+use plant_model::index::u::{G_FF, G_FM};
+use plant_model::index::y::P_SL;
 use plant_model::variables::INPUTS;
 
 use mpc::problem::{
@@ -31,18 +26,10 @@ use mpc::problem::{
 };
 use mpc::Scalar;
 
-/// Offset of the full state vector in the stage parameters.
-pub const P_X: usize = 0;
-/// Offset of the full continuous input vector.
-pub const P_U: usize = NX;
-/// Offset of the integer inputs.
-pub const P_Z: usize = NX + NU;
-/// Offset of the disturbances.
-pub const P_W: usize = NX + NU + NZ;
-/// Offset of the PV power (a function of the disturbances).
-pub const P_PV: usize = NX + NU + NZ + NW;
-/// Offset of the objective data.
-pub const P_EXTRA: usize = P_PV + 1;
+pub use stage_data::{
+    EconomicData, HeldPlant, PowerData, PowerStage, TrackingData, HELD_LEN, P_EXTRA, P_PV, P_U,
+    P_W, P_X, P_Z,
+};
 
 /// The dynamics of a subset of the plant's states under a subset of its inputs.
 #[derive(Debug, Clone)]
@@ -112,10 +99,7 @@ impl PlantSubsystem {
             });
         }
         let mut p = Vec::with_capacity(P_EXTRA + self.n_extra);
-        p.extend_from_slice(x);
-        p.extend_from_slice(u);
-        p.extend(z.iter().map(|&v| f64::from(v)));
-        p.extend_from_slice(w);
+        HeldPlant::pack(x, u, z, w, &mut p);
         p.push(self.plant.pv_power(w));
         p.extend_from_slice(extra);
         Ok(p)
@@ -133,17 +117,18 @@ impl PlantSubsystem {
     /// Evaluates the whole plant with the subsystem's variables taken from `x`, `u` and all
     /// others from `p`.
     pub fn evaluate<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64]) -> Evaluation<T> {
-        let mut xf: [T; NX] = std::array::from_fn(|i| T::from(p[P_X + i]));
+        let held = HeldPlant::of(p);
+        let (x_held, u_held) = (held.x(), held.u());
+        let mut xf: [T; NX] = std::array::from_fn(|i| T::from(x_held[i]));
         for (&i, &v) in self.states.iter().zip(x) {
             xf[i] = v;
         }
-        let mut uf: [T; NU] = std::array::from_fn(|i| T::from(p[P_U + i]));
+        let mut uf: [T; NU] = std::array::from_fn(|i| T::from(u_held[i]));
         for (&i, &v) in self.inputs.iter().zip(u) {
             uf[i] = v;
         }
-        let z: [i32; NZ] = std::array::from_fn(|i| i32::from(p[P_Z + i] >= 0.5));
-        let w: [f64; NW] = std::array::from_fn(|i| p[P_W + i]);
-        self.plant.evaluate_with_pv(&xf, &uf, &z, &w, p[P_PV])
+        self.plant
+            .evaluate_with_pv(&xf, &uf, &held.z(), &held.w(), p[P_PV])
     }
 
     /// The objective data of a stage.
@@ -195,9 +180,8 @@ impl ContinuousDynamics for PlantSubsystem {
 /// ```
 ///
 /// Money terms are in CAD/h: prices in CAD/MWh times kW / 1000, gas in CAD/kg times kg/s * 3600.
-/// Objective data per stage (`p[P_EXTRA..]`): `[P_target, p_se, p_mg, p_pn, p_f, c_cm,
-/// x_ref (nx), u_ref (nu)]`, with `P_target = (1 + xi) y_e^b` and `c_cm = p_cm xi_as y_e^b`
-/// (CAD/h, constant in the decisions).
+/// Objective data per stage: a [`PowerData`] (`P_target = (1 + xi) y_e^b` and
+/// `c_cm = p_cm xi_as y_e^b`, CAD/h, constant in the decisions).
 #[derive(Debug, Clone)]
 pub struct PowerObjective {
     /// The prediction model whose outputs the objective reads.
@@ -212,23 +196,26 @@ pub struct PowerObjective {
     pub r_u: Vec<f64>,
 }
 
-/// Number of scalar objective data before the references in [`PowerObjective`].
-pub const POWER_DATA: usize = 6;
-
 impl PowerObjective {
     /// Number of objective parameters per stage for `model`.
     pub fn n_extra(nx: usize, nu: usize) -> usize {
-        POWER_DATA + nx + nu
+        PowerData::len(nx, nu)
+    }
+
+    /// The objective data of the stage parameters `p`.
+    pub fn data<'a>(&self, p: &'a [f64]) -> PowerData<'a> {
+        PowerData::unpack(self.model.extra(p), self.model.states.len())
     }
 
     fn gas<T: Scalar>(&self, u: &[T], p: &[f64]) -> T {
-        // G_ff (u_1) and G_fm (u_2), kg/s: from the decisions where the subsystem owns them.
+        // G_ff and G_fm, kg/s: from the decisions where the subsystem owns them.
+        let held = HeldPlant::of(p).u();
         let pick =
             |plant_index: usize| match self.model.inputs.iter().position(|&i| i == plant_index) {
                 Some(j) => u[j],
-                None => T::from(p[P_U + plant_index]),
+                None => T::from(held[plant_index]),
             };
-        pick(0) + pick(1)
+        pick(G_FF) + pick(G_FM)
     }
 }
 
@@ -237,60 +224,26 @@ impl Objective for PowerObjective {
         1 + self.model.states.len() + self.model.inputs.len()
     }
     fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
-        let e = self.model.extra(p);
-        let y1 = self.model.evaluate(x, u, p).y[0];
-        let p_pn = e[3];
+        let d = self.data(p);
+        let y1 = self.model.evaluate(x, u, p).y[P_SL];
         // alpha_1 (y - P)^2 + alpha_2 p_pn / 1000 (y - P)^2: one residual.
-        let weight = self.alpha_1 + self.alpha_2 * p_pn / 1000.0;
-        r[0] = (y1 - e[0]) * weight.max(0.0).sqrt();
+        let weight = self.alpha_1 + self.alpha_2 * d.stage.p_pn / 1000.0;
+        r[0] = (y1 - d.stage.p_target) * weight.max(0.0).sqrt();
         let (nx, nu) = (x.len(), u.len());
         for i in 0..nx {
-            r[1 + i] = (x[i] - e[POWER_DATA + i]) * self.r_x[i].sqrt();
+            r[1 + i] = (x[i] - d.x_ref[i]) * self.r_x[i].sqrt();
         }
         for i in 0..nu {
-            r[1 + nx + i] = (u[i] - e[POWER_DATA + nx + i]) * self.r_u[i].sqrt();
+            r[1 + nx + i] = (u[i] - d.u_ref[i]) * self.r_u[i].sqrt();
         }
     }
     fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
-        let e = self.model.extra(p);
-        let y1 = self.model.evaluate(x, u, p).y[0];
-        let (p_se, p_mg, p_f, c_cm) = (e[1], e[2], e[4], e[5]);
-        let w3 = p[P_W + 2];
-        let revenue = (y1 * p_se + p_mg * w3) / 1000.0 + c_cm;
-        let fuel = self.gas(u, p) * (p_f * 3600.0);
+        let s = self.data(p).stage;
+        let y1 = self.model.evaluate(x, u, p).y[P_SL];
+        let p_d = HeldPlant::of(p).p_d();
+        let revenue = (y1 * s.p_se + s.p_mg * p_d) / 1000.0 + s.c_cm;
+        let fuel = self.gas(u, p) * (s.p_f * 3600.0);
         -(revenue - fuel) * self.alpha_2
-    }
-}
-
-/// Prices and instruction of one stage of a [`PowerObjective`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PowerStage {
-    /// Power instruction `(1 + xi) y_e^b`, kW.
-    pub p_target: f64,
-    /// Wholesale electricity price `p_se`, CAD/MWh.
-    pub p_se: f64,
-    /// Microgrid electricity price `p_mg`, CAD/MWh.
-    pub p_mg: f64,
-    /// Fine for missing the instruction `p_pn`, CAD/MWh (per kW of deviation squared).
-    pub p_pn: f64,
-    /// Natural gas price `p_f`, CAD/kg.
-    pub p_f: f64,
-    /// Compensation `p_cm xi_as y_e^b`, CAD/h.
-    pub c_cm: f64,
-}
-
-impl PowerStage {
-    /// The money terms of eq. (5) in the order the objectives read them:
-    /// `[p_target, p_se, p_mg, p_pn, p_f, c_cm]`.
-    pub fn money(&self) -> [f64; 6] {
-        [
-            self.p_target,
-            self.p_se,
-            self.p_mg,
-            self.p_pn,
-            self.p_f,
-            self.c_cm,
-        ]
     }
 }
 
@@ -298,17 +251,12 @@ impl PowerObjective {
     /// The objective data of one stage: prices and instruction, then the references `x_ref`,
     /// `u_ref` of the subsystem's own states and inputs (eq. 12c).
     pub fn stage_data(stage: &PowerStage, x_ref: &[f64], u_ref: &[f64]) -> Vec<f64> {
-        let mut e = vec![
-            stage.p_target,
-            stage.p_se,
-            stage.p_mg,
-            stage.p_pn,
-            stage.p_f,
-            stage.c_cm,
-        ];
-        e.extend_from_slice(x_ref);
-        e.extend_from_slice(u_ref);
-        e
+        PowerData {
+            stage: *stage,
+            x_ref,
+            u_ref,
+        }
+        .pack()
     }
 }
 

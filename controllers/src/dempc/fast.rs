@@ -13,7 +13,7 @@ use mpc::{Scalar, SqpSettings};
 use plant_model::{OperatingPoint, Plant};
 
 use super::settings::DempcSettings;
-use crate::prediction::{power_agent, PlantSubsystem, PowerAgentSpec, PowerObjective, POWER_DATA};
+use crate::prediction::{power_agent, PlantSubsystem, PowerAgentSpec, PowerObjective};
 use crate::shared::{agent_sqp_settings, input_range, plant_indices};
 
 /// A fast subsystem of the decomposition as a DEMPC agent sees it: its name, its plant states
@@ -153,10 +153,9 @@ impl Objective for FastObjective {
     fn residuals<T: Scalar>(&self, k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
         let n0 = self.base();
         self.power.residuals(k, x, u, p, &mut r[..n0]);
-        let e = self.power.model.extra(p);
-        let nx = x.len();
+        let u_ref = self.power.data(p).u_ref;
         for (i, ui) in u.iter().enumerate() {
-            let d = *ui - e[POWER_DATA + nx + i];
+            let d = *ui - u_ref[i];
             let (lo, hi) = self.du_s[i];
             let excess = if d.re() > hi {
                 d - hi

@@ -26,7 +26,7 @@ use plant_model::{Plant, NU, NW, NX, NZ};
 use rayon::prelude::*;
 
 use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement, SLOW_AGENT};
-use crate::prediction::{PlantSubsystem, PowerObjective, PowerStage};
+use crate::prediction::{EconomicData, PlantSubsystem, PowerObjective, PowerStage};
 use crate::shared::{gated_bounds, input_range, plant_indices, power_stage, Setup};
 use fast::{fast_ocp, fast_sqp_settings, fast_subsystems};
 use fast::{stage_bounds, FastObjective};
@@ -34,7 +34,7 @@ use mpc::problem::{ProblemError, Rk4, StageInput};
 use mpc::{NextCall, Plan, Sqp};
 pub use settings::{DempcSettings, Exchange};
 use slow::{slow_ocp, slow_sqp_settings};
-use slow::{slow_stage_params, SlowModel, SlowObjective, SLOW_DATA, Y_SP};
+use slow::{slow_stage_params, SlowModel, SlowObjective, Y_SP};
 pub use steps::{converged, AgentRound, AgentShape, Iterate, SlowDecision, SlowSolve};
 
 fn failed(message: impl Into<String>) -> ControlError {
@@ -192,12 +192,13 @@ impl Dempc {
                 self.setup.realization.disturbance(t)
             };
             let u_plan = self.setup.schedule.inputs_at(t);
-            let mut data = [0.0; SLOW_DATA];
-            data[..6].copy_from_slice(&self.power_stage(t, m.xi).money());
-            data[6] = self.setup.schedule.soc_ref_at(t);
-            data[7] = self.setup.schedule.sot_ref_at(t);
-            data[8..].copy_from_slice(&u_plan);
-            params.push(slow_stage_params(guess, &z, &w, &data));
+            let data = EconomicData {
+                stage: self.power_stage(t, m.xi),
+                soc_ref: self.setup.schedule.soc_ref_at(t),
+                sot_ref: self.setup.schedule.sot_ref_at(t),
+                u_day: u_plan,
+            };
+            params.push(slow_stage_params(guess, &z, &w, &data.pack()));
             if k < n {
                 let (l, h) = gated_bounds(&z);
                 let [b_lo, b_hi] = self.setup.scenario.comfort.band(t);

@@ -27,7 +27,7 @@ use plant_model::index::x;
 use plant_model::variables::INPUTS;
 
 use super::settings::DempcSettings;
-use crate::prediction::{rate_limits, P_U, P_W, P_X, P_Z};
+use crate::prediction::{rate_limits, EconomicData, HeldPlant, HELD_LEN};
 use crate::shared::{input_range, whole_plant_sqp_settings, SLACK_WEIGHT};
 use mpc::problem::{Constraints, DiscreteDynamics, Objective, Ocp, ProblemError};
 use mpc::{Scalar, SqpSettings};
@@ -37,13 +37,12 @@ pub const Y_SP: usize = NU;
 /// Number of decisions per stage: the seven continuous inputs and `y_sp,t`.
 pub const N_DECISIONS: usize = NU + 1;
 
-/// Objective data per stage, after the plant vectors (offset [`P_EXTRA_SLOW`]).
-///
-/// `[P_target kW, p_se CAD/MWh, p_mg CAD/MWh, p_pn CAD/MWh, p_f CAD/kg, c_cm CAD/h,
-///   C_soc ref, C_sot ref, u_plan (NU)]`
-pub const SLOW_DATA: usize = 8 + NU;
-/// Offset of the objective data in a stage's parameters.
-pub const P_EXTRA_SLOW: usize = P_W + NW;
+/// Objective data per stage (an [`EconomicData`]), after the plant vectors (offset
+/// [`P_EXTRA_SLOW`]).
+pub const SLOW_DATA: usize = EconomicData::LEN;
+/// Offset of the objective data in a stage's parameters: right after the plant vectors (the
+/// slow model evaluates the PV power itself).
+pub const P_EXTRA_SLOW: usize = HELD_LEN;
 
 /// Residual of (11c) taken as zero, per second and per typical magnitude of the state (the
 /// converged residuals of the default day are below 1e-15 in absolute terms).
@@ -89,10 +88,8 @@ impl SlowModel {
 
     /// The integer inputs and disturbances of a stage.
     pub(crate) fn modes(p: &[f64]) -> ([i32; NZ], [f64; NW]) {
-        (
-            std::array::from_fn(|i| i32::from(p[P_Z + i] >= 0.5)),
-            std::array::from_fn(|i| p[P_W + i]),
-        )
+        let held = HeldPlant::of(p);
+        (held.z(), held.w())
     }
 
     /// `d f / d x` at a point, by forward-mode AD over the states only.
@@ -191,7 +188,7 @@ impl SlowModel {
     /// state cannot be found.
     pub fn full_state<T: Scalar>(&self, xs: &[T], v: &[T], p: &[f64]) -> Option<[T; NX]> {
         let (z, w) = Self::modes(p);
-        let guess: [f64; NX] = std::array::from_fn(|i| p[P_X + i]);
+        let guess = HeldPlant::of(p).x_array();
         let xs_re: Vec<f64> = xs.iter().map(|a| a.re()).collect();
         let u_re: [f64; NU] = std::array::from_fn(|i| v[i].re());
         let (x_re, lu) = self.steady_state(&xs_re, &u_re, &z, &w, &guess)?;
@@ -307,8 +304,8 @@ pub struct SlowObjective {
 }
 
 impl SlowObjective {
-    fn data<'a>(&self, p: &'a [f64]) -> &'a [f64] {
-        &p[P_EXTRA_SLOW..]
+    fn data(&self, p: &[f64]) -> EconomicData {
+        EconomicData::unpack(&p[P_EXTRA_SLOW..])
     }
 }
 
@@ -322,13 +319,13 @@ impl Objective for SlowObjective {
             Some(y) => y[0],
             None => T::from(f64::NAN),
         };
-        let w1 = self.alpha_1 + self.alpha_3 * e[3] / 1000.0;
-        r[0] = (p_sl - e[0]) * w1.max(0.0).sqrt();
+        let w1 = self.alpha_1 + self.alpha_3 * e.stage.p_pn / 1000.0;
+        r[0] = (p_sl - e.stage.p_target) * w1.max(0.0).sqrt();
         r[1] = (x[self.t_br_index] - v[Y_SP]) * self.alpha_2.sqrt();
-        r[2] = (x[self.storage_index[0]] - e[6]) * self.r_storage[0].sqrt();
-        r[3] = (x[self.storage_index[1]] - e[7]) * self.r_storage[1].sqrt();
+        r[2] = (x[self.storage_index[0]] - e.soc_ref) * self.r_storage[0].sqrt();
+        r[3] = (x[self.storage_index[1]] - e.sot_ref) * self.r_storage[1].sqrt();
         for i in 0..NU {
-            r[4 + i] = (v[i] - e[8 + i]) * self.r_u[i].sqrt();
+            r[4 + i] = (v[i] - e.u_day[i]) * self.r_u[i].sqrt();
         }
     }
     fn economic<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64]) -> T {
@@ -337,8 +334,8 @@ impl Objective for SlowObjective {
             Some(y) => y[0],
             None => return T::from(f64::NAN),
         };
-        let (p_se, p_mg, p_f, c_cm) = (e[1], e[2], e[4], e[5]);
-        let revenue = (p_sl * p_se + p_mg * p[P_W + 2]) / 1000.0 + c_cm;
+        let (p_se, p_mg, p_f, c_cm) = (e.stage.p_se, e.stage.p_mg, e.stage.p_f, e.stage.c_cm);
+        let revenue = (p_sl * p_se + p_mg * HeldPlant::of(p).p_d()) / 1000.0 + c_cm;
         let fuel = (v[0] + v[1]) * (p_f * 3600.0);
         -(revenue - fuel) * self.alpha_3
     }
@@ -347,8 +344,8 @@ impl Objective for SlowObjective {
     }
     fn terminal_residuals<T: Scalar>(&self, x: &[T], p: &[f64], r: &mut [T]) {
         let e = self.data(p);
-        r[0] = (x[self.storage_index[0]] - e[6]) * self.r_storage[0].sqrt();
-        r[1] = (x[self.storage_index[1]] - e[7]) * self.r_storage[1].sqrt();
+        r[0] = (x[self.storage_index[0]] - e.soc_ref) * self.r_storage[0].sqrt();
+        r[1] = (x[self.storage_index[1]] - e.sot_ref) * self.r_storage[1].sqrt();
     }
 }
 
@@ -360,12 +357,9 @@ pub fn slow_stage_params(
     data: &[f64; SLOW_DATA],
 ) -> Vec<f64> {
     let mut p = Vec::with_capacity(P_EXTRA_SLOW + SLOW_DATA);
-    p.extend_from_slice(guess);
-    p.extend(std::iter::repeat_n(0.0, NU)); // P_U: unused, every input is a decision
-    p.extend(z.iter().map(|&v| f64::from(v)));
-    p.extend_from_slice(w);
+    // The held inputs are unused: every input is a decision.
+    HeldPlant::pack(guess, &[0.0; NU], z, w, &mut p);
     p.extend_from_slice(data);
-    debug_assert_eq!(P_U, NX);
     p
 }
 

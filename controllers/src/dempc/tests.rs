@@ -13,7 +13,7 @@ use crate::shared::{paper_decomposition, Setup};
 use mpc::problem::DiscreteDynamics;
 use mpc::SqpSettings;
 use schedule::{Schedule, SolveStats};
-use slow::N_DECISIONS;
+use slow::{N_DECISIONS, SLOW_DATA};
 
 /// A day with the nominal disturbances held, the plan at the nominal point, and the regulation
 /// factor `xi(minute)`; the comfort band is widened around the nominal temperature so that the

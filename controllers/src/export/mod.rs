@@ -40,9 +40,9 @@ pub use objectives::Y_SP_NAME;
 
 use std::time::Instant;
 
-use plant_model::{Params, NU, NX};
+use plant_model::Params;
 
-use crate::prediction::{P_U, P_W, P_X, P_Z};
+use crate::prediction::HeldPlant;
 use mpc::problem::{DiscreteDynamics, Objective, Ocp, StageInput};
 use mpc::sqp::{Mode, Plan, SolveStatus, Sqp, SqpSettings};
 
@@ -274,11 +274,14 @@ pub fn export_with<D: ExportModel, O: DescribeObjective + Clone>(
     let stages = input
         .params
         .iter()
-        .map(|p| Stage {
-            x: p[P_X..P_X + NX].to_vec(),
-            u: p[P_U..P_U + NU].to_vec(),
-            z: p[P_Z..P_W].iter().map(|&v| i32::from(v >= 0.5)).collect(),
-            w: p[P_W..P_W + plant_model::NW].to_vec(),
+        .map(|p| {
+            let held = HeldPlant::of(p);
+            Stage {
+                x: held.x().to_vec(),
+                u: held.u().to_vec(),
+                z: held.z().to_vec(),
+                w: held.w().to_vec(),
+            }
         })
         .collect();
     let finite = |v: f64| v.is_finite().then_some(v);

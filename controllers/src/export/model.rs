@@ -1,11 +1,11 @@
 //! The prediction model of an instance ([`Model`]) and the models that can be exported
 //! ([`ExportModel`]): the fast agents', the upper layer's and the slow EMPC's.
 
-use plant_model::{Plant, NU, NW, NX, NZ};
+use plant_model::{Plant, NX};
 use serde::{Deserialize, Serialize};
 
 use crate::dempc::slow::{SlowModel, Y_SP as SLOW_Y_SP};
-use crate::prediction::{PlantSubsystem, P_U, P_W, P_X, P_Z};
+use crate::prediction::{HeldPlant, PlantSubsystem};
 use crate::supervisory::upper::{UpperModel, Y_SP as UPPER_Y_SP};
 use mpc::problem::{DiscreteDynamics, Rk4};
 
@@ -90,15 +90,6 @@ pub trait ExportModel: DiscreteDynamics + Clone {
     }
 }
 
-fn held(p: &[f64]) -> ([f64; NX], [f64; NU], [i32; NZ], [f64; NW]) {
-    (
-        std::array::from_fn(|i| p[P_X + i]),
-        std::array::from_fn(|i| p[P_U + i]),
-        std::array::from_fn(|i| i32::from(p[P_Z + i] >= 0.5)),
-        std::array::from_fn(|i| p[P_W + i]),
-    )
-}
-
 /// The signals of a [`PlantSubsystem`] stage whose decisions are its inputs followed by `aux`.
 fn subsystem_signals(
     sub: &PlantSubsystem,
@@ -106,7 +97,8 @@ fn subsystem_signals(
     v: Option<&[f64]>,
     p: &[f64],
 ) -> StageSignals {
-    let (xh, uh, _, _) = held(p);
+    let held = HeldPlant::of(p);
+    let (xh, uh) = (held.x_array(), held.u_array());
     let n_in = sub.inputs().len();
     let u_own = v.map_or_else(|| sub.own_inputs(&uh), |v| v[..n_in].to_vec());
     let y = sub.evaluate(x, &u_own, p).y;
@@ -173,7 +165,8 @@ impl ExportModel for SlowModel {
         }
     }
     fn signals(&self, x: &[f64], v: Option<&[f64]>, p: &[f64]) -> Option<StageSignals> {
-        let (xh, uh, z, w) = held(p);
+        let held = HeldPlant::of(p);
+        let (xh, uh, z, w) = (held.x_array(), held.u_array(), held.z(), held.w());
         let (xf, uf, aux) = match v {
             Some(v) => {
                 let xf = self.full_state(x, v, p)?;

@@ -1,40 +1,30 @@
 //! The stage costs of the controllers' objectives as data: the fast agents' (eq. 12), the
 //! supervisory upper layer's (eq. 5) and the slow EMPC's (eq. 10).
 
+use plant_model::index::u::{G_FF, G_FM};
+use plant_model::index::x::{C_SOC, C_SOT, T_BR};
+use plant_model::index::y::P_SL;
 use plant_model::NU;
 
 use crate::dempc::slow::{SlowObjective, P_EXTRA_SLOW};
-use crate::prediction::{PowerObjective, POWER_DATA, P_W};
-use crate::supervisory::upper::{UpperObjective, UPPER_DATA};
+use crate::prediction::{EconomicData, HeldPlant, PowerObjective, PowerStage};
+use crate::supervisory::upper::UpperObjective;
 
 use super::cost::{DescribeObjective, Linear, Signal, Square, StageCost};
 
 impl DescribeObjective for PowerObjective {
     /// Eq. (12): the squared tracking error and fine on `P_sl`, the references, the profit.
     fn stage_cost(&self, _k: usize, p: &[f64]) -> StageCost {
-        let e = self.model.extra(p);
-        let (p_target, p_se, p_mg, p_pn, p_f, c_cm) = (e[0], e[1], e[2], e[3], e[4], e[5]);
+        let d = self.data(p);
         let (states, inputs) = (self.model.states(), self.model.inputs());
-        let mut squares = vec![Square::new(
-            Signal::output(0),
-            (self.alpha_1 + self.alpha_2 * p_pn / 1000.0).max(0.0),
-            p_target,
-        )];
+        let mut squares = vec![power_square(self.alpha_1, self.alpha_2, &d.stage)];
         for (i, &s) in states.iter().enumerate() {
-            squares.push(Square::new(
-                Signal::state(s),
-                self.r_x[i],
-                e[POWER_DATA + i],
-            ));
+            squares.push(Square::new(Signal::state(s), self.r_x[i], d.x_ref[i]));
         }
         for (i, &s) in inputs.iter().enumerate() {
-            squares.push(Square::new(
-                Signal::input(s),
-                self.r_u[i],
-                e[POWER_DATA + states.len() + i],
-            ));
+            squares.push(Square::new(Signal::input(s), self.r_u[i], d.u_ref[i]));
         }
-        let (linear, constant) = profit(self.alpha_2, p_se, p_mg, p_f, c_cm, p[P_W + 2]);
+        let (linear, constant) = profit(self.alpha_2, &d.stage, HeldPlant::of(p).p_d());
         StageCost {
             squares,
             linear,
@@ -43,27 +33,37 @@ impl DescribeObjective for PowerObjective {
     }
 }
 
+/// The power tracking with its fine, `(alpha_1 + alpha_fine p_pn / 1000) (P_sl - P_target)^2`
+/// (eqs. 5a and 5c's penalty, 10a and 10c's, 12a and 12b's).
+fn power_square(alpha_1: f64, alpha_fine: f64, s: &PowerStage) -> Square {
+    Square::new(
+        Signal::output(P_SL),
+        (alpha_1 + alpha_fine * s.p_pn / 1000.0).max(0.0),
+        s.p_target,
+    )
+}
+
 /// The profit term of eqs. (5c), (10c), (12b) without its penalty square:
 /// `-alpha ((p_se P_sl + p_mg P_d) / 1000 + c_cm - 3600 p_f (G_ff + G_fm))`, CAD/h, as linear
-/// terms and a constant (`p_d` = `P_d`, kW, the stage's third disturbance).
-fn profit(alpha: f64, p_se: f64, p_mg: f64, p_f: f64, c_cm: f64, p_d: f64) -> (Vec<Linear>, f64) {
-    let fuel = alpha * p_f * 3600.0;
+/// terms and a constant (`p_d` = `P_d`, kW, the stage's demand).
+fn profit(alpha: f64, s: &PowerStage, p_d: f64) -> (Vec<Linear>, f64) {
+    let fuel = alpha * s.p_f * 3600.0;
     (
         vec![
             Linear {
-                signal: Signal::output(0),
-                coef: -alpha * p_se / 1000.0,
+                signal: Signal::output(P_SL),
+                coef: -alpha * s.p_se / 1000.0,
             },
             Linear {
-                signal: Signal::input(0),
+                signal: Signal::input(G_FF),
                 coef: fuel,
             },
             Linear {
-                signal: Signal::input(1),
+                signal: Signal::input(G_FM),
                 coef: fuel,
             },
         ],
-        -alpha * (p_mg * p_d / 1000.0 + c_cm),
+        -alpha * (s.p_mg * p_d / 1000.0 + s.c_cm),
     )
 }
 
@@ -84,23 +84,18 @@ impl DescribeObjective for UpperObjective {
     /// Eqs. (5a) to (5c), (10d) and the pull toward the day-ahead inputs (see
     /// [`crate::supervisory::upper`]).
     fn stage_cost(&self, _k: usize, p: &[f64]) -> StageCost {
-        use plant_model::index::x::{C_SOC, C_SOT};
         let w = &self.weights;
-        let e = self.model.extra(p);
+        let d = EconomicData::unpack(self.model.extra(p));
         let mut squares = vec![
-            Square::new(
-                Signal::output(0),
-                (w.alpha_1 + w.alpha_3 * e[3] / 1000.0).max(0.0),
-                e[0],
-            ),
-            comfort(plant_model::index::x::T_BR, w.alpha_2),
-            Square::new(Signal::state(C_SOC), w.w_soc, e[6]),
-            Square::new(Signal::state(C_SOT), w.w_sot, e[7]),
+            power_square(w.alpha_1, w.alpha_3, &d.stage),
+            comfort(T_BR, w.alpha_2),
+            Square::new(Signal::state(C_SOC), w.w_soc, d.soc_ref),
+            Square::new(Signal::state(C_SOT), w.w_sot, d.sot_ref),
         ];
         for i in 0..NU {
-            squares.push(Square::new(Signal::input(i), w.r_u[i], e[UPPER_DATA + i]));
+            squares.push(Square::new(Signal::input(i), w.r_u[i], d.u_day[i]));
         }
-        let (linear, constant) = profit(w.alpha_3, e[1], e[2], e[4], e[5], p[P_W + 2]);
+        let (linear, constant) = profit(w.alpha_3, &d.stage, HeldPlant::of(p).p_d());
         StageCost {
             squares,
             linear,
@@ -110,12 +105,11 @@ impl DescribeObjective for UpperObjective {
 
     /// The storage references (eq. 10d) on `x_N`.
     fn terminal_cost(&self, p: &[f64]) -> StageCost {
-        use plant_model::index::x::{C_SOC, C_SOT};
-        let e = self.model.extra(p);
+        let d = EconomicData::unpack(self.model.extra(p));
         StageCost {
             squares: vec![
-                Square::new(Signal::state(C_SOC), self.weights.w_soc, e[6]),
-                Square::new(Signal::state(C_SOT), self.weights.w_sot, e[7]),
+                Square::new(Signal::state(C_SOC), self.weights.w_soc, d.soc_ref),
+                Square::new(Signal::state(C_SOT), self.weights.w_sot, d.sot_ref),
             ],
             ..StageCost::default()
         }
@@ -123,14 +117,20 @@ impl DescribeObjective for UpperObjective {
 }
 
 impl SlowObjective {
+    /// The objective data of the stage parameters `p`.
+    fn economic_data(p: &[f64]) -> EconomicData {
+        EconomicData::unpack(&p[P_EXTRA_SLOW..])
+    }
+
     /// The storage references (eq. 10d) as squares of plant states.
-    fn storage_squares(&self, e: &[f64]) -> [Square; 2] {
+    fn storage_squares(&self, d: &EconomicData) -> [Square; 2] {
         let slow = self.model.slow();
+        let refs = d.storage_refs();
         std::array::from_fn(|j| {
             Square::new(
                 Signal::state(slow[self.storage_index[j]]),
                 self.r_storage[j],
-                e[6 + j],
+                refs[j],
             )
         })
     }
@@ -139,20 +139,16 @@ impl SlowObjective {
 impl DescribeObjective for SlowObjective {
     /// Eqs. (10a) to (10d) and the regularization toward the day-ahead inputs.
     fn stage_cost(&self, _k: usize, p: &[f64]) -> StageCost {
-        let e = &p[P_EXTRA_SLOW..];
+        let d = Self::economic_data(p);
         let mut squares = vec![
-            Square::new(
-                Signal::output(0),
-                (self.alpha_1 + self.alpha_3 * e[3] / 1000.0).max(0.0),
-                e[0],
-            ),
+            power_square(self.alpha_1, self.alpha_3, &d.stage),
             comfort(self.model.slow()[self.t_br_index], self.alpha_2),
         ];
-        squares.extend(self.storage_squares(e));
+        squares.extend(self.storage_squares(&d));
         for i in 0..NU {
-            squares.push(Square::new(Signal::input(i), self.r_u[i], e[8 + i]));
+            squares.push(Square::new(Signal::input(i), self.r_u[i], d.u_day[i]));
         }
-        let (linear, constant) = profit(self.alpha_3, e[1], e[2], e[4], e[5], p[P_W + 2]);
+        let (linear, constant) = profit(self.alpha_3, &d.stage, HeldPlant::of(p).p_d());
         StageCost {
             squares,
             linear,
@@ -163,7 +159,7 @@ impl DescribeObjective for SlowObjective {
     /// The storage references (eq. 10d) on `x_N`.
     fn terminal_cost(&self, p: &[f64]) -> StageCost {
         StageCost {
-            squares: self.storage_squares(&p[P_EXTRA_SLOW..]).into(),
+            squares: self.storage_squares(&Self::economic_data(p)).into(),
             ..StageCost::default()
         }
     }

@@ -5,7 +5,7 @@ use plant_model::{Plant, NU, NW, NX, NZ};
 
 use super::*;
 use crate::dempc::slow::{SlowModel, SlowObjective};
-use crate::prediction::{power_agent, PowerAgentSpec, PowerStage};
+use crate::prediction::{power_agent, EconomicData, PowerAgentSpec, PowerStage};
 use crate::prediction::{PlantSubsystem, PowerObjective};
 use mpc::problem::StateBound;
 use mpc::problem::{DiscreteDynamics, Objective, Ocp, Rk4, StageInput};
@@ -107,7 +107,6 @@ fn upper_instance(
     plant_model::OperatingPoint,
 ) {
     use crate::supervisory::upper::{upper_input, upper_ocp, UpperSettings, UpperStage};
-    use plant_model::index::x::{C_SOC, C_SOT};
     let plant = Plant::default();
     let op = plant.nominal().unwrap();
     let settings = UpperSettings {
@@ -119,17 +118,7 @@ fn upper_instance(
     let stage = UpperStage {
         z: op.z,
         w: op.w,
-        data: [
-            y_nom + 5.0,
-            20.0,
-            80.0,
-            30.0,
-            0.2,
-            1.5,
-            op.x[C_SOC] + 0.05,
-            op.x[C_SOT],
-        ],
-        u_day: op.u,
+        data: economic_data(y_nom, &op),
         band: [21.0, 23.0],
     };
     let input = upper_input(
@@ -204,10 +193,29 @@ fn an_upper_description_without_the_set_point_is_refused() {
     assert!(matches!(err, ExportError::Description { .. }), "{err}");
 }
 
+/// The economic stage data of the whole-plant instances: an instruction 5 kW above the nominal
+/// power `y_nom`, a C_soc reference above the state at `op`, the day-ahead inputs at `op`.
+fn economic_data(y_nom: f64, op: &plant_model::OperatingPoint) -> EconomicData {
+    use plant_model::index::x::{C_SOC, C_SOT};
+    EconomicData {
+        stage: PowerStage {
+            p_target: y_nom + 5.0,
+            p_se: 20.0,
+            p_mg: 80.0,
+            p_pn: 30.0,
+            p_f: 0.2,
+            c_cm: 1.5,
+        },
+        soc_ref: op.x[C_SOC] + 0.05,
+        sot_ref: op.x[C_SOT],
+        u_day: op.u,
+    }
+}
+
 /// The slow EMPC over the Table 3 slow states at the nominal point, N = 1, the weights of
 /// the DEMPC, a C_soc reference above the state, the comfort band 21..23 degC.
 fn slow_instance() -> (Ocp<SlowModel, SlowObjective>, StageInput) {
-    use crate::dempc::slow::{slow_stage_params, SLOW_DATA};
+    use crate::dempc::slow::slow_stage_params;
     use mpc::Constraints;
     let plant = Plant::default();
     let op = plant.nominal().unwrap();
@@ -236,19 +244,7 @@ fn slow_instance() -> (Ocp<SlowModel, SlowObjective>, StageInput) {
     u_max.push(23.0);
     let ocp = Ocp::new(model, objective, 1, Constraints::boxes(u_min, u_max)).unwrap();
     let y_nom = plant.outputs(&op.x, &op.u, &op.z, &op.w).unwrap()[0];
-    let mut data = [0.0; SLOW_DATA];
-    data[..8].copy_from_slice(&[
-        y_nom + 5.0,
-        20.0,
-        80.0,
-        30.0,
-        0.2,
-        1.5,
-        op.x[16] + 0.05,
-        op.x[18],
-    ]);
-    data[8..].copy_from_slice(&op.u);
-    let p = slow_stage_params(&op.x, &op.z, &op.w, &data);
+    let p = slow_stage_params(&op.x, &op.z, &op.w, &economic_data(y_nom, &op).pack());
     let mut u_prev = op.u.to_vec();
     u_prev.push(22.0);
     let x0 = slow.iter().map(|&i| op.x[i]).collect();

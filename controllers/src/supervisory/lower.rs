@@ -15,12 +15,12 @@ use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
 
 use super::config::SubsystemSpec;
 use super::upper::{bounded_states, UpperPlan};
-use crate::prediction::{rate_limits, PlantSubsystem};
+use crate::prediction::{rate_limits, PlantSubsystem, TrackingData};
 use crate::shared::{input_bounds, SLACK_WEIGHT};
 use mpc::{Constraints, Objective, Ocp, ProblemError, Rk4, Scalar, StageInput};
 
-/// Least-squares tracking of the subsystem's own states and inputs; stage data
-/// `p[P_EXTRA..] = [x_ref (nx), u_ref (nu)]`.
+/// Least-squares tracking of the subsystem's own states and inputs; stage data: a
+/// [`TrackingData`].
 #[derive(Debug, Clone)]
 pub struct TrackingObjective {
     /// The subsystem's prediction model (for its dimensions and data layout).
@@ -36,13 +36,13 @@ impl Objective for TrackingObjective {
         self.q_x.len() + self.q_u.len()
     }
     fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
-        let e = self.model.extra(p);
         let nx = self.q_x.len();
+        let e = TrackingData::unpack(self.model.extra(p), nx);
         for (i, q) in self.q_x.iter().enumerate() {
-            r[i] = (x[i] - e[i]) * q.sqrt();
+            r[i] = (x[i] - e.x_ref[i]) * q.sqrt();
         }
         for (j, q) in self.q_u.iter().enumerate() {
-            r[nx + j] = (u[j] - e[nx + j]) * q.sqrt();
+            r[nx + j] = (u[j] - e.u_ref[j]) * q.sqrt();
         }
     }
     fn has_economic(&self) -> bool {
@@ -52,9 +52,9 @@ impl Objective for TrackingObjective {
         self.q_x.len()
     }
     fn terminal_residuals<T: Scalar>(&self, x: &[T], p: &[f64], r: &mut [T]) {
-        let e = self.model.extra(p);
+        let e = TrackingData::unpack(self.model.extra(p), self.q_x.len());
         for (i, q) in self.q_x.iter().enumerate() {
-            r[i] = (x[i] - e[i]) * q.sqrt();
+            r[i] = (x[i] - e.x_ref[i]) * q.sqrt();
         }
     }
 }
@@ -168,8 +168,11 @@ pub fn lower_input(
     for k in 0..=n {
         let tk = t + k as f64 * dt;
         let (x_ref, u_ref, z) = (plan.x_at(tk), plan.u_at(tk), z_at(tk));
-        let mut extra = sub.own_states(&x_ref);
-        extra.extend(sub.own_inputs(&u_ref));
+        let extra = TrackingData {
+            x_ref: &sub.own_states(&x_ref),
+            u_ref: &sub.own_inputs(&u_ref),
+        }
+        .pack();
         params.push(sub.stage_params(&x_ref, &u_ref, &z, &w_at(tk), &extra)?);
         zs.push(z);
     }

@@ -27,8 +27,7 @@ use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
 
 use scenario::{Realization, Scenario};
 
-use crate::prediction::P_W;
-use crate::prediction::{rate_limits, PlantSubsystem};
+use crate::prediction::{rate_limits, EconomicData, HeldPlant, PlantSubsystem};
 use crate::shared::{input_bounds, power_stage, ECONOMIC_WEIGHTS, SLACK_WEIGHT};
 use mpc::{
     Constraints, ContinuousDynamics, Objective, Ocp, ProblemError, Rk4, Scalar, StageInput,
@@ -38,9 +37,6 @@ use schedule::Schedule;
 
 /// Index of the set-point decision `y_sp,t` in the upper layer's input vector.
 pub const Y_SP: usize = NU;
-
-/// Number of scalar objective data before `u^d` in a stage's parameters.
-pub const UPPER_DATA: usize = 8;
 
 /// The whole plant with the building set-point as an eighth decision (it enters only the
 /// objective, not the dynamics).
@@ -58,7 +54,7 @@ impl UpperModel {
                 plant,
                 (0..NX).collect(),
                 (0..NU).collect(),
-                UPPER_DATA + NU,
+                EconomicData::LEN,
             )?,
         })
     }
@@ -96,8 +92,7 @@ pub struct UpperWeights {
     pub r_u: Vec<f64>,
 }
 
-/// The objective above. Stage data `p[P_EXTRA..]`: `[P_target kW, p_se, p_mg, p_pn (CAD/MWh),
-/// p_f (CAD/kg), c_cm (CAD/h), C_soc^d, C_sot^d, u^d (7)]`.
+/// The objective above. Stage data: an [`EconomicData`].
 #[derive(Debug, Clone)]
 pub struct UpperObjective {
     /// The model the outputs are read from.
@@ -112,23 +107,23 @@ impl Objective for UpperObjective {
     }
     fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
         let w = &self.weights;
-        let e = self.model.extra(p);
+        let e = EconomicData::unpack(self.model.extra(p));
         let p_sl = self.model.evaluate(x, &u[..NU], p).y[0];
         // alpha_1 (P_sl - P)^2 and alpha_3 p_pn / 1000 (P_sl - P)^2 in one residual.
-        let weight = (w.alpha_1 + w.alpha_3 * e[3] / 1000.0).max(0.0);
-        r[0] = (p_sl - e[0]) * weight.sqrt();
+        let weight = (w.alpha_1 + w.alpha_3 * e.stage.p_pn / 1000.0).max(0.0);
+        r[0] = (p_sl - e.stage.p_target) * weight.sqrt();
         r[1] = (x[T_BR] - u[Y_SP]) * w.alpha_2.sqrt();
-        r[2] = (x[C_SOC] - e[6]) * w.w_soc.sqrt();
-        r[3] = (x[C_SOT] - e[7]) * w.w_sot.sqrt();
+        r[2] = (x[C_SOC] - e.soc_ref) * w.w_soc.sqrt();
+        r[3] = (x[C_SOT] - e.sot_ref) * w.w_sot.sqrt();
         for i in 0..NU {
-            r[4 + i] = (u[i] - e[UPPER_DATA + i]) * w.r_u[i].sqrt();
+            r[4 + i] = (u[i] - e.u_day[i]) * w.r_u[i].sqrt();
         }
     }
     fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
-        let e = self.model.extra(p);
+        let e = EconomicData::unpack(self.model.extra(p)).stage;
         let p_sl = self.model.evaluate(x, &u[..NU], p).y[0];
-        let (p_se, p_mg, p_f, c_cm) = (e[1], e[2], e[4], e[5]);
-        let w3 = p[P_W + 2];
+        let (p_se, p_mg, p_f, c_cm) = (e.p_se, e.p_mg, e.p_f, e.c_cm);
+        let w3 = HeldPlant::of(p).p_d();
         let revenue = (p_sl * p_se + p_mg * w3) / 1000.0 + c_cm;
         let fuel = (u[0] + u[1]) * (p_f * 3600.0);
         -(revenue - fuel) * self.weights.alpha_3
@@ -137,9 +132,9 @@ impl Objective for UpperObjective {
         2
     }
     fn terminal_residuals<T: Scalar>(&self, x: &[T], p: &[f64], r: &mut [T]) {
-        let e = self.model.extra(p);
-        r[0] = (x[C_SOC] - e[6]) * self.weights.w_soc.sqrt();
-        r[1] = (x[C_SOT] - e[7]) * self.weights.w_sot.sqrt();
+        let e = EconomicData::unpack(self.model.extra(p));
+        r[0] = (x[C_SOC] - e.soc_ref) * self.weights.w_soc.sqrt();
+        r[1] = (x[C_SOT] - e.sot_ref) * self.weights.w_sot.sqrt();
     }
 }
 
@@ -316,10 +311,8 @@ pub struct UpperStage {
     pub z: [i32; NZ],
     /// Disturbance forecast.
     pub w: [f64; NW],
-    /// Objective data `[P_target, p_se, p_mg, p_pn, p_f, c_cm, C_soc^d, C_sot^d]`.
-    pub data: [f64; UPPER_DATA],
-    /// Day-ahead inputs `u^d`.
-    pub u_day: [f64; NU],
+    /// Objective data: prices, instruction, storage references and day-ahead inputs.
+    pub data: EconomicData,
     /// Comfort band `[lo, hi]`, degC.
     pub band: [f64; 2],
 }
@@ -335,22 +328,15 @@ impl UpperStage {
         t: f64,
         xi: f64,
     ) -> Self {
-        let [p_target, p_se, p_mg, p_pn, p_f, c_cm] =
-            power_stage(scenario, schedule.baseline_at(t), t, xi).money();
         Self {
             z: schedule.z_at(t),
             w: realization.disturbance(t),
-            data: [
-                p_target,
-                p_se,
-                p_mg,
-                p_pn,
-                p_f,
-                c_cm,
-                schedule.soc_ref_at(t),
-                schedule.sot_ref_at(t),
-            ],
-            u_day: schedule.inputs_at(t),
+            data: EconomicData {
+                stage: power_stage(scenario, schedule.baseline_at(t), t, xi),
+                soc_ref: schedule.soc_ref_at(t),
+                sot_ref: schedule.sot_ref_at(t),
+                u_day: schedule.inputs_at(t),
+            },
             band: scenario.comfort.band(t),
         }
     }
@@ -371,9 +357,9 @@ pub fn upper_input(
     let params = stages
         .iter()
         .map(|s| {
-            let mut extra = s.data.to_vec();
-            extra.extend_from_slice(&s.u_day);
-            model.plant.stage_params(x0, u_prev, &s.z, &s.w, &extra)
+            model
+                .plant
+                .stage_params(x0, u_prev, &s.z, &s.w, &s.data.pack())
         })
         .collect::<Result<Vec<_>, _>>()?;
     let mut u_prev_full = u_prev.to_vec();
