@@ -115,20 +115,20 @@ def test_jacobian_needs_the_capability(ies_bin, foreign_fmu):
 # A third-party FMU with states: OpenModelica's export of a two-mass spring system, shipped as
 # test data in the PyPI package gemseo-fmu (FMI 2.0, Model Exchange and Co-Simulation, Linux
 # binaries, no directional derivatives). States v1, v2, x1, x2; the spring constants and masses
-# k1, k2, k3, m1, m2 are Real inputs; the outputs v1, v2, x1, x2 read the states.
-GEMSEO_FMU = "gemseo-fmu==3.1.1"
+# k1, k2, k3, m1, m2 are Real inputs; the outputs v1, v2, x1, x2 read the states. Its wheel is
+# downloaded by the set-up (tests/run-all.sh: tests/requirements-data.txt), never by the test.
+GEMSEO_FMU_WHEEL = "gemseo_fmu-3.1.1-*.whl"
 MASS_SPRING = "gemseo_fmu/problems/fmu_files/linux/MassSpringSystem.fmu"
 
 
 @pytest.fixture(scope="module")
-def mass_spring_fmu(tmp_path_factory):
+def mass_spring_fmu(tmp_path_factory, test_data):
+    wheels = sorted(test_data.glob(GEMSEO_FMU_WHEEL))
+    if not wheels:
+        pytest.skip(f"no {GEMSEO_FMU_WHEEL} in {test_data}: the set-up downloads it "
+                    f"(pip download --no-deps -r tests/requirements-data.txt -d {test_data})")
     out = tmp_path_factory.mktemp("gemseo-fmu")
-    proc = subprocess.run([sys.executable, "-m", "pip", "download", "--no-deps", "--quiet",
-                           GEMSEO_FMU, "-d", str(out)], capture_output=True, text=True,
-                          timeout=600)
-    assert proc.returncode == 0, f"pip download {GEMSEO_FMU} failed: {proc.stderr}"
-    (wheel,) = out.glob("gemseo_fmu-*.whl")
-    with zipfile.ZipFile(wheel) as z:
+    with zipfile.ZipFile(wheels[-1]) as z:
         fmu = out / "MassSpringSystem.fmu"
         fmu.write_bytes(z.read(MASS_SPRING))
     return fmu

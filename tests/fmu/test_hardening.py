@@ -16,7 +16,6 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi1 import FMICallException
 
-from conftest import ROOT, _target_dir
 from fmpy_cleanup import private_tmp_per_test  # noqa: F401 (autouse: extracted FMUs removed)
 
 NX, NU, NZ = 23, 7, 4
@@ -161,11 +160,11 @@ def test_extracted_folders_are_removed_after_a_test(ies_fmu):
 
 
 @pytest.fixture(scope="session")
-def fault_fmu():
+def fault_fmu(workspace_root, target_dir):
     """The fault-injection test build, `target/fmu/ies-fault-injection.fmu`."""
-    subprocess.run(["cargo", "xtask", "fmu", "--fault-injection"], cwd=ROOT, check=True,
-                   stdout=subprocess.DEVNULL)
-    path = _target_dir() / "fmu" / "ies-fault-injection.fmu"
+    subprocess.run(["cargo", "xtask", "fmu", "--fault-injection"], cwd=workspace_root,
+                   check=True, stdout=subprocess.DEVNULL)
+    path = target_dir / "fmu" / "ies-fault-injection.fmu"
     assert path.is_file()
     return path
 
