@@ -24,6 +24,9 @@
 //! # let _ = (y_b, z, soc);
 //! ```
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 mod milp;
 pub mod steady;
 
@@ -49,9 +52,16 @@ pub enum ScheduleError {
     /// The scenario is unusable.
     #[error("scenario: {0}")]
     Scenario(#[from] scenario::ScenarioError),
-    /// The settings are unusable.
-    #[error("settings: {0}")]
-    Settings(String),
+    /// A setting outside its range ([`ScheduleSettings::validate`]).
+    #[error("setting {setting} = {value} must be {rule}")]
+    Settings {
+        /// The setting, as its field is named.
+        setting: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What the value must be.
+        rule: &'static str,
+    },
     /// HiGHS did not return an optimal plan.
     #[error("MILP solver: {0}")]
     Solver(String),
@@ -88,6 +98,58 @@ impl ScheduleSettings {
             mip_abs_gap: 0.05,
             time_limit_s: 60.0,
         }
+    }
+}
+
+impl ScheduleSettings {
+    /// Checks every setting's range: the capacity in `[0, 1]`, the initial building temperature
+    /// inside its physical range (the plant's variable table), the penalty, the smallest baseline
+    /// and the gaps finite and not negative, the time limit above zero. The planner plans only
+    /// with settings that pass.
+    ///
+    /// # Errors
+    /// [`ScheduleError::Settings`] for the first setting outside its range (NaN included).
+    pub fn validate(&self) -> Result<(), ScheduleError> {
+        let check = |setting, value: f64, ok: bool, rule| {
+            if ok {
+                Ok(())
+            } else {
+                Err(ScheduleError::Settings {
+                    setting,
+                    value,
+                    rule,
+                })
+            }
+        };
+        let non_negative = |setting, value: f64| {
+            check(
+                setting,
+                value,
+                value.is_finite() && value >= 0.0,
+                "finite and at least 0",
+            )
+        };
+        let c = self.capacity;
+        check("capacity", c, (0.0..=1.0).contains(&c), "in [0, 1]")?;
+        let t = self.t_br_initial;
+        let t_br = &plant_model::variables::STATES[plant_model::index::x::T_BR];
+        check(
+            "t_br_initial",
+            t,
+            (t_br.physical_min..=t_br.physical_max).contains(&t),
+            "inside t_br's physical range in the plant's variable table",
+        )?;
+        non_negative("comfort_penalty", self.comfort_penalty)?;
+        non_negative("min_baseline_kw", self.min_baseline_kw)?;
+        non_negative("mip_rel_gap", self.mip_rel_gap)?;
+        non_negative("mip_abs_gap", self.mip_abs_gap)?;
+        let limit = self.time_limit_s;
+        check(
+            "time_limit_s",
+            limit,
+            limit > 0.0 && !limit.is_nan(),
+            "above 0 s",
+        )
     }
 }
 

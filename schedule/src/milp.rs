@@ -53,12 +53,8 @@ pub fn plan_with_model(
     scenario: &Scenario,
     settings: &ScheduleSettings,
 ) -> Result<Schedule, ScheduleError> {
+    settings.validate()?;
     let c = settings.capacity;
-    if !(0.0..=1.0).contains(&c) {
-        return Err(ScheduleError::Settings(format!(
-            "capacity must be in [0, 1], got {c}"
-        )));
-    }
     let (fc_concave, _) = m.p_fc.curvature();
     let (_, pmp_convex) = m.p_pmp.curvature();
     if !fc_concave {

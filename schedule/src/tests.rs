@@ -306,7 +306,31 @@ fn bad_capacity_is_rejected() {
         &f.day,
         &ScheduleSettings::for_capacity(1.5),
     );
-    assert!(matches!(err, Err(ScheduleError::Settings(_))));
+    assert!(matches!(
+        err,
+        Err(ScheduleError::Settings {
+            setting: "capacity",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn the_default_settings_are_valid_and_a_bad_one_is_named() {
+    assert!(ScheduleSettings::for_capacity(0.25).validate().is_ok());
+    let bad = |change: fn(&mut ScheduleSettings)| {
+        let mut s = ScheduleSettings::for_capacity(0.25);
+        change(&mut s);
+        match s.validate() {
+            Err(ScheduleError::Settings { setting, .. }) => setting,
+            other => panic!("{other:?}"),
+        }
+    };
+    assert_eq!(bad(|s| s.capacity = f64::NAN), "capacity");
+    assert_eq!(bad(|s| s.t_br_initial = 400.0), "t_br_initial");
+    assert_eq!(bad(|s| s.comfort_penalty = -1.0), "comfort_penalty");
+    assert_eq!(bad(|s| s.mip_rel_gap = f64::INFINITY), "mip_rel_gap");
+    assert_eq!(bad(|s| s.time_limit_s = 0.0), "time_limit_s");
 }
 
 #[test]

@@ -96,6 +96,9 @@ impl Dempc {
 
     /// The DEMPC with `settings`.
     pub fn with_settings(setup: &Setup, settings: DempcSettings) -> Result<Self, ControlError> {
+        settings
+            .validate()
+            .map_err(|e| ControlError::step("P1", "settings", e))?;
         let plant: &Plant = &setup.plant;
         let op = plant
             .nominal()

@@ -2,7 +2,8 @@
 
 use serde::Serialize;
 
-use crate::shared::{ECONOMIC_WEIGHTS, WHOLE_PLANT_SQP_ITERATIONS};
+use crate::shared::settings_check::{at_least_one, fraction, multiple_of, non_negative, positive};
+use crate::shared::{SettingsError, ECONOMIC_WEIGHTS, WHOLE_PLANT_SQP_ITERATIONS};
 
 /// How the fast agents combine their new solution with the previous iterate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -86,5 +87,71 @@ impl Default for DempcSettings {
             fast_sqp_iterations: 1,
             slow_sqp_iterations: WHOLE_PLANT_SQP_ITERATIONS,
         }
+    }
+}
+
+impl DempcSettings {
+    /// Checks every setting's range: sample times positive and the slow one a whole multiple
+    /// of the fast one, horizons, `c_max` and SQP iterations at least 1, `psi` and the weights
+    /// finite and not negative, the fractions of an input's range in `(0, 1]`.
+    /// [`Dempc::with_settings`](super::Dempc::with_settings) builds only from settings that
+    /// pass.
+    ///
+    /// # Errors
+    /// The first setting outside its range.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        positive("slow_dt", self.slow_dt)?;
+        positive("fast_dt", self.fast_dt)?;
+        multiple_of("slow_dt", self.slow_dt, self.fast_dt)?;
+        at_least_one("slow_horizon", self.slow_horizon)?;
+        at_least_one("fast_horizons.len()", self.fast_horizons.len())?;
+        for (i, &n) in self.fast_horizons.iter().enumerate() {
+            at_least_one(&format!("fast_horizons[{i}]"), n)?;
+        }
+        at_least_one("c_max", self.c_max as usize)?;
+        non_negative("psi", self.psi)?;
+        for (i, &a) in self.slow_alpha.iter().enumerate() {
+            non_negative(&format!("slow_alpha[{i}]"), a)?;
+        }
+        for (i, &r) in self.slow_r_storage.iter().enumerate() {
+            non_negative(&format!("slow_r_storage[{i}]"), r)?;
+        }
+        non_negative("slow_r_u", self.slow_r_u)?;
+        non_negative("fast_alpha_1", self.fast_alpha_1)?;
+        non_negative("fast_alpha_2", self.fast_alpha_2)?;
+        non_negative("fast_r_1.0", self.fast_r_1.0)?;
+        non_negative("fast_r_1.1", self.fast_r_1.1)?;
+        non_negative("fast_r_2", self.fast_r_2)?;
+        fraction("slow_rate_fraction", self.slow_rate_fraction)?;
+        fraction("du_s_fraction", self.du_s_fraction)?;
+        fraction("du_c_fraction", self.du_c_fraction)?;
+        fraction("du_p_fraction", self.du_p_fraction)?;
+        fraction("fast_rate_fraction", self.fast_rate_fraction)?;
+        at_least_one("fast_sqp_iterations", self.fast_sqp_iterations)?;
+        at_least_one("slow_sqp_iterations", self.slow_sqp_iterations)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_valid_and_a_bad_setting_is_named() {
+        assert_eq!(DempcSettings::default().validate(), Ok(()));
+        let bad = |change: fn(&mut DempcSettings)| {
+            let mut s = DempcSettings::default();
+            change(&mut s);
+            s.validate().unwrap_err().setting
+        };
+        assert_eq!(bad(|s| s.fast_dt = 0.0), "fast_dt");
+        assert_eq!(bad(|s| s.slow_dt = 62.0), "slow_dt");
+        assert_eq!(bad(|s| s.fast_horizons[1] = 0), "fast_horizons[1]");
+        assert_eq!(bad(|s| s.fast_horizons.clear()), "fast_horizons.len()");
+        assert_eq!(bad(|s| s.c_max = 0), "c_max");
+        assert_eq!(bad(|s| s.psi = f64::NAN), "psi");
+        assert_eq!(bad(|s| s.slow_alpha[2] = -1.0), "slow_alpha[2]");
+        assert_eq!(bad(|s| s.du_c_fraction = 0.0), "du_c_fraction");
+        assert_eq!(bad(|s| s.fast_sqp_iterations = 0), "fast_sqp_iterations");
     }
 }

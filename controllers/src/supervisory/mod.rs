@@ -31,8 +31,10 @@ use scenario::{Realization, Scenario};
 use crate::closed_loop::{
     Action, ControlError, Controller, Decision, Measurement, UPPER_AGENT, UPPER_PLAN_METRIC,
 };
+use crate::shared::settings_check::{at_least_one, fraction, multiple_of, non_negative, positive};
 use crate::shared::{
-    input_bounds, whole_plant_sqp_settings, Problem, Setup, WHOLE_PLANT_SQP_ITERATIONS,
+    input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup,
+    WHOLE_PLANT_SQP_ITERATIONS,
 };
 use mpc::{Mode, NextCall, ProblemError, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use schedule::Schedule;
@@ -56,6 +58,9 @@ pub enum SupervisoryError {
     /// Not a supervisory problem.
     #[error("{0} is not a supervisory problem (P2, P3, P4)")]
     NotSupervisory(Problem),
+    /// A setting outside its range.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
 }
 
 /// Settings of both layers.
@@ -90,6 +95,38 @@ impl Default for SupervisorySettings {
                 ..SqpSettings::default()
             },
         }
+    }
+}
+
+impl SupervisorySettings {
+    /// Checks both layers' ranges: sample times positive and the upper one a whole multiple of
+    /// the lower one, the horizon and the substep factors at least 1, the weights finite and not
+    /// negative, the rate fractions in `(0, 1]`. [`Supervisory::new`] builds only from settings
+    /// that pass.
+    ///
+    /// # Errors
+    /// The first setting outside its range, named inside its layer (`upper.dt`).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let (u, l) = (&self.upper, &self.lower);
+        let upper = || -> Result<(), SettingsError> {
+            positive("dt", u.dt)?;
+            at_least_one("horizon", u.horizon)?;
+            non_negative("alpha_1", u.alpha_1)?;
+            non_negative("alpha_2", u.alpha_2)?;
+            non_negative("alpha_3", u.alpha_3)?;
+            non_negative("w_storage", u.w_storage)?;
+            non_negative("r_day_ahead", u.r_day_ahead)?;
+            fraction("rate_fraction", u.rate_fraction)?;
+            at_least_one("substep_factor", u.substep_factor)
+        };
+        let lower = || -> Result<(), SettingsError> {
+            positive("dt", l.dt)?;
+            fraction("rate_fraction", l.rate_fraction)?;
+            at_least_one("substep_factor", l.substep_factor)
+        };
+        upper().map_err(|e| e.within("upper"))?;
+        lower().map_err(|e| e.within("lower"))?;
+        multiple_of("dt", u.dt, l.dt).map_err(|e| e.within("upper"))
     }
 }
 
@@ -148,6 +185,7 @@ impl Supervisory {
         setup: &Setup,
         settings: SupervisorySettings,
     ) -> Result<Self, SupervisoryError> {
+        settings.validate()?;
         let plant = setup.plant.clone();
         let op = plant.nominal()?;
         let upper_ocp = upper::upper_ocp(&plant, &op, &settings.upper)?;

@@ -285,3 +285,32 @@ fn the_next_upper_call_is_the_closed_loops_without_solving_it() {
         assert_eq!(warm.warm_start.u[k][NU], plan.y_sp[k + 1]);
     }
 }
+
+#[test]
+fn the_default_settings_are_valid_and_a_bad_one_is_named_in_its_layer() {
+    assert_eq!(SupervisorySettings::default().validate(), Ok(()));
+    let bad = |change: fn(&mut SupervisorySettings)| {
+        let mut s = SupervisorySettings::default();
+        change(&mut s);
+        s.validate().unwrap_err().setting
+    };
+    assert_eq!(bad(|s| s.upper.horizon = 0), "upper.horizon");
+    assert_eq!(bad(|s| s.upper.alpha_3 = f64::NAN), "upper.alpha_3");
+    assert_eq!(bad(|s| s.lower.dt = -5.0), "lower.dt");
+    assert_eq!(bad(|s| s.lower.rate_fraction = 2.0), "lower.rate_fraction");
+    assert_eq!(bad(|s| s.upper.dt = 62.0), "upper.dt");
+    let setup = case1_setup();
+    let config = configuration(Problem::P2, &setup).unwrap();
+    let settings = SupervisorySettings {
+        upper: UpperSettings {
+            substep_factor: 0,
+            ..UpperSettings::default()
+        },
+        ..SupervisorySettings::default()
+    };
+    let err = Supervisory::new(&config, &setup, settings).unwrap_err();
+    assert!(
+        matches!(&err, SupervisoryError::Settings(e) if e.setting == "upper.substep_factor"),
+        "{err}"
+    );
+}

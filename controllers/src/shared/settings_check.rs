@@ -1,0 +1,110 @@
+//! The checks every controller's settings pass before a controller is built from them
+//! (`DempcSettings::validate`, `SupervisorySettings::validate`): a value outside its range is a
+//! typed [`SettingsError`] naming the setting, never a problem that fails later inside a
+//! solve.
+
+/// A setting outside the range where the controller is defined.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("setting {setting} = {value} must be {rule}")]
+pub struct SettingsError {
+    /// The setting, as its field is named (`fast_horizons[1]`, `upper.dt`).
+    pub setting: String,
+    /// The offending value as written.
+    pub value: String,
+    /// What the value must be.
+    pub rule: &'static str,
+}
+
+impl SettingsError {
+    fn new(setting: &str, value: impl ToString, rule: &'static str) -> Self {
+        Self {
+            setting: setting.to_owned(),
+            value: value.to_string(),
+            rule,
+        }
+    }
+
+    /// The same error with its setting named inside `group` (`upper` + `dt` = `upper.dt`).
+    pub fn within(mut self, group: &str) -> Self {
+        self.setting = format!("{group}.{}", self.setting);
+        self
+    }
+}
+
+/// `value` finite and above zero (sample times).
+pub fn positive(setting: &str, value: f64) -> Result<(), SettingsError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(SettingsError::new(setting, value, "finite and above 0"))
+    }
+}
+
+/// `value` finite and not below zero (weights, thresholds).
+pub fn non_negative(setting: &str, value: f64) -> Result<(), SettingsError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(SettingsError::new(setting, value, "finite and at least 0"))
+    }
+}
+
+/// `value` in `(0, 1]` (a fraction of an input's range).
+pub fn fraction(setting: &str, value: f64) -> Result<(), SettingsError> {
+    if value > 0.0 && value <= 1.0 {
+        Ok(())
+    } else {
+        Err(SettingsError::new(setting, value, "in (0, 1]"))
+    }
+}
+
+/// `value` at least 1 (horizons, iteration counts, substep factors).
+pub fn at_least_one(setting: &str, value: usize) -> Result<(), SettingsError> {
+    if value >= 1 {
+        Ok(())
+    } else {
+        Err(SettingsError::new(setting, value, "at least 1"))
+    }
+}
+
+/// `slow_dt` a whole multiple of `fast_dt` (both already positive): the slow layer acts at
+/// fast sampling instants.
+pub fn multiple_of(setting: &str, slow_dt: f64, fast_dt: f64) -> Result<(), SettingsError> {
+    let ratio = slow_dt / fast_dt;
+    if ratio >= 1.0 && (ratio - ratio.round()).abs() <= 1e-9 * ratio {
+        Ok(())
+    } else {
+        Err(SettingsError::new(
+            setting,
+            slow_dt,
+            "a whole multiple of the fast sample time",
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_check_passes_its_range_and_names_what_fails() {
+        assert!(positive("dt", 5.0).is_ok());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(positive("dt", bad).unwrap_err().setting, "dt");
+        }
+        assert!(non_negative("psi", 0.0).is_ok());
+        assert!(non_negative("psi", -1e-9).is_err());
+        assert!(non_negative("psi", f64::NAN).is_err());
+        assert!(fraction("f", 1.0).is_ok());
+        for bad in [0.0, 1.5, f64::NAN] {
+            assert!(fraction("f", bad).is_err(), "{bad}");
+        }
+        assert!(at_least_one("c_max", 1).is_ok());
+        assert!(at_least_one("c_max", 0).is_err());
+        assert!(multiple_of("slow_dt", 60.0, 5.0).is_ok());
+        assert!(multiple_of("slow_dt", 62.5, 5.0).is_err());
+        assert!(multiple_of("slow_dt", 2.0, 5.0).is_err());
+        let e = fraction("dt", 2.0).unwrap_err().within("upper");
+        assert_eq!(e.to_string(), "setting upper.dt = 2 must be in (0, 1]");
+    }
+}
