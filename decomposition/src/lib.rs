@@ -19,6 +19,9 @@
 //!
 //! Only [`plant`] knows the plant: everything else works on any system's graph.
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 pub mod community;
 pub mod csr;
 pub mod export;

@@ -23,6 +23,8 @@
 //! - [`grid`]: many sites under one grid operator, the aggregator federate;
 //! - [`site`], [`role`], [`fault`]: what every federate builds alike, the roles, test faults.
 
+#![warn(missing_docs)]
+
 pub mod agents;
 pub mod clock;
 pub mod fault;

@@ -29,6 +29,8 @@
 //!   `vsnprintf` and forwards to the `log` crate, target [`LOG_TARGET`].
 //! - Every failure is an [`Error`]; nothing here panics on user input or FMU behaviour.
 
+#![warn(missing_docs)]
+
 #[cfg(feature = "fmi-crate")]
 pub mod cross_check;
 mod error;

@@ -15,6 +15,7 @@
 //! [`model_description`] turns it into `modelDescription.xml`, the documentation page and the
 //! GUID, which the binary recomputes at `fmi2Instantiate`.
 #![deny(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod fault;
 #[allow(unsafe_code)]

@@ -3,6 +3,7 @@
 //! shards).
 
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod aggregate;
 pub mod bench;

@@ -25,6 +25,7 @@
 //! assert!((ev.y[0] - 80.0).abs() < 1e-3); // P_sl = 80 kW at the nominal point (Table 1)
 //! ```
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod analysis;
 pub mod error;

@@ -21,6 +21,9 @@
 //! assert!(xi.abs() <= 0.25 && lo < hi && p_se > 0.0 && w[0] > 0.0);
 //! ```
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 pub mod bounds;
 pub mod curve;
 pub mod error;

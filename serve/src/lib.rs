@@ -10,6 +10,7 @@
 //! `openapi.json` beside this crate is the committed description, served at `/openapi.json`.
 
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod api;
 pub mod body;
