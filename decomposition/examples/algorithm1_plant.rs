@@ -3,8 +3,11 @@
 //! --example algorithm1_plant -- [RUNS]`. Prints the median wall time over the seeds
 //! `0..RUNS` and the thread's CPU time per run (Linux), and the communities found.
 
+mod common;
+
 use std::time::Instant;
 
+use common::thread_cpu_seconds;
 use decomposition::{algorithm1, decompose, plant_system, Algorithm1Params, DecompositionParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -44,12 +47,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cpu.map_or("-".into(), |c| format!("{c:.4}"))
     );
     Ok(())
-}
-
-/// User CPU time of this thread, s (Linux; `None` elsewhere).
-fn thread_cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
-    let rest = stat.rsplit_once(')')?.1;
-    let utime: f64 = rest.split_whitespace().nth(11)?.parse().ok()?;
-    Some(utime / 100.0)
 }

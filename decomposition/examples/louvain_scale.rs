@@ -3,8 +3,11 @@
 //! -- NODES [SEED]`. Prints the search's wall and CPU time (s, CPU time from Linux
 //! `/proc/thread-self/stat`, less sensitive to a loaded machine), modularity and NMI.
 
+mod common;
+
 use std::time::Instant;
 
+use common::thread_cpu_seconds;
 use decomposition::{
     louvain, normalized_mutual_information, planted_graph, LouvainParams, PlantedParams, WGraph,
 };
@@ -38,13 +41,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         r.levels
     );
     Ok(())
-}
-
-/// User CPU time of this thread, s (Linux; `None` elsewhere).
-fn thread_cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
-    // Fields after the parenthesised command name; utime is field 14 (index 11 here).
-    let rest = stat.rsplit_once(')')?.1;
-    let utime: f64 = rest.split_whitespace().nth(11)?.parse().ok()?;
-    Some(utime / 100.0)
 }

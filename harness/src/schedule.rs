@@ -250,29 +250,45 @@ fn print_table(out: &mut impl Write, r: &Report<'_>) -> std::io::Result<()> {
     )
 }
 
+/// A panel of [`draw`] over the day's 24 hours, its mesh drawn, `y` its range of values.
+fn hourly_panel<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    y: std::ops::Range<f64>,
+) -> Result<
+    ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    String,
+> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0f64..24f64, y)
+        .map_err(|x| x.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("hour")
+        .draw()
+        .map_err(|x| x.to_string())?;
+    Ok(chart)
+}
+
 /// The plan in two panels: baseline power; storage references and unit modes.
 fn draw(path: &Path, plan: &Schedule) -> Result<(), String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let (top, bottom) = root.split_vertically(330);
-    let hours = 0f64..24f64;
     let (lo, hi) = plan
         .baseline_kw
         .iter()
         .fold((0f64, 1f64), |(a, b), &v| (a.min(v), b.max(v)));
-    let mut chart = ChartBuilder::on(&top)
-        .caption("Day-ahead baseline y_e^b (kW)", ("sans-serif", 20))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(hours.clone(), lo..hi * 1.05)
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc("hour")
-        .draw()
-        .map_err(|x| e(&x))?;
+    let mut chart = hourly_panel(&top, "Day-ahead baseline y_e^b (kW)", lo..hi * 1.05)?;
     let steps = |v: &[f64]| -> Vec<(f64, f64)> {
         v.iter()
             .enumerate()
@@ -282,18 +298,7 @@ fn draw(path: &Path, plan: &Schedule) -> Result<(), String> {
     chart
         .draw_series(LineSeries::new(steps(&plan.baseline_kw), &BLUE))
         .map_err(|x| e(&x))?;
-    let mut chart = ChartBuilder::on(&bottom)
-        .caption("Storage references and unit modes", ("sans-serif", 20))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(hours, 0f64..1.05f64)
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc("hour")
-        .draw()
-        .map_err(|x| e(&x))?;
+    let mut chart = hourly_panel(&bottom, "Storage references and unit modes", 0.0..1.05)?;
     let ends = |initial: f64, v: &[f64]| -> Vec<(f64, f64)> {
         std::iter::once((0.0, initial))
             .chain(v.iter().enumerate().map(|(h, &y)| (h as f64 + 1.0, y)))

@@ -1,5 +1,6 @@
 //! Checks of the export against the engine's own objective and solve.
 
+use plant_model::index::y::P_SL;
 use plant_model::variables::INPUTS;
 use plant_model::{Plant, NU, NW, NX, NZ};
 
@@ -36,15 +37,7 @@ fn instance_input(n: usize) -> (Ocp<Rk4<PlantSubsystem>, PowerObjective>, StageI
         max: 50.0,
     });
     let sub = ocp.objective.model.clone();
-    let y_nom = plant.outputs(&op.x, &op.u, &op.z, &op.w).unwrap()[0];
-    let stage = PowerStage {
-        p_target: y_nom + 5.0,
-        p_se: 20.0,
-        p_mg: 80.0,
-        p_pn: 30.0,
-        p_f: 0.2,
-        c_cm: 1.5,
-    };
+    let stage = test_stage(&plant, &op);
     let extra = PowerObjective::stage_data(&stage, &sub.own_states(&op.x), &sub.own_inputs(&op.u));
     let p = sub
         .stage_params(&op.x, &op.u, &op.z, &op.w, &extra)
@@ -114,11 +107,10 @@ fn upper_instance(
         ..UpperSettings::default()
     };
     let ocp = upper_ocp(&plant, &op, &settings).unwrap();
-    let y_nom = plant.outputs(&op.x, &op.u, &op.z, &op.w).unwrap()[0];
     let stage = UpperStage {
         z: op.z,
         w: op.w,
-        data: economic_data(y_nom, &op),
+        data: economic_data(&plant, &op),
         band: [21.0, 23.0],
     };
     let input = upper_input(
@@ -193,19 +185,26 @@ fn an_upper_description_without_the_set_point_is_refused() {
     assert!(matches!(err, ExportError::Description { .. }), "{err}");
 }
 
-/// The economic stage data of the whole-plant instances: an instruction 5 kW above the nominal
-/// power `y_nom`, a C_soc reference above the state at `op`, the day-ahead inputs at `op`.
-fn economic_data(y_nom: f64, op: &plant_model::OperatingPoint) -> EconomicData {
+/// The prices and instruction of every test instance: an instruction 5 kW above the power
+/// `P_sl` at `op`.
+fn test_stage(plant: &Plant, op: &plant_model::OperatingPoint) -> PowerStage {
+    let y_nom = plant.outputs(&op.x, &op.u, &op.z, &op.w).unwrap()[P_SL];
+    PowerStage {
+        p_target: y_nom + 5.0,
+        p_se: 20.0,
+        p_mg: 80.0,
+        p_pn: 30.0,
+        p_f: 0.2,
+        c_cm: 1.5,
+    }
+}
+
+/// The economic stage data of the whole-plant instances: [`test_stage`], a C_soc reference
+/// above the state at `op`, the day-ahead inputs at `op`.
+fn economic_data(plant: &Plant, op: &plant_model::OperatingPoint) -> EconomicData {
     use plant_model::index::x::{C_SOC, C_SOT};
     EconomicData {
-        stage: PowerStage {
-            p_target: y_nom + 5.0,
-            p_se: 20.0,
-            p_mg: 80.0,
-            p_pn: 30.0,
-            p_f: 0.2,
-            c_cm: 1.5,
-        },
+        stage: test_stage(plant, op),
         soc_ref: op.x[C_SOC] + 0.05,
         sot_ref: op.x[C_SOT],
         u_day: op.u,
@@ -243,8 +242,7 @@ fn slow_instance() -> (Ocp<SlowModel, SlowObjective>, StageInput) {
     u_min.push(21.0);
     u_max.push(23.0);
     let ocp = Ocp::new(model, objective, 1, Constraints::boxes(u_min, u_max)).unwrap();
-    let y_nom = plant.outputs(&op.x, &op.u, &op.z, &op.w).unwrap()[0];
-    let p = slow_stage_params(&op.x, &op.z, &op.w, &economic_data(y_nom, &op).pack());
+    let p = slow_stage_params(&op.x, &op.z, &op.w, &economic_data(&plant, &op).pack());
     let mut u_prev = op.u.to_vec();
     u_prev.push(22.0);
     let x0 = slow.iter().map(|&i| op.x[i]).collect();
