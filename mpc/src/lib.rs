@@ -16,6 +16,9 @@
 //!   search, shifted warm starts, converged and real-time-iteration modes, and a typed outcome that
 //!   always carries a plan to apply (the shifted previous one when a solve fails).
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 pub mod derivatives;
 pub mod problem;
 pub mod qp;
