@@ -79,21 +79,21 @@ pub struct Args {
     /// Output folder of the plant federate (default: results/case<N>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Simulated hours from the start.
-    #[arg(long, default_value_t = 24.0)]
+    /// Simulated hours from the start, at least one 5 s step.
+    #[arg(long, default_value_t = 24.0, allow_negative_numbers = true)]
     pub hours: f64,
     /// Start of the run, hours since 00:00.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub start_hour: f64,
     /// The plant FMU (default: as `ies run` finds it).
     #[arg(long)]
     pub fmu: Option<PathBuf>,
     /// Timeout of every HELICS wait inside the run, s: a dead or hanging federate is reported
     /// after it.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     pub timeout: f64,
     /// Timeout of joining the federation, s (every federate builds its set-up first).
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = 600.0, allow_negative_numbers = true)]
     pub join_timeout: f64,
     /// Benchmark: REPEATS times the window in-process (`ies run --problems P1`) and federated
     /// (`--local`), side by side; prints the closed loops' wall time per sample and the
@@ -316,6 +316,13 @@ fn window(args: &Args) -> Result<(f64, f64), FederateCliError> {
         return Err(FederateCliError::Usage(format!(
             "--start-hour {} with --hours {} must stay within the day",
             args.start_hour, args.hours
+        )));
+    }
+    if args.hours * 3600.0 < STEP_S {
+        return Err(FederateCliError::Usage(format!(
+            "--hours {} is shorter than one {STEP_S} s step (at least {} h)",
+            args.hours,
+            STEP_S / 3600.0
         )));
     }
     Ok((args.start_hour * 3600.0, args.hours * 3600.0))
@@ -591,5 +598,51 @@ mod tests {
             assert!(e.contains(says), "{f}: {e}");
         }
         assert!(local_fault("site0_boss:die@1", 1).is_err());
+    }
+
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    fn parse(argv: &[&str]) -> Args {
+        use clap::Parser;
+        Cli::try_parse_from(std::iter::once("federate").chain(argv.iter().copied()))
+            .unwrap()
+            .args
+    }
+
+    #[test]
+    fn negative_and_too_short_windows_are_refused_with_the_range() {
+        for (argv, says) in [
+            (&["--hours", "-1"][..], "must stay within the day"),
+            (
+                &["--start-hour", "-2", "--hours", "1"][..],
+                "must stay within the day",
+            ),
+            (
+                &["--start-hour", "23.5", "--hours", "1"][..],
+                "must stay within the day",
+            ),
+            (&["--hours", "1e-9"][..], "shorter than one 5 s step"),
+        ] {
+            let e = window(&parse(argv)).unwrap_err().to_string();
+            assert!(e.contains(says), "{argv:?}: {e}");
+        }
+        assert_eq!(
+            window(&parse(&["--start-hour", "13", "--hours", "0.5"])).unwrap(),
+            (46800.0, 1800.0)
+        );
+        for (argv, says) in [
+            (&["--timeout", "-3"][..], "--timeout -3 s must be positive"),
+            (
+                &["--join-timeout", "0"][..],
+                "--join-timeout 0 s must be positive",
+            ),
+        ] {
+            let e = connect(&parse(argv)).unwrap_err().to_string();
+            assert!(e.contains(says), "{argv:?}: {e}");
+        }
     }
 }
