@@ -129,6 +129,18 @@ fn a_rerun_into_the_default_folder_keeps_the_first_run() {
 
 #[test]
 fn an_interrupted_run_leaves_a_readable_partial_result_and_no_temporary_folder() {
+    interrupted_by("INT");
+}
+
+#[test]
+fn a_run_stopped_by_sigterm_ends_as_one_stopped_by_sigint() {
+    interrupted_by("TERM");
+}
+
+/// A P1 day stopped by SIG`signal` at 5 %: non-zero exit, the CSV up to the stop, summaries
+/// marked incomplete with the signal's name, no temporary folder.
+fn interrupted_by(signal: &str) {
+    let (name, flag) = (format!("SIG{signal}"), format!("-{signal}"));
     let cwd = tempfile::tempdir().unwrap();
     let fmu = fmu();
     let out = cwd.path().join("study");
@@ -160,7 +172,7 @@ fn an_interrupted_run_leaves_a_readable_partial_result_and_no_temporary_folder()
             if !signalled && line.contains("P1 c=25%") && line.contains("  5 %") {
                 let pid = child.id().to_string();
                 assert!(Command::new("kill")
-                    .args(["-INT", &pid])
+                    .args([&flag, &pid])
                     .status()
                     .unwrap()
                     .success());
@@ -176,7 +188,7 @@ fn an_interrupted_run_leaves_a_readable_partial_result_and_no_temporary_folder()
         !status.success(),
         "an interrupted study exits non-zero:\n{text}"
     );
-    assert!(text.contains("stopped by SIGINT"), "{text}");
+    assert!(text.contains(&format!("stopped by {name}")), "{text}");
     assert!(text.contains("%"), "plain progress lines: {text}");
 
     let seed_dir = std::fs::read_dir(&out)
@@ -197,7 +209,7 @@ fn an_interrupted_run_leaves_a_readable_partial_result_and_no_temporary_folder()
         run["end"]
             .as_str()
             .unwrap()
-            .contains("interrupted by SIGINT"),
+            .contains(&format!("interrupted by {name}")),
         "{run}"
     );
     let csv = std::fs::read_to_string(seed_dir.join("P1.csv")).unwrap();
