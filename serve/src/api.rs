@@ -280,44 +280,26 @@ pub fn router(app: App) -> Router {
         .route("/openapi.json", get(openapi))
         // Browsers ask for it with every page; there is none.
         .route("/favicon.ico", get(|| async { StatusCode::NO_CONTENT }));
-    for p in both("name") {
-        r = r.route(&p, get(name));
-    }
-    for p in both("version") {
-        r = r.route(&p, get(version));
-    }
-    for p in both("inputs") {
-        r = r.route(&p, get(inputs_meta));
-    }
-    for p in both("measurements") {
-        r = r.route(&p, get(measurements));
-    }
-    for p in both("forecast_points") {
-        r = r.route(&p, get(forecast_points));
-    }
-    for p in both("step") {
-        r = r.route(&p, get(get_step).put(put_step));
-    }
-    for p in both("initialize") {
-        r = r.route(&p, put(initialize));
-    }
-    for p in both("advance") {
-        r = r.route(&p, post(advance));
-    }
-    for p in both("forecast") {
-        r = r.route(&p, put(forecast));
-    }
-    for p in both("scenario") {
-        r = r.route(&p, get(get_scenario).put(put_scenario));
-    }
-    for p in both("results") {
-        r = r.route(&p, put(results));
-    }
-    for p in both("kpi") {
-        r = r.route(&p, get(kpi));
-    }
-    for p in both("page") {
-        r = r.route(&p, get(page));
+    // Every test-case path, on its own (single test case) and with a test id.
+    let paths = [
+        ("name", get(name)),
+        ("version", get(version)),
+        ("inputs", get(inputs_meta)),
+        ("measurements", get(measurements)),
+        ("forecast_points", get(forecast_points)),
+        ("step", get(get_step).put(put_step)),
+        ("initialize", put(initialize)),
+        ("advance", post(advance)),
+        ("forecast", put(forecast)),
+        ("scenario", get(get_scenario).put(put_scenario)),
+        ("results", put(results)),
+        ("kpi", get(kpi)),
+        ("page", get(page)),
+    ];
+    for (path, handlers) in paths {
+        for p in both(path) {
+            r = r.route(&p, handlers.clone());
+        }
     }
     r.fallback(not_found)
         .method_not_allowed_fallback(|| async {
