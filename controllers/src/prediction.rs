@@ -69,6 +69,32 @@ impl PlantSubsystem {
         })
     }
 
+    /// The multiple-shooting problem of this subsystem under RK4 (`substeps` per sample of
+    /// `dt` s) over `horizon` samples, in the typical magnitudes `mag` of its own states and
+    /// inputs (`mag` as [`Plant::typical_magnitudes`]: the plant's states, then its inputs).
+    ///
+    /// # Errors
+    /// What [`Rk4::new`], [`Ocp::new`] and [`Ocp::with_scaling`] refuse.
+    pub fn into_ocp<O: Objective>(
+        self,
+        dt: f64,
+        substeps: usize,
+        objective: O,
+        horizon: usize,
+        constraints: Constraints,
+        mag: &[f64],
+    ) -> Result<Ocp<Rk4<PlantSubsystem>, O>, ProblemError> {
+        let x_scale = self.states.iter().map(|&i| mag[i]).collect();
+        let u_scale = self.inputs.iter().map(|&i| mag[NX + i]).collect();
+        Ocp::new(
+            Rk4::new(self, dt, substeps)?,
+            objective,
+            horizon,
+            constraints,
+        )?
+        .with_scaling(x_scale, u_scale)
+    }
+
     /// The plant.
     pub fn plant(&self) -> &Plant {
         &self.plant
@@ -344,15 +370,13 @@ pub fn power_agent(
         state_bounds: Vec::new(),
         slack_weight: crate::shared::SLACK_WEIGHT,
     };
-    Ocp::new(
-        Rk4::new(sub, spec.dt, substeps)?,
+    sub.into_ocp(
+        spec.dt,
+        substeps,
         objective,
         spec.horizon,
         constraints,
-    )?
-    .with_scaling(
-        spec.states.iter().map(|&i| mag[i]).collect(),
-        spec.inputs.iter().map(|&i| mag[NX + i]).collect(),
+        &mag,
     )
 }
 

@@ -135,16 +135,7 @@ pub fn lower_ocp(
         state_bounds,
         slack_weight: SLACK_WEIGHT,
     };
-    Ocp::new(
-        Rk4::new(sub, s.dt, substeps)?,
-        objective,
-        spec.horizon,
-        constraints,
-    )?
-    .with_scaling(
-        spec.states.iter().map(|&i| mag[i]).collect(),
-        spec.inputs.iter().map(|&i| mag[NX + i]).collect(),
-    )
+    sub.into_ocp(s.dt, substeps, objective, spec.horizon, constraints, &mag)
 }
 
 /// References and held variables of one lower solve at time `t`: stage `k` at `t + k dt`
