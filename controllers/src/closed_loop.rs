@@ -26,6 +26,17 @@ pub struct Measurement {
     pub xi: f64,
 }
 
+impl Measurement {
+    /// What a predictor of w and xi starts from ([`scenario::Predictor`]).
+    pub fn now(&self) -> scenario::Now {
+        scenario::Now {
+            t: self.t,
+            w: self.w,
+            xi: self.xi,
+        }
+    }
+}
+
 /// What the controller applies until the next communication point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Action {
@@ -57,6 +68,13 @@ pub const UPPER_AGENT: &str = "upper";
 /// The [`Decision::metrics`] entry under which the supervisory controllers report their upper
 /// layer's planned P_sl at the current sample, kW.
 pub const UPPER_PLAN_METRIC: &str = "upper P_sl plan kW";
+/// The [`Decision::metrics`] entry with the SQP iterations of the supervisory upper layer's
+/// solve at this call (0 when it did not solve).
+pub const UPPER_ITERATIONS_METRIC: &str = "upper sqp_iterations";
+/// The [`Decision::metrics`] entry that is 1 when the supervisory upper layer solved at this
+/// call and converged to its tolerance, 0 otherwise (not due, iteration limit, stalled or
+/// fallback).
+pub const UPPER_CONVERGED_METRIC: &str = "upper converged";
 
 /// Whether `agent` (a name in [`Decision::solve_times`]) plans at the slow sample: P1's slow
 /// EMPC and the supervisory upper layer.

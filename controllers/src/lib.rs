@@ -15,3 +15,6 @@ pub mod prediction;
 pub mod problems;
 pub mod shared;
 pub mod supervisory;
+
+#[cfg(test)]
+mod preview_tests;

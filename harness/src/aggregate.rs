@@ -207,6 +207,28 @@ fn realization(
     ))
 }
 
+/// Every controller's largest deviation |P_sl - I| (time, kW) in its run of the first seed at
+/// c = 30 % (the paper's infeasible instruction, [`tables::claims`]).
+fn peaks_at_30(def: &StudyDef, realizations: &[Realization]) -> Vec<tables::claims::Peak> {
+    let Some(r) = realizations
+        .iter()
+        .find(|r| r.seed == def.seeds[0] && (r.capacity - 0.30).abs() < 1e-9)
+    else {
+        return Vec::new();
+    };
+    r.runs
+        .iter()
+        .filter_map(|(kind, run)| {
+            run.records
+                .iter()
+                .skip(1)
+                .map(|rec| (rec.time, (rec.p_sl - rec.instruction_kw).abs()))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(t, d)| (kind.name().to_string(), t, d))
+        })
+        .collect()
+}
+
 /// Aggregates the study in `out` (defined by `def`, whose runs have written their files).
 pub fn aggregate(out: &Path, def: &StudyDef, scenario: &Scenario) -> Result<Aggregate, StudyError> {
     let mut entries = Vec::new();
@@ -278,17 +300,12 @@ pub fn aggregate(out: &Path, def: &StudyDef, scenario: &Scenario) -> Result<Aggr
             )?;
             write_atomic(
                 &cap_staging.path().join("tables.md"),
-                tables::study_tables(def, std::slice::from_ref(cs)).as_bytes(),
+                tables::study_tables(def, std::slice::from_ref(cs), &[]).as_bytes(),
             )?;
             cap_staging.commit()?;
         }
-        // The sweep figure of the first seed (error bars over seeds: issue #19 item 6).
-        let first: Vec<&Summary> = realizations
-            .iter()
-            .filter(|r| r.seed == def.seeds[0])
-            .map(|r| &r.summary)
-            .collect();
-        plots::sweep_figure(&s.join("kpis_vs_capacity.png"), &first)
+        // Figure 20: means over the seeds with their spread.
+        plots::sweep_figure(&s.join("fig20_kpis_vs_capacity.png"), &stats, &order)
             .map_err(|e| plot_err(out, e))?;
     }
     write_json(
@@ -310,7 +327,7 @@ pub fn aggregate(out: &Path, def: &StudyDef, scenario: &Scenario) -> Result<Aggr
     )?;
     write_atomic(
         &s.join("tables.md"),
-        tables::study_tables(def, &stats).as_bytes(),
+        tables::study_tables(def, &stats, &peaks_at_30(def, &realizations)).as_bytes(),
     )?;
     write_json(&s.join("timings.json"), &all_timings)?;
     staging.commit()?;

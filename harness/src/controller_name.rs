@@ -3,5 +3,5 @@
 
 /// A name that is no controller of the study.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("unknown controller {0:?} (expected P1, P2, P3, P4 or schedule)")]
+#[error("unknown controller {0:?} (expected P1, P1-paper, P2, P3, P4 or schedule)")]
 pub struct UnknownController(pub String);

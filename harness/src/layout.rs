@@ -74,11 +74,18 @@ pub struct StudyDef {
     pub step_s: f64,
     /// What the controllers predict the disturbances with.
     pub preview: String,
+    /// The scenario: a name of `scenarios/` or a file.
+    #[serde(default = "default_scenario")]
+    pub scenario: String,
     /// GUID of the FMU.
     pub fmu_guid: String,
     /// The slice a shard runs (absent for a whole study).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<Shard>,
+}
+
+fn default_scenario() -> String {
+    scenario::DEFAULT_SCENARIO.to_string()
 }
 
 /// One run of a study.
@@ -251,6 +258,7 @@ mod tests {
             hours: 1.0,
             step_s: 5.0,
             preview: "perfect".into(),
+            scenario: "hot-summer-day".into(),
             fmu_guid: "g".into(),
             shard,
         }

@@ -11,7 +11,9 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::str::FromStr;
 
-use controllers::closed_loop::{plans_at_slow_sample, UPPER_PLAN_METRIC};
+use controllers::closed_loop::{
+    plans_at_slow_sample, UPPER_CONVERGED_METRIC, UPPER_ITERATIONS_METRIC, UPPER_PLAN_METRIC,
+};
 use controllers::problems::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -100,6 +102,54 @@ pub struct IterationStats {
     pub calls: u64,
 }
 
+/// SQP iterations of the supervisory upper layer over the samples at which it solved (every
+/// 60 s), and how many of those solves converged to the SQP's tolerance.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct UpperLayerStats {
+    /// Samples at which the upper layer solved.
+    pub solves: u64,
+    /// Mean SQP iterations per solve.
+    pub mean_iterations: f64,
+    /// Most SQP iterations of one solve.
+    pub max_iterations: f64,
+    /// Solves that converged.
+    pub converged: u64,
+}
+
+impl UpperLayerStats {
+    /// The statistics over `records`, or `None` when the controller reports no upper layer.
+    pub fn of(records: &[Record]) -> Option<Self> {
+        let metric = |r: &Record, name: &str| {
+            r.decision
+                .metrics
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, v)| *v)
+        };
+        let mut s = Self::default();
+        let mut reported = false;
+        let mut total = 0.0;
+        for r in records {
+            let Some(it) = metric(r, UPPER_ITERATIONS_METRIC) else {
+                continue;
+            };
+            reported = true;
+            if it > 0.0 {
+                s.solves += 1;
+                total += it;
+                s.max_iterations = s.max_iterations.max(it);
+                if metric(r, UPPER_CONVERGED_METRIC) == Some(1.0) {
+                    s.converged += 1;
+                }
+            }
+        }
+        if s.solves > 0 {
+            s.mean_iterations = total / s.solves as f64;
+        }
+        reported.then_some(s)
+    }
+}
+
 /// Where a supervisory controller's power deviation comes from: E_p's terms split at the upper
 /// layer's plan (`upper P_sl plan kW`, the plan's P_sl at each 5 s sample), by the triangle
 /// inequality `|P_sl - I| <= |plan - I| + |P_sl - plan|` with `I` the instruction.
@@ -149,8 +199,10 @@ pub struct ProblemSummary {
     pub kpis: FinalKpis,
     /// E_glb as a percentage of P4's (when P4 ran).
     pub percent_of_p4: Option<f64>,
-    /// Iteration statistics (P1's fast cooperating agents).
+    /// Iteration statistics (P1's fast cooperating agents: coordination rounds, the paper's c).
     pub iterations: IterationStats,
+    /// SQP iterations of the upper layer (supervisory controllers only).
+    pub upper_layer: Option<UpperLayerStats>,
     /// Fallbacks to the shifted previous plan, summed over the run.
     pub fallbacks: u64,
     /// E_p split at the upper layer's plan (supervisory controllers only).
@@ -182,6 +234,7 @@ impl ProblemSummary {
             kpis: out.kpis,
             percent_of_p4: None,
             iterations,
+            upper_layer: UpperLayerStats::of(calls),
             fallbacks: calls.iter().map(|r| u64::from(r.decision.fallbacks)).sum(),
             power_split: PowerSplit::of(&out.records),
             steps: calls.len() as u64,

@@ -29,7 +29,7 @@ use plant_model::Plant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use scenario::{Case, Scenario};
+use scenario::{Case, Preview, Scenario};
 use schedule::{plan_day, Schedule, ScheduleSettings};
 
 use crate::aggregate::{aggregate, Aggregate};
@@ -47,16 +47,14 @@ pub use crate::error::{error_chain, StudyError};
 pub use crate::locate::{locate_fmu, workspace_root};
 pub use crate::results::{Kind, Summary, STEP_S};
 
-/// What the controllers predict the disturbances with today: the realized curves.
-pub const PREVIEW: &str = "perfect";
-
 /// Arguments of `ies run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     /// The paper's case: 1 (25 % capacity), 2 (no grid response), 3 (sweep 0..30 %).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub case: u32,
-    /// Comma-separated controllers: P1, P2, P3, P4 and/or schedule (the plan open loop).
+    /// Comma-separated controllers: P1, P1-paper (the DEMPC as section 4.2 writes it), P2, P3,
+    /// P4 and/or schedule (the plan open loop).
     #[arg(long, default_value = "P1,P2,P3,P4")]
     pub problems: String,
     /// Seed of the real-time curves (default: the scenario's own seed); with --seeds N the
@@ -102,6 +100,15 @@ pub struct Args {
     /// summary.json).
     #[arg(long, value_name = "FROM..TO")]
     pub inject_controller_failure: Option<FailureWindow>,
+    /// What the controllers predict w and xi from: `forecast` (the day-ahead forecast
+    /// corrected by the current measurement) or `perfect` (the realized w, the measured xi
+    /// held).
+    #[arg(long, default_value = "forecast")]
+    pub preview: Preview,
+    /// The scenario: a name of `scenarios/` (hot-summer-day, the default;
+    /// hot-summer-day-merchant, the same day without the contract) or a TOML file.
+    #[arg(long, default_value = scenario::DEFAULT_SCENARIO)]
+    pub scenario: String,
 }
 
 /// A whole study, as the library runs it.
@@ -131,11 +138,16 @@ pub struct Study {
     pub interrupt: Interrupt,
     /// Wall-time limit of one step, s.
     pub step_timeout_s: f64,
+    /// What the controllers predict w and xi from.
+    pub preview: Preview,
+    /// The scenario: a name of `scenarios/` or a TOML file ([`Scenario::named_or_load`]).
+    pub scenario: String,
 }
 
 impl Study {
     /// A study of `case` with `kinds` over `seeds` into `out`, from 00:00 for `duration_s`,
-    /// quiet, every core, the whole study, no signal handling.
+    /// quiet, every core, the whole study, no signal handling, controllers predicting from the
+    /// forecast.
     pub fn new(
         case: Case,
         kinds: Vec<Kind>,
@@ -157,6 +169,8 @@ impl Study {
             shard: None,
             interrupt: Interrupt::new(),
             step_timeout_s: 600.0,
+            preview: Preview::Forecast,
+            scenario: scenario::DEFAULT_SCENARIO.to_string(),
         }
     }
 }
@@ -230,7 +244,7 @@ pub fn main(args: &Args) -> Result<(), StudyError> {
     check_args(args)?;
     let case = Case::from_number(args.case)?;
     let kinds = parse_kinds(&args.problems)?;
-    let scenario = Scenario::default_day()?;
+    let scenario = Scenario::named_or_load(&args.scenario)?;
     let first_seed = args.seed.unwrap_or(scenario.generator.seed);
     let fmu = locate_fmu(args.fmu.as_deref())?;
     // The results folder, before anything is computed.
@@ -258,6 +272,8 @@ pub fn main(args: &Args) -> Result<(), StudyError> {
         shard: args.shard,
         interrupt: Interrupt::on_signals().map_err(StudyError::Signals)?,
         step_timeout_s: args.step_timeout,
+        preview: args.preview,
+        scenario: args.scenario.clone(),
     };
     let result = match args.inject_controller_failure {
         None => execute(&study)?,
@@ -305,7 +321,8 @@ fn definition(study: &Study, guid: &str) -> StudyDef {
         start_h: study.start_s / 3600.0,
         hours: study.duration_s / 3600.0,
         step_s: STEP_S,
-        preview: PREVIEW.to_string(),
+        preview: study.preview.name().to_string(),
+        scenario: study.scenario.clone(),
         fmu_guid: guid.to_string(),
         shard: study.shard,
     }
@@ -349,7 +366,7 @@ fn is_complete(def: &StudyDef, out: &Path, id: &RunId) -> Result<bool, StudyErro
 
 fn execute_in_pool(study: &Study, factory: &ControllerFactory) -> Result<StudyOutput, StudyError> {
     let plant = Plant::default();
-    let scenario = Arc::new(Scenario::default_day()?);
+    let scenario = Arc::new(Scenario::named_or_load(&study.scenario)?);
     let fmu = Fmu::open(&study.fmu).map_err(|source| StudyError::Open {
         path: study.fmu.clone(),
         source,
@@ -405,11 +422,16 @@ fn execute_in_pool(study: &Study, factory: &ControllerFactory) -> Result<StudyOu
         {
             continue;
         }
-        let realization = scenario::realize(&scenario, id.capacity, id.seed)?;
+        let realization = Arc::new(scenario::realize(&scenario, id.capacity, id.seed)?);
         let setup = Setup {
             plant: plant.clone(),
             scenario: Arc::clone(&scenario),
-            realization: Arc::new(realization),
+            predictor: Arc::new(scenario::Predictor::new(
+                study.preview,
+                &scenario,
+                Arc::clone(&realization),
+            )),
+            realization,
             schedule: plan_of(id.capacity),
             decomposition: Arc::clone(&decomposition),
         };
@@ -549,7 +571,7 @@ fn run_and_write(
         controller: id.kind.name().to_string(),
         seed: id.seed,
         capacity: id.capacity,
-        preview: PREVIEW.to_string(),
+        preview: study.preview.name().to_string(),
         complete,
         end,
         kpis: run.as_ref().map(|r| r.kpis),

@@ -111,5 +111,5 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Aggregate, Stu
         // The run file last: a run is complete when its run file says so.
         copy_atomic(&run_file_path(&from, id.kind), &run_file_path(&to, id.kind))?;
     }
-    aggregate(out, &whole, &Scenario::default_day()?)
+    aggregate(out, &whole, &Scenario::named_or_load(&whole.scenario)?)
 }

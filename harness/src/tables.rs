@@ -7,9 +7,18 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
+pub mod claims;
+
 use crate::layout::StudyDef;
 use crate::results::{RunTimings, Summary};
 use crate::stats::{CapacityStats, INDICES};
+
+/// What Table 7 counts for each DEMPC variant.
+pub const ITERATIONS_NOTE: &str = "\n\
+The iterations are the coordination rounds c of section 4.2 at each 5 s sample, as the paper's \
+Table 7 counts them. In P1-paper each round solves every agent's NLP to convergence (the \
+paper's algorithm); in P1 each round is one SQP step (one QP) per agent, with the \
+convex-combination exchange and the absolute termination test from the second round on.\n";
 
 /// How every index is sampled and in which unit (printed under each table).
 pub const SAMPLING_NOTE: &str = "\
@@ -134,6 +143,21 @@ pub fn capacity_tables(s: &Summary) -> String {
             it.mean, it.min, it.max, it.calls, p.fallbacks, p.steps
         );
     }
+    md.push_str(ITERATIONS_NOTE);
+    if s.problems.values().any(|p| p.upper_layer.is_some()) {
+        md.push_str("\n## SQP iterations of the supervisory upper layer (solved to its tolerance every 60 s)\n\n");
+        md.push_str("| Problem | solves | mean iterations | max iterations | converged |\n");
+        md.push_str("|---|---:|---:|---:|---:|\n");
+        for (name, p) in &s.problems {
+            if let Some(u) = &p.upper_layer {
+                let _ = writeln!(
+                    md,
+                    "| {name} | {} | {:.2} | {:.0} | {} |",
+                    u.solves, u.mean_iterations, u.max_iterations, u.converged
+                );
+            }
+        }
+    }
     let _ = writeln!(md, "\n{SAMPLING_NOTE}");
     md
 }
@@ -208,7 +232,7 @@ fn num(v: f64) -> String {
 /// The statistics over seeds, per capacity: Tables 5 and 6 as mean, standard deviation, min
 /// and max per controller; the paired differences with 95 % intervals and the orderings they
 /// support; for a sweep, every index against the capacity.
-pub fn study_tables(def: &StudyDef, stats: &[CapacityStats]) -> String {
+pub fn study_tables(def: &StudyDef, stats: &[CapacityStats], peaks: &[claims::Peak]) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -227,6 +251,10 @@ pub fn study_tables(def: &StudyDef, stats: &[CapacityStats]) -> String {
         interval excludes zero (smaller is better for E_p, E_t, E_glb; larger for E_e).\n\n",
     );
     let order: Vec<&String> = def.controllers.iter().collect();
+    if def.case == 3 && stats.len() > 1 {
+        let names: Vec<&str> = def.controllers.iter().map(String::as_str).collect();
+        md.push_str(&claims::case3_claims(&names, stats, peaks));
+    }
     for cs in stats {
         let _ = writeln!(
             md,

@@ -15,6 +15,9 @@ use scenario::{Case, Scenario};
 /// for this long (the full day is the main job, not a test).
 const DURATION_S: f64 = 600.0;
 
+/// The controllers of the test study.
+const NAMES: [&str; 6] = ["schedule", "P1", "P1-paper", "P2", "P3", "P4"];
+
 /// `$IES_FMU`, else `<target>/fmu/ies.fmu` (built by `cargo xtask fmu` if missing).
 fn fmu_path() -> PathBuf {
     harness::run::locate_fmu(None).expect("ies.fmu")
@@ -27,7 +30,7 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
     let seed = scenario.generator.seed;
     let study = Study::new(
         Case::One,
-        parse_kinds("schedule,P1,P2,P3,P4").unwrap(),
+        parse_kinds("schedule,P1,P1-paper,P2,P3,P4").unwrap(),
         vec![seed],
         DURATION_S,
         fmu_path(),
@@ -45,7 +48,7 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
             .unwrap();
     assert_eq!(top["seeds"], serde_json::json!([seed]));
     assert_eq!(top["complete"], true);
-    for name in ["schedule", "P1", "P2", "P3", "P4"] {
+    for name in NAMES {
         for (index, _) in INDICES {
             let s = &top["problems"][name][index];
             for key in ["mean", "std", "min", "max"] {
@@ -59,10 +62,10 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
     let paired = &top["paired"]["P1-P2"]["E_p"];
     assert!(paired["mean"].is_number());
     assert_eq!(paired["ci95"], serde_json::json!([null, null]));
-    assert_eq!(top["runs"].as_array().unwrap().len(), 5);
+    assert_eq!(top["runs"].as_array().unwrap().len(), NAMES.len());
     for r in top["runs"].as_array().unwrap() {
         assert_eq!(r["seed"], seed);
-        assert_eq!(r["preview"], "perfect");
+        assert_eq!(r["preview"], "forecast");
         assert!(r["controller"].is_string());
         assert_eq!(r["complete"], true);
     }
@@ -79,7 +82,7 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
     assert_eq!(s["fmu_guid"], md.guid.as_str());
     let steps = (DURATION_S / 5.0) as u64;
     let p4_glb = s["problems"]["P4"]["E_glb"].as_f64().unwrap();
-    for name in ["schedule", "P1", "P2", "P3", "P4"] {
+    for name in NAMES {
         let p = &s["problems"][name];
         let get = |k: &str| {
             p[k].as_f64()
@@ -166,15 +169,23 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
 
     // Tables and figures.
     let tables = std::fs::read_to_string(dir.join("tables.md")).unwrap();
-    for name in ["schedule", "P1", "P2", "P3", "P4"] {
+    for name in NAMES {
         assert!(
             tables.contains(&format!("| {name} |")),
             "tables.md lacks {name}"
         );
-        let png = dir.join(format!("units_{name}.png"));
-        assert!(std::fs::metadata(&png).unwrap().len() > 10_000, "{png:?}");
     }
-    for f in ["power.png", "temperature.png", "storage.png"] {
+    // Case 1: the paper's Figures 10 to 15, and one power panel per controller.
+    for f in [
+        "fig10_disturbances.png",
+        "fig11_price.png",
+        "fig12_regulation_factor.png",
+        "fig13_power_and_temperature.png",
+        "fig14_units.png",
+        "fig14_units_zoom.png",
+        "fig15_storage.png",
+        "power.png",
+    ] {
         let bytes = std::fs::read(dir.join(f)).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{f} is a PNG");
     }
@@ -182,6 +193,21 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("settings.json")).unwrap()).unwrap();
     assert_eq!(settings["fmu"]["guid"], md.guid.as_str());
     assert_eq!(settings["run"]["step"], 5.0);
+    assert_eq!(settings["study"]["preview"], "forecast");
+    // The supervisory upper layers solved to their tolerance at every 60 s sample after the
+    // first (a cold start, which may reach the iteration limit).
+    for name in ["P2", "P3", "P4"] {
+        let u = &s["problems"][name]["upper_layer"];
+        let solves = DURATION_S as u64 / 60;
+        assert_eq!(u["solves"], solves, "{name}: {u}");
+        assert!(
+            u["converged"].as_u64().unwrap() >= solves - 1,
+            "{name}: {u}"
+        );
+        assert!(u["mean_iterations"].as_f64().unwrap() >= 1.0);
+    }
+    assert!(s["problems"]["P1"]["upper_layer"].is_null());
+    assert!(tables.contains("P1-paper each round solves"));
     assert!(settings["versions"]["ies"].is_string());
 }
 

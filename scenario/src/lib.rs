@@ -27,18 +27,35 @@
 pub mod bounds;
 pub mod curve;
 pub mod error;
+pub mod forecast;
 pub mod generator;
 pub mod preset;
 pub mod spec;
 
 pub use curve::{hour_of, minute_of, Curve, Interp, DAY_S, HOURS, MINUTES};
 pub use error::{Result, ScenarioError};
+pub use forecast::{Now, Predictor, Preview};
 pub use generator::{realize, Realization, RNG_NAME};
 pub use preset::Case;
-pub use spec::{ComfortBand, DayAhead, EndOfDay, GeneratorSettings, Prices, Scenario, StorageRule};
+pub use spec::{
+    ComfortBand, Contract, DayAhead, EndOfDay, GeneratorSettings, Prices, Scenario, StorageRule,
+};
+
+/// The name of the default scenario ([`Scenario::named_or_load`]).
+pub const DEFAULT_SCENARIO: &str = "hot-summer-day";
 
 /// The text of the default scenario, `scenarios/hot-summer-day.toml`, compiled in.
 pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../scenarios/hot-summer-day.toml");
+
+/// The scenarios of `scenarios/`, compiled in, by name: the default day and the same day
+/// without a contract (the study's earlier day, kept for comparison).
+pub const NAMED_SCENARIOS: [(&str, &str); 2] = [
+    ("hot-summer-day", DEFAULT_SCENARIO_TOML),
+    (
+        "hot-summer-day-merchant",
+        include_str!("../../scenarios/hot-summer-day-merchant.toml"),
+    ),
+];
 
 /// Path of the default scenario file in the source tree.
 pub const DEFAULT_SCENARIO_PATH: &str = concat!(
@@ -52,6 +69,19 @@ impl Scenario {
         let mut s = Self::parse(DEFAULT_SCENARIO_TOML, "scenarios/hot-summer-day.toml")?;
         s.source = Some(std::path::PathBuf::from("scenarios/hot-summer-day.toml"));
         Ok(s)
+    }
+
+    /// The compiled-in scenario `name` ([`NAMED_SCENARIOS`]), or else the file at path `name`.
+    pub fn named_or_load(name: &str) -> Result<Self> {
+        match NAMED_SCENARIOS.iter().find(|(n, _)| *n == name) {
+            Some((n, text)) => {
+                let origin = format!("scenarios/{n}.toml");
+                let mut s = Self::parse(text, &origin)?;
+                s.source = Some(std::path::PathBuf::from(origin));
+                Ok(s)
+            }
+            None => Self::load(name),
+        }
     }
 
     /// This scenario's realization for capacity `capacity` with the scenario's seed.

@@ -32,6 +32,8 @@ pub struct Scenario {
     pub storage: StorageRule,
     /// Settings of the real-time generator.
     pub generator: GeneratorSettings,
+    /// The IES's day-ahead commitment to the grid.
+    pub contract: Contract,
 }
 
 /// The day-ahead forecasts: hourly samples, sample `h` being the value at `h:30`.
@@ -195,6 +197,16 @@ impl StorageRule {
     }
 }
 
+/// The IES's day-ahead commitment to the grid: what the plan must offer whatever the prices.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Contract {
+    /// Smallest baseline y_e^b the plan may commit in any hour, kW. With a floor at the
+    /// plant's nominal export (80 kW, Table 1) the regulation band c y_e^b offered to the grid
+    /// is at least c of the nominal export around the clock; 0 lets the plan sell only when
+    /// the wholesale price pays (see `scenarios/README.md`).
+    pub min_baseline_kw: f64,
+}
+
 /// Settings of the real-time generator (see [`crate::generator`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GeneratorSettings {
@@ -224,6 +236,7 @@ struct FileScenario {
     comfort: FileComfort,
     storage: FileStorage,
     generator: FileGenerator,
+    contract: FileContract,
 }
 
 #[derive(Debug, Deserialize)]
@@ -270,6 +283,12 @@ struct FileStorage {
     c_soc_initial: f64,
     c_sot_initial: f64,
     tolerance: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileContract {
+    min_baseline_kw: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -467,6 +486,15 @@ impl Checker<'_> {
             c_sot_initial: self.number("storage.c_sot_initial", s.c_sot_initial, 0.0, 1.0, "")?,
             tolerance: self.number("storage.tolerance", s.tolerance, 0.0, 0.5, "")?,
         };
+        let contract = Contract {
+            min_baseline_kw: self.number(
+                "contract.min_baseline_kw",
+                f.contract.min_baseline_kw,
+                0.0,
+                1000.0,
+                "kW",
+            )?,
+        };
         let generator = GeneratorSettings {
             seed: g.seed,
             relative_sigma: self.number(
@@ -506,6 +534,7 @@ impl Checker<'_> {
             comfort,
             storage,
             generator,
+            contract,
         })
     }
 }

@@ -76,7 +76,8 @@ pub struct ScheduleSettings {
     pub t_br_initial: f64,
     /// Penalty on the distance of t_br to the comfort band, CAD per K and hour.
     pub comfort_penalty: f64,
-    /// Smallest allowed baseline y_e^b, kW (0: the plan never buys from the grid).
+    /// Smallest allowed baseline y_e^b, kW (0: the plan never buys from the grid); the
+    /// scenario's contract (`Scenario::contract`) may set a higher floor.
     pub min_baseline_kw: f64,
     /// Relative MIP gap at which HiGHS stops.
     pub mip_rel_gap: f64,

@@ -72,6 +72,10 @@ pub fn plan_with_model(
     let xi = scenario.day_ahead.xi_hourly(c);
     let prices = &scenario.prices;
     let rule = &scenario.storage;
+    // The scenario's contract commits a floor on the baseline in every hour.
+    let min_baseline = settings
+        .min_baseline_kw
+        .max(scenario.contract.min_baseline_kw);
     let soc_b = [
         plant_model::variables::STATES[C_SOC].min,
         plant_model::variables::STATES[C_SOC].max,
@@ -116,7 +120,7 @@ pub fn plan_with_model(
             g_dis: pb.add_column(0.0, 0.0..=b[5][1]),
             g_ch: pb.add_column(0.0, 0.0..=b[5][1]),
             p_bar: pb.add_column(0.0, b[6][0]..=b[6][1]),
-            y_b: pb.add_column(revenue, settings.min_baseline_kw..=1000.0),
+            y_b: pb.add_column(revenue, min_baseline..=1000.0),
             p_fc: pb.add_column(0.0, 0.0..=m.p_fc_range[1]),
             p_mt: pb.add_column(0.0, 0.0..=m.p_mt_range[1]),
             p_cp: pb.add_column(0.0, -inf..inf),

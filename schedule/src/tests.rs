@@ -258,9 +258,10 @@ fn plan_beats_constant_nominal_operation() {
     .unwrap();
     eprintln!("profit: plan {planned:.2} CAD, constant nominal {nominal:.2} CAD");
     assert!(planned > nominal, "{planned} <= {nominal}");
-    // The MILP's own profit agrees with the plant-evaluated one to within 1 %.
+    // The MILP's own profit agrees with the plant-evaluated one to within 1 % (of at least
+    // 10 CAD: the default day's contract leaves a small daily profit).
     assert!(
-        (planned - p.profit_cad).abs() < 0.01 * p.profit_cad.abs(),
+        (planned - p.profit_cad).abs() < 0.01 * p.profit_cad.abs().max(10.0),
         "{planned} vs {}",
         p.profit_cad
     );
@@ -356,4 +357,81 @@ fn a_looser_gap_gives_nearly_the_same_profit() {
         loose.stats.objective
             >= tight - 1.0 - 0.011 * tight.abs() - f.case1.stats.mip_gap * tight.abs() - 0.05
     );
+}
+
+/// The wholesale revenue of one more kWh of baseline in hour `h`, CAD/MWh:
+/// p_se (1 + xi_da) + p_cm |xi_da| (eq. 5c with P_sl = (1 + xi_da) y_e^b).
+fn revenue_per_mwh(day: &Scenario, xi: &[f64], h: usize) -> f64 {
+    let t = h as f64 * 3600.0;
+    day.prices.p_se(t) * (1.0 + xi[h]) + day.prices.p_cm(t) * xi[h].abs()
+}
+
+#[test]
+fn the_merchant_day_sells_only_where_the_price_pays_the_fuel_and_the_contract_sells_always() {
+    let f = fixture();
+    let merchant = Scenario::named_or_load("hot-summer-day-merchant").unwrap();
+    let m = &f.model;
+    // Marginal fuel cost of electricity, CAD/MWh: p_f over the steepest slope of P_fc(G_ff)
+    // (kW per kg/s), and over the microturbine's incremental gain.
+    let per_mwh = |kw_per_kg_s: f64| f.day.prices.p_f * 3.6e6 / kw_per_kg_s;
+    let lines = m.p_fc.lines();
+    let fc_slope = lines.iter().map(|l| l.1).fold(0.0, f64::max);
+    let fc_cost = per_mwh(fc_slope);
+    let mt_cost = per_mwh(m.p_mt.coef[1]);
+    eprintln!(
+        "marginal fuel cost: SOFC {fc_cost:.1} CAD/MWh (cheapest segment), MT {mt_cost:.1} CAD/MWh"
+    );
+    // The SOFC's marginal cost at a fuel flow: the active segment of the concave map there (the
+    // next segment up when the flow sits on a breakpoint), infinite at its largest flow.
+    let g_max = plant_model::variables::INPUTS[0].max;
+    let fc_marginal = |g: f64| {
+        if g >= g_max - 1e-9 {
+            return f64::INFINITY;
+        }
+        let probe = g + 1e-9 * g_max;
+        let active = lines
+            .iter()
+            .min_by(|a, b| (a.0 + a.1 * probe).total_cmp(&(b.0 + b.1 * probe)))
+            .unwrap();
+        per_mwh(active.1)
+    };
+    for c in [0.25, 0.0] {
+        let settings = ScheduleSettings::for_capacity(c);
+        let spot = plan_with_model(&f.plant, m, &merchant, &settings).unwrap();
+        let firm = plan_with_model(&f.plant, m, &f.day, &settings).unwrap();
+        let xi = f.day.day_ahead.xi_hourly(c);
+        let mut idle = 0;
+        for h in 0..HOURS {
+            let revenue = revenue_per_mwh(&f.day, &xi, h);
+            eprintln!(
+                "c {c:.2} h {h:2}: p_se {:5.1} xi {:+.3} revenue {revenue:5.1} CAD/MWh; \
+                 merchant y_b {:6.2} kW, contract y_b {:6.2} kW z {:?}",
+                f.day.prices.p_se(h as f64 * 3600.0),
+                xi[h],
+                spot.baseline_kw[h],
+                firm.baseline_kw[h],
+                firm.z[h]
+            );
+            if spot.baseline_kw[h] < 1e-6 {
+                idle += 1;
+                // Nothing is sold only where a kWh sold earns less than the next kWh costs:
+                // the SOFC's at its planned fuel flow, or the microturbine's (within the
+                // sampled maps' 1 CAD/MWh).
+                let next = fc_marginal(spot.u[h][0]).min(mt_cost);
+                assert!(
+                    revenue < next + 1.0,
+                    "hour {h}: {revenue} CAD/MWh against {next} CAD/MWh"
+                );
+            }
+            assert!(firm.baseline_kw[h] >= 80.0 - 1e-6, "hour {h}");
+        }
+        eprintln!(
+            "c {c:.2}: merchant plan sells nothing for {idle} h, profit {:.2} CAD; contract \
+             profit {:.2} CAD",
+            spot.profit_cad, firm.profit_cad
+        );
+        assert!(idle >= 12, "{idle}");
+        // The floor costs money on this day: the contract plan earns less than the merchant's.
+        assert!(firm.profit_cad < spot.profit_cad);
+    }
 }

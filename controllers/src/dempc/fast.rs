@@ -14,7 +14,7 @@ use plant_model::{OperatingPoint, Plant};
 
 use super::settings::DempcSettings;
 use crate::prediction::{power_agent, PlantSubsystem, PowerAgentSpec, PowerObjective};
-use crate::shared::{agent_sqp_settings, input_range, plant_indices};
+use crate::shared::{agent_sqp_settings, input_range, own_state_bounds, plant_indices};
 
 /// A fast subsystem of the decomposition as a DEMPC agent sees it: its name, its plant states
 /// and inputs (0-based plant indices, Table 3) and its horizon.
@@ -83,7 +83,7 @@ pub fn agent_problem(
     power_agent(plant, op, &spec)
 }
 
-/// The problem a fast agent solves (eqs. 12 and 13b to 13g): [`agent_problem`] with the (13g)
+/// The problem a fast agent solves (eqs. 12 and 13b to 13g, with the soft state bounds 13f): [`agent_problem`] with the (13g)
 /// slack term of [`FastObjective`].
 pub fn fast_ocp(
     plant: &Plant,
@@ -95,10 +95,12 @@ pub fn fast_ocp(
         dynamics,
         objective,
         horizon,
-        constraints,
+        mut constraints,
         x_scale,
         u_scale,
     } = agent_problem(plant, op, settings, sub)?;
+    // (13f): the agent's own states carry the baselines' soft bounds and penalty.
+    constraints.state_bounds = own_state_bounds(&sub.states, &[]);
     let objective = FastObjective {
         power: objective,
         r_2: sub

@@ -9,12 +9,20 @@
 //! agent's relative cost change is at most `psi` or after `c_max` iterations (section 4.2,
 //! steps a to d).
 //!
-//! Exchange step. Plain Jacobi exchange (each agent adopts its new solution) can oscillate
-//! between coupled agents; the paper damps it with the iteration bound (13h). The convex
-//! combination of Stewart, Venkat, Rawlings et al. (each agent moves to
-//! `w_j u_new + (1 - w_j) u_prev`, weights summing to one) is the other known cure.
-//! [`Exchange`] selects it; the default is the paper's (13h) with plain adoption, and
-//! `cargo test -p controllers dempc -- --nocapture` prints how both behave on the plant.
+//! Two variants, both with the (13h) iteration bound and the soft state bounds (11h, 13f):
+//!
+//! - `P1` ([`DempcSettings::default`], the project's default): the convex combination of
+//!   Stewart, Venkat, Rawlings et al. as the exchange step (each agent moves to
+//!   `w_j u_new + (1 - w_j) u_prev`, weights summing to one), one SQP step (a QP) per agent and
+//!   iteration, two SQP steps per slow sample, and an absolute termination test
+//!   ([`Termination::Absolute`], from the second iteration on).
+//! - `P1-paper` ([`DempcSettings::paper`]): section 4.2 as written: plain exchange of the newly
+//!   optimized sequences (Jacobi), each agent's NLP solved to convergence at every iteration,
+//!   and the paper's signed test ([`Termination::PaperSigned`], or `c_max`).
+//!
+//! Plain Jacobi exchange can oscillate between coupled agents; the paper damps it with (13h),
+//! the convex combination is the other known cure. `cargo test -p controllers dempc --
+//! --nocapture` prints how both behave on the plant.
 
 pub mod fast;
 pub mod settings;
@@ -32,7 +40,7 @@ use fast::{fast_ocp, fast_sqp_settings, fast_subsystems};
 use fast::{stage_bounds, FastObjective};
 use mpc::problem::{ProblemError, Rk4, StageInput};
 use mpc::{NextCall, Plan, Sqp};
-pub use settings::{DempcSettings, Exchange};
+pub use settings::{DempcSettings, Exchange, Termination, PAPER_SQP_MAX_ITER};
 use slow::{slow_ocp, slow_sqp_settings};
 use slow::{slow_stage_params, SlowModel, SlowObjective, Y_SP};
 pub use steps::{converged, AgentRound, AgentShape, Iterate, SlowDecision, SlowSolve};
@@ -153,7 +161,7 @@ impl Dempc {
         &self.settings
     }
 
-    /// Prices and instruction at time `t` with the instruction factor `xi` held.
+    /// Prices and instruction at time `t` under the predicted instruction factor `xi`.
     fn power_stage(&self, t: f64, xi: f64) -> PowerStage {
         power_stage(
             &self.setup.scenario,
@@ -186,17 +194,19 @@ impl Dempc {
         let mut hi = Vec::with_capacity(n);
         let mut bypass = Vec::with_capacity(n);
         let mut z_prev = self.last_z.unwrap_or_else(|| self.setup.schedule.z_at(m.t));
+        let now = m.now();
         for (k, guess) in guesses.iter().enumerate() {
             let t = m.t + k as f64 * dt;
             let z = self.setup.schedule.z_at(t);
             let w: [f64; NW] = if k == 0 {
                 m.w
             } else {
-                self.setup.realization.disturbance(t)
+                self.setup.predictor.disturbance(&now, t)
             };
             let u_plan = self.setup.schedule.inputs_at(t);
+            let xi = self.setup.predictor.xi(&now, t);
             let data = EconomicData {
-                stage: self.power_stage(t, m.xi),
+                stage: self.power_stage(t, xi),
                 soc_ref: self.setup.schedule.soc_ref_at(t),
                 sot_ref: self.setup.schedule.sot_ref_at(t),
                 u_day: u_plan,
@@ -303,13 +313,14 @@ impl Dempc {
         let mut hi = Vec::with_capacity(n);
         let mut bypass = Vec::with_capacity(n);
         let mut z_prev = self.last_z.unwrap_or_else(|| self.setup.schedule.z_at(m.t));
+        let now = m.now();
         for k in 0..=n {
             let t = m.t + k as f64 * dt;
             let z = self.setup.schedule.z_at(t);
             let w: [f64; NW] = if k == 0 {
                 m.w
             } else {
-                self.setup.realization.disturbance(t)
+                self.setup.predictor.disturbance(&now, t)
             };
             // Held slow variables, then the other agents' latest trajectories (cut off or
             // extended by zero-order extrapolation to this agent's horizon).
@@ -329,7 +340,8 @@ impl Dempc {
                     u[i] = plan.u[ku][s];
                 }
             }
-            let extra = PowerObjective::stage_data(&self.power_stage(t, m.xi), &x_ref, &u_ref);
+            let xi = self.setup.predictor.xi(&now, t);
+            let extra = PowerObjective::stage_data(&self.power_stage(t, xi), &x_ref, &u_ref);
             params.push(
                 model
                     .stage_params(&x, &u, &z, &w, &extra)
@@ -490,10 +502,11 @@ impl Dempc {
     ) -> Result<AgentRound, ControlError> {
         let r = report.map_err(problem_error(&self.agents[j].name))?;
         let cost = r.plan.cost;
-        // Relative change of (d); costs near zero (profit balancing the tracking terms) are
-        // compared against a floor of one cost unit.
-        let change = (cost - it.costs[j]).abs() / it.costs[j].abs().max(1.0);
-        let settled = !(change.is_nan() || change > self.settings.psi);
+        // Step (d).
+        let settled = self
+            .settings
+            .termination
+            .settled(it.costs[j], cost, self.settings.psi);
         let (solve_time, fallback) = (r.stats.total_time, r.is_fallback());
         let prev = &it.plans[j];
         let plan = match self.settings.exchange {
@@ -590,7 +603,7 @@ impl FastAgent {
 
 impl Controller for Dempc {
     fn name(&self) -> &str {
-        "P1"
+        &self.settings.name
     }
 
     fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {

@@ -14,6 +14,29 @@ pub enum Exchange {
     ConvexCombination,
 }
 
+/// When the fast agents' iterations stop (besides `c_max`), step (d) of section 4.2.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Termination {
+    /// Every agent's `|J^(c) - J^(c-1)| / max(|J^(c-1)|, 1) <= psi`, from the second
+    /// iteration on (costs near zero, profit balancing the tracking terms, are compared against
+    /// a floor of one cost unit).
+    Absolute,
+    /// The paper's step (d): every agent's `(J^(c) - J^(c-1)) / J^(c-1) <= psi`.
+    PaperSigned,
+}
+
+impl Termination {
+    /// Whether an agent whose cost went from `before` (NaN at the first iteration) to `after`
+    /// has settled. NaN never passes.
+    pub fn settled(self, before: f64, after: f64, psi: f64) -> bool {
+        let change = match self {
+            Termination::Absolute => (after - before).abs() / before.abs().max(1.0),
+            Termination::PaperSigned => (after - before) / before,
+        };
+        change <= psi
+    }
+}
+
 /// Tuning of the DEMPC. Defaults: Table 4 (60 s / N 12 slow; 5 s / N 10, 12, 10 fast),
 /// `c_max = 12`, `psi = 5 %`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -32,6 +55,10 @@ pub struct DempcSettings {
     pub psi: f64,
     /// Exchange step.
     pub exchange: Exchange,
+    /// Termination test of the iterations.
+    pub termination: Termination,
+    /// The controller's name in reports (`P1`, `P1-paper`).
+    pub name: String,
     /// Slow EMPC weights: power 1/kW^2, comfort 1/K^2, profit h/CAD.
     pub slow_alpha: [f64; 3],
     /// Slow EMPC storage reference weights (C_soc, C_sot).
@@ -72,6 +99,8 @@ impl Default for DempcSettings {
             c_max: 12,
             psi: 0.05,
             exchange: Exchange::ConvexCombination,
+            termination: Termination::Absolute,
+            name: "P1".into(),
             slow_alpha: ECONOMIC_WEIGHTS.alpha,
             slow_r_storage: ECONOMIC_WEIGHTS.r_storage,
             slow_r_u: 0.01,
@@ -129,6 +158,27 @@ impl DempcSettings {
         fraction("fast_rate_fraction", self.fast_rate_fraction)?;
         at_least_one("fast_sqp_iterations", self.fast_sqp_iterations)?;
         at_least_one("slow_sqp_iterations", self.slow_sqp_iterations)
+    }
+}
+
+/// SQP iteration limit of one agent's solve in [`DempcSettings::paper`]: a safety net (the step
+/// tolerance stops converged solves first).
+pub const PAPER_SQP_MAX_ITER: usize = 30;
+
+impl DempcSettings {
+    /// The paper's algorithm (`P1-paper`), section 4.2 as written: plain exchange of the newly
+    /// optimized sequences (Jacobi, with 13h), every agent's NLP (the fast agents' and the slow
+    /// EMPC's) solved to convergence at every iteration, and the signed termination test of
+    /// step (d); everything else as [`Default`].
+    pub fn paper() -> Self {
+        Self {
+            exchange: Exchange::Jacobi,
+            termination: Termination::PaperSigned,
+            fast_sqp_iterations: PAPER_SQP_MAX_ITER,
+            slow_sqp_iterations: PAPER_SQP_MAX_ITER,
+            name: "P1-paper".into(),
+            ..Self::default()
+        }
     }
 }
 

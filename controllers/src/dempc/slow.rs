@@ -28,7 +28,7 @@ use plant_model::variables::INPUTS;
 
 use super::settings::DempcSettings;
 use crate::prediction::{rate_limits, EconomicData, HeldPlant, HELD_LEN};
-use crate::shared::{input_range, whole_plant_sqp_settings, SLACK_WEIGHT};
+use crate::shared::{input_range, own_state_bounds, whole_plant_sqp_settings, SLACK_WEIGHT};
 use mpc::problem::{Constraints, DiscreteDynamics, Objective, Ocp, ProblemError};
 use mpc::{Scalar, SqpSettings};
 
@@ -406,7 +406,9 @@ pub fn slow_ocp(
         u_min,
         u_max,
         rate_limits,
-        state_bounds: Vec::new(),
+        // (11h): the slow states carry the baselines' soft bounds (t_br has the comfort band
+        // through y_sp,t, as in the upper layer).
+        state_bounds: own_state_bounds(slow_states, &[x::T_BR]),
         slack_weight: SLACK_WEIGHT,
     };
     let mut u_scale: Vec<f64> = (0..NU).map(|i| mag[NX + i]).collect();

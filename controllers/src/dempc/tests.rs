@@ -64,10 +64,13 @@ fn nominal_setup(xi: impl Fn(usize) -> f64) -> (Setup, OperatingPoint, f64) {
     let t = op.x[22];
     scenario.comfort.occupied = [t - 1.0, t + 1.0];
     scenario.comfort.unoccupied = [t - 2.0, t + 2.0];
+    // Perfect preview: these tests set the instruction they track through the realization.
+    let realization = Arc::new(realization);
     let setup = Setup {
         plant: plant.clone(),
         scenario: Arc::new(scenario),
-        realization: Arc::new(realization),
+        predictor: Arc::new(scenario::Predictor::perfect(realization.clone())),
+        realization,
         schedule: Arc::new(schedule),
         decomposition: Arc::new(paper_decomposition(&plant).unwrap()),
     };
@@ -656,4 +659,135 @@ fn the_steady_state_is_found_at_night_with_only_the_fuel_cell_on() {
     for (&i, &v) in model.slow().iter().zip(&xs) {
         assert_eq!(x[i], v);
     }
+}
+
+#[test]
+fn p1_problems_carry_the_baselines_soft_state_bounds() {
+    // Eq. (11h) in the slow EMPC and (13f) in the fast agents: the bounds and penalty of the
+    // supervisory layers (the variable table's C_soc, C_sot and t_e bounds).
+    let (setup, op, _) = nominal_setup(|_| 0.0);
+    let d = &setup.decomposition;
+    let slow_states = plant_indices(d, &d.slow_subsystem().states, NodeKind::State);
+    let settings = DempcSettings::default();
+    let ocp = slow_ocp(&setup.plant, &op, &slow_states, &settings).unwrap();
+    let bounds = &ocp.constraints.state_bounds;
+    let of = |plant_index: usize| {
+        let j = slow_states.iter().position(|&i| i == plant_index).unwrap();
+        bounds.iter().find(|b| b.index == j).copied()
+    };
+    let soc = of(plant_model::index::x::C_SOC).expect("C_soc is bounded");
+    let sot = of(plant_model::index::x::C_SOT).expect("C_sot is bounded");
+    assert_eq!((soc.min, soc.max), (0.2, 0.9));
+    assert_eq!((sot.min, sot.max), (0.1, 0.9));
+    assert!(
+        of(plant_model::index::x::T_BR).is_none(),
+        "t_br is governed by the comfort band"
+    );
+    let upper = crate::supervisory::upper::upper_ocp(
+        &setup.plant,
+        &op,
+        &crate::supervisory::upper::UpperSettings::default(),
+    )
+    .unwrap();
+    assert_eq!(ocp.constraints.slack_weight, upper.constraints.slack_weight);
+    // The fast agent that owns the electric chiller's evaporator bounds t_e (x13) at 0.5 degC.
+    let mut found = false;
+    for sub in fast::fast_subsystems(d, &settings).unwrap() {
+        let fast = fast::fast_ocp(&setup.plant, &op, &settings, &sub).unwrap();
+        assert_eq!(
+            fast.constraints.slack_weight,
+            upper.constraints.slack_weight
+        );
+        if let Some(k) = sub.states.iter().position(|&i| i == 12) {
+            let b = fast.constraints.state_bounds.iter().find(|b| b.index == k);
+            assert_eq!(b.map(|b| b.min), Some(0.5));
+            found = true;
+        }
+    }
+    assert!(found, "some fast agent owns t_e");
+}
+
+#[test]
+fn p1_soft_state_bounds_are_active_in_its_solves() {
+    // A slow EMPC whose storage reference asks for C_soc below its 0.2 bound: the bound holds
+    // the plan (up to the slack the exact penalty allows), where without it the plan follows
+    // the reference down.
+    let (mut setup, op, _) = nominal_setup(|_| 0.0);
+    let mut schedule = (*setup.schedule).clone();
+    schedule.soc_ref = vec![0.0; 24];
+    setup.schedule = Arc::new(schedule);
+    let soc_min = |bounded: bool| {
+        let settings = DempcSettings {
+            slow_sqp_iterations: 30,
+            ..DempcSettings::default()
+        };
+        let mut dempc = Dempc::with_settings(&setup, settings).unwrap();
+        if !bounded {
+            let mut ocp = dempc.slow.ocp().clone();
+            ocp.constraints.state_bounds.clear();
+            dempc.slow = Sqp::new(ocp, slow_sqp_settings(&dempc.settings));
+        }
+        let mut x = op.x;
+        x[plant_model::index::x::C_SOC] = 0.22;
+        let m = Measurement {
+            t: 3.0 * 3600.0,
+            x,
+            y: [0.0, x[plant_model::index::x::T_BR]],
+            w: op.w,
+            xi: 0.0,
+        };
+        let (input, _) = dempc.slow_call(&m);
+        let report = dempc.slow.solve(&input).unwrap();
+        let j = dempc
+            .slow
+            .ocp()
+            .dynamics
+            .slow()
+            .iter()
+            .position(|&i| i == 16)
+            .unwrap();
+        report
+            .plan
+            .x
+            .iter()
+            .map(|x| x[j])
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (with, without) = (soc_min(true), soc_min(false));
+    eprintln!("lowest planned C_soc: {with:.4} with the bound, {without:.4} without");
+    assert!(with >= 0.2 - 0.01, "{with}");
+    assert!(
+        without < with - 0.01,
+        "the reference pulls C_soc below 0.2 without the bound"
+    );
+}
+
+#[test]
+fn the_paper_termination_is_the_signed_relative_change() {
+    let psi = 0.05;
+    // A cost that falls passes the paper's signed test whatever the size of the fall.
+    assert!(Termination::PaperSigned.settled(100.0, 50.0, psi));
+    assert!(!Termination::Absolute.settled(100.0, 50.0, psi));
+    // A rise beyond psi fails both; a change within psi passes both.
+    assert!(!Termination::PaperSigned.settled(100.0, 110.0, psi));
+    assert!(!Termination::Absolute.settled(100.0, 110.0, psi));
+    assert!(Termination::PaperSigned.settled(100.0, 101.0, psi));
+    assert!(Termination::Absolute.settled(100.0, 101.0, psi));
+    // The first iteration (no previous cost) never passes.
+    assert!(!Termination::PaperSigned.settled(f64::NAN, 1.0, psi));
+    assert!(!Termination::Absolute.settled(f64::NAN, 1.0, psi));
+    let paper = DempcSettings::paper();
+    assert_eq!(paper.exchange, Exchange::Jacobi);
+    assert_eq!(paper.name, "P1-paper");
+    let (setup, _, _) = nominal_setup(|_| 0.0);
+    let c = crate::problems::build(crate::shared::Problem::P1Paper, &setup).unwrap();
+    assert_eq!(c.name(), "P1-paper");
+    assert!(matches!(
+        fast::fast_sqp_settings(&paper).mode,
+        mpc::Mode::Converged
+    ));
+    assert!(matches!(
+        slow::slow_sqp_settings(&paper).mode,
+        mpc::Mode::Converged
+    ));
 }

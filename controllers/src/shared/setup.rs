@@ -2,21 +2,23 @@
 //!
 //! | problem | controller |
 //! |---|---|
-//! | P1 | the cooperative distributed economic MPC of section 4 ([`crate::dempc`]) |
+//! | P1 | the cooperative distributed economic MPC of section 4 ([`crate::dempc`]), the project's variant |
+//! | P1-paper | the same DEMPC with the paper's exchange, converged agents and termination rule |
 //! | P2 | supervisory MPC on the subsystems of our decomposition |
 //! | P3 | supervisory MPC with one subsystem per operating unit |
 //! | P4 | supervisory MPC with an electricity and a cooling subsystem |
 //!
 //! Every controller is built from the same [`Setup`]: the plant model its prediction models
-//! are made of, the scenario (prices, comfort band), the real-time forecast of the
-//! disturbances, the day-ahead plan and the plant's decomposition.
+//! are made of, the scenario (prices, comfort band), what they predict w and xi from (the
+//! day-ahead forecast corrected by the measurement, or the realized curves), the day-ahead plan
+//! and the plant's decomposition.
 
 use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
 
 use plant_model::Plant;
-use scenario::{Realization, Scenario};
+use scenario::{Predictor, Preview, Realization, Scenario};
 use serde::Serialize;
 
 use decomposition::{
@@ -30,8 +32,11 @@ use crate::closed_loop::ControlError;
 /// One of the paper's control problems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 pub enum Problem {
-    /// The proposed DEMPC.
+    /// The proposed DEMPC (the project's variant: convex-combination exchange, one QP per agent
+    /// and iteration).
     P1,
+    /// The proposed DEMPC as section 4.2 writes it (`DempcSettings::paper`).
+    P1Paper,
     /// Supervisory MPC, configuration (a): our decomposition.
     P2,
     /// Supervisory MPC, configuration (b): one subsystem per unit.
@@ -41,13 +46,14 @@ pub enum Problem {
 }
 
 impl Problem {
-    /// All four, in the paper's order.
+    /// The paper's four, in the paper's order.
     pub const ALL: [Problem; 4] = [Problem::P1, Problem::P2, Problem::P3, Problem::P4];
 
-    /// `"P1"` ... `"P4"`.
+    /// `"P1"`, `"P1-paper"`, `"P2"` ... `"P4"`.
     pub fn name(self) -> &'static str {
         match self {
             Problem::P1 => "P1",
+            Problem::P1Paper => "P1-paper",
             Problem::P2 => "P2",
             Problem::P3 => "P3",
             Problem::P4 => "P4",
@@ -61,9 +67,9 @@ impl fmt::Display for Problem {
     }
 }
 
-/// A problem name that is not one of `P1` to `P4`.
+/// A problem name that is not one of `P1`, `P1-paper`, `P2` to `P4`.
 #[derive(Debug, thiserror::Error)]
-#[error("unknown problem {0:?} (expected P1, P2, P3 or P4)")]
+#[error("unknown problem {0:?} (expected P1, P1-paper, P2, P3 or P4)")]
 pub struct UnknownProblem(pub String);
 
 impl FromStr for Problem {
@@ -71,6 +77,7 @@ impl FromStr for Problem {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim().to_ascii_uppercase().as_str() {
             "P1" => Ok(Problem::P1),
+            "P1-PAPER" => Ok(Problem::P1Paper),
             "P2" => Ok(Problem::P2),
             "P3" => Ok(Problem::P3),
             "P4" => Ok(Problem::P4),
@@ -86,10 +93,13 @@ pub struct Setup {
     pub plant: Plant,
     /// Prices, comfort band, storage rule.
     pub scenario: Arc<Scenario>,
-    /// The real-time curves of w and xi. Controllers read only the disturbance forecast
-    /// `realization.disturbance(t)` over their horizons (the paper's real-time curves); the
-    /// instruction xi they take from the measurement and hold over the horizon.
+    /// The real-time curves of w and xi, for the master that closes the loop. Controllers never
+    /// read it: they predict w and xi over their horizons with `predictor`.
     pub realization: Arc<Realization>,
+    /// What the controllers predict w and xi from: the day-ahead forecast corrected by the
+    /// current measurement ([`Preview::Forecast`], the default) or the realized curves
+    /// ([`Preview::Perfect`]).
+    pub predictor: Arc<Predictor>,
     /// The day-ahead plan: y_e^b, z, storage references.
     pub schedule: Arc<Schedule>,
     /// The vertical-horizontal decomposition of the plant (Table 3).
@@ -97,7 +107,8 @@ pub struct Setup {
 }
 
 impl Setup {
-    /// A setup with the plant's own decomposition at its nominal point ([`paper_decomposition`]).
+    /// A setup with the plant's own decomposition at its nominal point ([`paper_decomposition`])
+    /// and the controllers predicting from the forecast ([`Preview::Forecast`]).
     pub fn new(
         plant: Plant,
         scenario: Scenario,
@@ -105,13 +116,30 @@ impl Setup {
         schedule: Schedule,
     ) -> Result<Self, ControlError> {
         let decomposition = paper_decomposition(&plant)?;
+        let realization = Arc::new(realization);
+        let predictor = Arc::new(Predictor::new(
+            Preview::Forecast,
+            &scenario,
+            realization.clone(),
+        ));
         Ok(Self {
             plant,
             scenario: Arc::new(scenario),
-            realization: Arc::new(realization),
+            realization,
+            predictor,
             schedule: Arc::new(schedule),
             decomposition: Arc::new(decomposition),
         })
+    }
+
+    /// This setup with the controllers' predictions from `preview`.
+    pub fn with_preview(mut self, preview: Preview) -> Self {
+        self.predictor = Arc::new(Predictor::new(
+            preview,
+            &self.scenario,
+            self.realization.clone(),
+        ));
+        self
     }
 }
 
@@ -150,9 +178,10 @@ mod tests {
 
     #[test]
     fn problem_names_round_trip() {
-        for p in Problem::ALL {
+        for p in Problem::ALL.into_iter().chain([Problem::P1Paper]) {
             assert_eq!(p.name().parse::<Problem>().unwrap(), p);
         }
+        assert_eq!("p1-paper".parse::<Problem>().unwrap(), Problem::P1Paper);
         assert_eq!(" p3 ".parse::<Problem>().unwrap(), Problem::P3);
         assert!("P5".parse::<Problem>().is_err());
     }

@@ -14,9 +14,9 @@ use plant_model::variables::INPUTS;
 use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
 
 use super::config::SubsystemSpec;
-use super::upper::{bounded_states, UpperPlan};
+use super::upper::UpperPlan;
 use crate::prediction::{rate_limits, PlantSubsystem, TrackingData};
-use crate::shared::{input_bounds, SLACK_WEIGHT};
+use crate::shared::{input_bounds, own_state_bounds, SLACK_WEIGHT};
 use mpc::{Constraints, Objective, Ocp, ProblemError, Rk4, Scalar, StageInput};
 
 /// Least-squares tracking of the subsystem's own states and inputs; stage data: a
@@ -119,15 +119,7 @@ pub fn lower_ocp(
         .collect();
     let u_max: Vec<f64> = spec.inputs.iter().map(|&i| INPUTS[i].max).collect();
     // Own states with table bounds, re-indexed into the subsystem.
-    let state_bounds = bounded_states(&[])
-        .into_iter()
-        .filter_map(|mut b| {
-            spec.states.iter().position(|&i| i == b.index).map(|j| {
-                b.index = j;
-                b
-            })
-        })
-        .collect();
+    let state_bounds = own_state_bounds(&spec.states, &[]);
     let constraints = Constraints {
         u_min,
         u_max,
@@ -139,8 +131,9 @@ pub fn lower_ocp(
 }
 
 /// References and held variables of one lower solve at time `t`: stage `k` at `t + k dt`
-/// reads the upper layer's plan (states linear in time, inputs held), the schedule's modes
-/// `z_at` and the disturbance forecast `w_at`.
+/// reads the upper layer's plan (its own prediction at the lower instants, inputs held), the
+/// schedule's modes `z_at` and the disturbance forecast `w_at`. The other subsystems' states
+/// are held at the measurement `x0` at stage 0 and at the plan after it.
 pub fn lower_input(
     ocp: &LowerOcp,
     plan: &UpperPlan,
@@ -164,7 +157,8 @@ pub fn lower_input(
             u_ref: &sub.own_inputs(&u_ref),
         }
         .pack();
-        params.push(sub.stage_params(&x_ref, &u_ref, &z, &w_at(tk), &extra)?);
+        let held = if k == 0 { x0 } else { &x_ref };
+        params.push(sub.stage_params(held, &u_ref, &z, &w_at(tk), &extra)?);
         zs.push(z);
     }
     let mut input = StageInput::new(sub.own_states(x0), sub.own_inputs(u_prev), params);

@@ -25,18 +25,18 @@ mod tests;
 
 use std::sync::Arc;
 
-use plant_model::{ModelError, Plant, NU};
-use scenario::{Realization, Scenario};
+use plant_model::{Integrator, ModelError, Plant, NU};
+use scenario::{Predictor, Scenario};
 
 use crate::closed_loop::{
-    Action, ControlError, Controller, Decision, Measurement, UPPER_AGENT, UPPER_PLAN_METRIC,
+    Action, ControlError, Controller, Decision, Measurement, UPPER_AGENT, UPPER_CONVERGED_METRIC,
+    UPPER_ITERATIONS_METRIC, UPPER_PLAN_METRIC,
 };
 use crate::shared::settings_check::{at_least_one, fraction, multiple_of, non_negative, positive};
-use crate::shared::{
-    input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup,
-    WHOLE_PLANT_SQP_ITERATIONS,
+use crate::shared::{input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup};
+use mpc::{
+    Mode, NextCall, ProblemError, Rk4, SolveReport, SolveStatus, Sqp, SqpSettings, StageInput,
 };
-use mpc::{Mode, NextCall, ProblemError, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use schedule::Schedule;
 
 use config::{ConfigError, Configuration, SubsystemSpec};
@@ -63,6 +63,15 @@ pub enum SupervisoryError {
     Settings(#[from] SettingsError),
 }
 
+/// Iteration limit of the upper layer's SQP: a safety net, not a truncation (converged solves
+/// from the shifted plan take tens of iterations); a solve that reaches it is reported
+/// (`upper converged` 0).
+pub const UPPER_SQP_MAX_ITER: usize = 200;
+
+/// Relative tolerance of the integration of the upper plan's own prediction at the lower
+/// layer's instants ([`upper::UpperPlan::refine`]).
+const REFINE_RTOL: f64 = 1e-6;
+
 /// Settings of both layers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SupervisorySettings {
@@ -80,9 +89,9 @@ impl Default for SupervisorySettings {
     fn default() -> Self {
         Self {
             upper: UpperSettings::default(),
-            // The slow EMPC's solver settings: two SQP iterations per 60 s sample from the
-            // shifted plan, no curvature from the economic terms.
-            upper_sqp: whole_plant_sqp_settings(WHOLE_PLANT_SQP_ITERATIONS),
+            // Solved to the SQP's tolerance at every 60 s sample from the shifted plan (no
+            // curvature from the economic terms, as the slow EMPC).
+            upper_sqp: whole_plant_sqp_settings(UPPER_SQP_MAX_ITER),
             lower: LowerSettings::default(),
             // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge. The
             // tolerances are in typical magnitudes (a step below 1e-4 of each variable's size).
@@ -136,7 +145,7 @@ pub fn configuration(problem: Problem, setup: &Setup) -> Result<Configuration, S
     match problem {
         Problem::P2 => Ok(config::from_decomposition("P2", &setup.decomposition)?),
         Problem::P3 | Problem::P4 => Ok(config::from_toml(config::CONFIG_TOML, problem.name())?),
-        Problem::P1 => Err(SupervisoryError::NotSupervisory(problem)),
+        Problem::P1 | Problem::P1Paper => Err(SupervisoryError::NotSupervisory(problem)),
     }
 }
 
@@ -153,12 +162,14 @@ pub struct Supervisory {
     name: String,
     plant: Plant,
     scenario: Arc<Scenario>,
-    realization: Arc<Realization>,
+    predictor: Arc<Predictor>,
     schedule: Arc<Schedule>,
     settings: SupervisorySettings,
     magnitudes: Vec<f64>,
     upper: Sqp<Rk4<UpperModel>, UpperObjective>,
     lowers: Vec<LowerAgent>,
+    /// Integrates the upper plan's own prediction at the lower layer's instants.
+    integrator: Integrator,
     plan: Option<UpperPlan>,
     last: Option<Action>,
 }
@@ -206,10 +217,11 @@ impl Supervisory {
             .collect::<Result<Vec<_>, SupervisoryError>>()?;
         Ok(Self {
             name: config.name.clone(),
+            integrator: Integrator::for_plant(&plant, REFINE_RTOL)?,
             magnitudes: plant.typical_magnitudes(&op),
             plant,
             scenario: setup.scenario.clone(),
-            realization: setup.realization.clone(),
+            predictor: setup.predictor.clone(),
             schedule: setup.schedule.clone(),
             settings,
             upper,
@@ -267,14 +279,16 @@ impl Supervisory {
     ) -> Result<(Vec<UpperStage>, StageInput), ControlError> {
         let dt = self.settings.upper.dt;
         let n = self.upper.ocp().horizon;
+        let now = m.now();
         let stages: Vec<UpperStage> = (0..=n)
             .map(|k| {
-                UpperStage::at(
+                let t = m.t + k as f64 * dt;
+                UpperStage::new(
                     &self.scenario,
-                    &self.realization,
                     &self.schedule,
-                    m.t + k as f64 * dt,
-                    m.xi,
+                    t,
+                    self.predictor.disturbance(&now, t),
+                    self.predictor.xi(&now, t),
                 )
             })
             .collect();
@@ -308,12 +322,14 @@ impl Supervisory {
         Ok(NextCall { input, warm_start })
     }
 
+    /// The upper layer's solve at `m` and its plan, refined at the lower instants (`false`
+    /// when the refinement failed and the plan is read linearly between its points).
     fn solve_upper(
         &mut self,
         m: &Measurement,
         prev: &Action,
         first: bool,
-    ) -> Result<SolveReport, ControlError> {
+    ) -> Result<(SolveReport, bool), ControlError> {
         let dt = self.settings.upper.dt;
         let (stages, input) = self.upper_call(m, prev, first)?;
         let report = self
@@ -328,8 +344,21 @@ impl Supervisory {
                 *v = v.clamp(b[0], b[1]);
             }
         }
+        // A plan the plant model refuses to integrate (a state outside its domain) keeps the
+        // linear interpolation between its points; the step reports it.
+        let refined = plan
+            .refine(
+                &self.plant,
+                &mut self.integrator,
+                &stages,
+                self.settings.lower.dt,
+            )
+            .is_ok();
+        if !refined {
+            plan.fine.clear();
+        }
         self.plan = Some(plan);
-        Ok(report)
+        Ok((report, refined))
     }
 }
 
@@ -348,22 +377,31 @@ impl Controller for Supervisory {
         };
         // Per-step metrics with stable names: 0 iterations and no fallback when the upper layer
         // did not run at this call.
-        let (mut upper_iterations, mut upper_fallback) = (0.0, 0.0);
+        let (mut upper_iterations, mut upper_fallback, mut upper_converged) = (0.0, 0.0, 0.0);
+        let mut unrefined = 0.0;
         if due {
-            let report = self.solve_upper(m, &prev, first)?;
+            let (report, refined) = self.solve_upper(m, &prev, first)?;
+            unrefined = f64::from(u8::from(!refined));
             decision
                 .solve_times
                 .push((UPPER_AGENT.into(), report.stats.total_time));
             decision.fallbacks += u32::from(report.is_fallback());
             upper_iterations = report.stats.sqp_iterations as f64;
             upper_fallback = f64::from(u8::from(report.is_fallback()));
+            upper_converged = f64::from(u8::from(report.status == SolveStatus::Converged));
         }
         decision
             .metrics
-            .push(("upper sqp_iterations".into(), upper_iterations));
+            .push((UPPER_ITERATIONS_METRIC.into(), upper_iterations));
         decision
             .metrics
             .push(("fallback upper".into(), upper_fallback));
+        decision
+            .metrics
+            .push((UPPER_CONVERGED_METRIC.into(), upper_converged));
+        decision
+            .metrics
+            .push(("upper plan unrefined".into(), unrefined));
         let plan = self
             .plan
             .clone()
@@ -371,9 +409,9 @@ impl Controller for Supervisory {
         let z = self.schedule.z_at(m.t);
         let bounds = input_bounds(&z);
         let mut u = [0.0; NU];
-        let (schedule, realization) = (self.schedule.clone(), self.realization.clone());
+        let (schedule, predictor, now) = (self.schedule.clone(), self.predictor.clone(), m.now());
         let z_at = |t: f64| schedule.z_at(t);
-        let w_at = |t: f64| realization.disturbance(t);
+        let w_at = |t: f64| predictor.disturbance(&now, t);
         let (x_ref, u_ref) = (plan.x_at(m.t), plan.u_at(m.t));
         let mut track = Vec::with_capacity(self.lowers.len());
         for agent in &mut self.lowers {

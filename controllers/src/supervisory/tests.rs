@@ -1,6 +1,6 @@
 use super::config::{from_decomposition, from_toml, ConfigError, CONFIG_TOML};
 use super::*;
-use crate::closed_loop::{run_on_plant, LoopRecord};
+use crate::closed_loop::{run_on_plant, LoopRecord, UPPER_CONVERGED_METRIC};
 use crate::shared::paper_decomposition;
 use plant_model::variables::{state_index, INPUTS, STATES};
 use plant_model::NX;
@@ -313,4 +313,70 @@ fn the_default_settings_are_valid_and_a_bad_one_is_named_in_its_layer() {
         matches!(&err, SupervisoryError::Settings(e) if e.setting == "upper.substep_factor"),
         "{err}"
     );
+}
+
+#[test]
+fn the_upper_layer_converges_every_sample_and_the_lower_layer_tracks_its_own_prediction() {
+    let setup = case1_setup();
+    let t0 = 14.0 * 3600.0;
+    // Four upper samples after the first (steps 12 to 48) and the lower steps between them.
+    // The first call starts cold (the day-ahead inputs held over the horizon) and may reach the
+    // iteration limit, which the metric reports; every warm-started sample after it converges.
+    let records = closed_loop(&setup, Problem::P2, t0, 49);
+    for (k, r) in records.iter().enumerate() {
+        let iterations = metric(r, "upper sqp_iterations");
+        if k % 12 == 0 {
+            let converged = metric(r, UPPER_CONVERGED_METRIC);
+            eprintln!(
+                "upper layer at step {k}: {iterations} SQP iterations, converged {converged}"
+            );
+            assert!(iterations >= 1.0 && iterations <= UPPER_SQP_MAX_ITER as f64);
+            assert_eq!(
+                converged,
+                f64::from(u8::from(iterations < UPPER_SQP_MAX_ITER as f64))
+            );
+            if k > 0 {
+                assert_eq!(converged, 1.0, "step {k}");
+            }
+            assert_eq!(metric(r, "upper plan unrefined"), 0.0, "step {k}");
+        } else {
+            assert_eq!(
+                metric(r, UPPER_CONVERGED_METRIC),
+                0.0,
+                "not due at step {k}"
+            );
+            assert_eq!(iterations, 0.0);
+        }
+    }
+    // The plan read at the lower instants is its own prediction: every 5 s point of the
+    // horizon, the plan's own points at the 60 s instants.
+    let (x0, _) = initial_state(&setup, t0);
+    let mut c = Supervisory::for_problem(Problem::P2, &setup).unwrap();
+    let m = Measurement {
+        t: t0,
+        x: x0,
+        y: [0.0, x0[plant_model::index::x::T_BR]],
+        w: setup.realization.disturbance(t0),
+        xi: setup.realization.xi(t0),
+    };
+    c.act(&m).unwrap();
+    let plan = c.plan.clone().unwrap();
+    let n = plan.u.len();
+    assert_eq!(plan.fine.len(), 12 * n + 1);
+    assert_eq!(plan.fine_dt, 5.0);
+    for k in 0..=n {
+        assert_eq!(plan.fine[12 * k], plan.x[k]);
+        assert_eq!(plan.x_at(t0 + 60.0 * k as f64), plan.x[k]);
+    }
+    // Between the plan's points the reference is the plant's response to the held input,
+    // not the straight line: some fast state leaves the chord within the first minute.
+    let linear = |i: usize| plan.x[0][i] + (plan.x[1][i] - plan.x[0][i]) * 5.0 / 60.0;
+    let mag = setup
+        .plant
+        .typical_magnitudes(&setup.plant.nominal().unwrap());
+    let off_chord = (0..NX)
+        .map(|i| (plan.x_at(t0 + 5.0)[i] - linear(i)).abs() / mag[i])
+        .fold(0.0, f64::max);
+    eprintln!("largest scaled distance of the 5 s reference from the chord: {off_chord:.2e}");
+    assert!(off_chord > 1e-6);
 }

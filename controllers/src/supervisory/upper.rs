@@ -22,17 +22,14 @@
 //! 1e-3 per squared typical magnitude, far below the other terms.
 
 use plant_model::index::x::{C_SOC, C_SOT, T_BR};
-use plant_model::variables::{INPUTS, STATES};
-use plant_model::{OperatingPoint, Plant, NU, NW, NX, NZ};
+use plant_model::variables::INPUTS;
+use plant_model::{Integrator, ModelError, OperatingPoint, Plant, NU, NW, NX, NZ};
 
-use scenario::{Realization, Scenario};
+use scenario::Scenario;
 
 use crate::prediction::{rate_limits, EconomicData, HeldPlant, PlantSubsystem};
-use crate::shared::{input_bounds, power_stage, ECONOMIC_WEIGHTS, SLACK_WEIGHT};
-use mpc::{
-    Constraints, ContinuousDynamics, Objective, Ocp, ProblemError, Rk4, Scalar, StageInput,
-    StateBound,
-};
+use crate::shared::{bounded_states, input_bounds, power_stage, ECONOMIC_WEIGHTS, SLACK_WEIGHT};
+use mpc::{Constraints, ContinuousDynamics, Objective, Ocp, ProblemError, Rk4, Scalar, StageInput};
 use schedule::Schedule;
 
 /// Index of the set-point decision `y_sp,t` in the upper layer's input vector.
@@ -238,20 +235,6 @@ pub fn upper_ocp(
     .with_scaling(mag[..NX].to_vec(), u_scale)
 }
 
-/// Soft bounds on the states that the variable table bounds, except `skip`.
-pub fn bounded_states(skip: &[usize]) -> Vec<StateBound> {
-    STATES
-        .iter()
-        .enumerate()
-        .filter(|(i, v)| !skip.contains(i) && (v.min.is_finite() || v.max.is_finite()))
-        .map(|(index, v)| StateBound {
-            index,
-            min: v.min,
-            max: v.max,
-        })
-        .collect()
-}
-
 /// The upper layer's plan on its own time grid: `x_k` at `t0 + k dt` (`N + 1` points), inputs
 /// held over `[t0 + k dt, t0 + (k + 1) dt)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -266,6 +249,11 @@ pub struct UpperPlan {
     pub u: Vec<[f64; NU]>,
     /// Planned building set-points, degC.
     pub y_sp: Vec<f64>,
+    /// The plan's own prediction every `fine_dt` s from `t0` ([`UpperPlan::refine`]); empty
+    /// until refined.
+    pub fine: Vec<[f64; NX]>,
+    /// Step of `fine`, s.
+    pub fine_dt: f64,
 }
 
 impl UpperPlan {
@@ -275,11 +263,54 @@ impl UpperPlan {
         (k, (s - k as f64).min(1.0))
     }
 
-    /// The state reference at `t`: linear between the plan's points (held after the last).
+    /// The state reference at `t`: the refined prediction where there is one (exact at its
+    /// instants, linear between them), else linear between the plan's points; held after the
+    /// last point.
     pub fn x_at(&self, t: f64) -> [f64; NX] {
-        let (k, s) = self.position(t);
-        let (a, b) = (&self.x[k], &self.x[k + 1]);
-        std::array::from_fn(|i| a[i] + s * (b[i] - a[i]))
+        let (points, step) = if self.fine.len() > 1 {
+            (&self.fine, self.fine_dt)
+        } else {
+            (&self.x, self.dt)
+        };
+        let s = ((t - self.t0) / step).max(0.0);
+        let k = (s.floor() as usize).min(points.len() - 2);
+        let f = (s - k as f64).min(1.0);
+        let (a, b) = (&points[k], &points[k + 1]);
+        // Exact at the points (the blend would round at the last one).
+        if f >= 1.0 {
+            return *b;
+        }
+        std::array::from_fn(|i| a[i] + f * (b[i] - a[i]))
+    }
+
+    /// Fills [`UpperPlan::fine`]: over each stage interval, the plant integrated from the
+    /// planned state under the planned input, the stage's modes and predicted disturbances,
+    /// read every `step` s (a divisor of `dt`). The lower layer tracks these states at its own
+    /// instants, so that its state and input references are one trajectory of the plant
+    /// (states interpolated linearly across the 60 s interval while the input is held are not).
+    pub fn refine(
+        &mut self,
+        plant: &Plant,
+        integrator: &mut Integrator,
+        stages: &[UpperStage],
+        step: f64,
+    ) -> Result<(), ModelError> {
+        let per = (self.dt / step).round().max(1.0) as usize;
+        let mut fine = Vec::with_capacity(self.u.len() * per + 1);
+        for (k, u) in self.u.iter().enumerate() {
+            let s = &stages[k];
+            let mut x = self.x[k];
+            fine.push(x);
+            for j in 1..per {
+                let t = self.t0 + k as f64 * self.dt + (j - 1) as f64 * step;
+                integrator.integrate(plant, &mut x, u, &s.z, &s.w, t, t + step)?;
+                fine.push(x);
+            }
+        }
+        fine.push(self.x[self.u.len()]);
+        self.fine = fine;
+        self.fine_dt = self.dt / per as f64;
+        Ok(())
     }
 
     /// The input reference at `t`: the plan's input of the interval holding `t`.
@@ -301,6 +332,8 @@ pub fn to_plan(t0: f64, dt: f64, x: &[Vec<f64>], u: &[Vec<f64>]) -> UpperPlan {
         x: x.iter().map(|v| std::array::from_fn(|i| v[i])).collect(),
         u: u.iter().map(|v| std::array::from_fn(|i| v[i])).collect(),
         y_sp: u.iter().map(|v| v[Y_SP]).collect(),
+        fine: Vec::new(),
+        fine_dt: dt,
     }
 }
 
@@ -318,19 +351,13 @@ pub struct UpperStage {
 }
 
 impl UpperStage {
-    /// The stage at time `t` (s since 00:00) under the measured regulation factor `xi`: modes,
-    /// storage references and inputs from the day-ahead `schedule`, the forecast from
-    /// `realization`, prices and comfort band from `scenario`.
-    pub fn at(
-        scenario: &Scenario,
-        realization: &Realization,
-        schedule: &Schedule,
-        t: f64,
-        xi: f64,
-    ) -> Self {
+    /// The stage at time `t` (s since 00:00) with the predicted disturbances `w` and regulation
+    /// factor `xi`: modes, storage references and inputs from the day-ahead `schedule`, prices
+    /// and comfort band from `scenario`.
+    pub fn new(scenario: &Scenario, schedule: &Schedule, t: f64, w: [f64; NW], xi: f64) -> Self {
         Self {
             z: schedule.z_at(t),
-            w: realization.disturbance(t),
+            w,
             data: EconomicData {
                 stage: power_stage(scenario, schedule.baseline_at(t), t, xi),
                 soc_ref: schedule.soc_ref_at(t),

@@ -70,6 +70,8 @@ pub fn overhead(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
             shard: None,
             interrupt: Interrupt::new(),
             step_timeout_s: 600.0,
+            preview: scenario::Preview::Forecast,
+            scenario: scenario::DEFAULT_SCENARIO.into(),
         })?;
         let fed_dir = root.join(format!("federated_{rep}"));
         let fed_args = Args {

@@ -390,6 +390,8 @@ fn plant(
         shard: None,
         interrupt: Interrupt::new(),
         step_timeout_s: 600.0,
+        preview: scenario::Preview::Forecast,
+        scenario: scenario::DEFAULT_SCENARIO.into(),
     };
     let helics = helics.clone();
     let factory = move |_: Kind, _: &Setup| -> Result<Box<dyn Controller>, ControlError> {

@@ -248,6 +248,10 @@ impl TestCase for IesCase {
         let setup = Setup {
             plant: self.shared.plant.clone(),
             scenario: Arc::clone(&self.shared.scenario),
+            predictor: Arc::new(scenario::Predictor::forecast(
+                &self.shared.scenario,
+                s.capacity,
+            )),
             realization: Arc::new(realization),
             schedule: self.shared.plan(s.capacity)?,
             decomposition: self.shared.decomposition()?,
