@@ -305,7 +305,7 @@ pub fn aggregate(out: &Path, def: &StudyDef, scenario: &Scenario) -> Result<Aggr
             cap_staging.commit()?;
         }
         // Figure 20: means over the seeds with their spread.
-        plots::sweep_figure(&s.join("fig20_kpis_vs_capacity.png"), &stats, &order)
+        plots::sweep::sweep_figure(&s.join("fig20_kpis_vs_capacity.png"), &stats, &order)
             .map_err(|e| plot_err(out, e))?;
     }
     write_json(

@@ -105,11 +105,17 @@ def layer_instances(ies_bin, tmp_path_factory):
 def run_instances(ies_bin, ies_fmu, tmp_path_factory):
     """The upper layer's call of a P2 closed loop and the slow EMPC's call of a P1 closed loop
     (through ies.fmu, ten minutes before the instance), N = 2, each with its controller's warm
-    start."""
+    start, at 11:30. On the default day (the nominal export committed in every hour) IPOPT
+    fails on some of these instances at 12:30, 13:30, 14:30 and 15:30 (measured): at 12:30 the
+    storage flow G_stu converges onto its lower bound 0, the backward stencil of CasADi's finite
+    differences steps below it, the FMU clamps that with fmi2Warning, which CasADi takes as a
+    failed evaluation (the exact Hessian ends with Invalid_Number_Detected), and the
+    limited-memory Hessian stops at its 1000 iterations on the slow EMPC; casadi_ipopt.py
+    describes both limitations. At 10:30 and 11:30 all four solves reach the engine's optimum."""
     out = tmp_path_factory.mktemp("bench_export_runs")
     subprocess.run(
         [str(ies_bin), "bench", "--export", str(out), "--kinds", "upper,slow", "--horizon", "2",
-         "--fmu", str(ies_fmu)],
+         "--time", "41400", "--fmu", str(ies_fmu)],
         check=True,
         capture_output=True,
     )

@@ -61,8 +61,27 @@ def run_ies(ies_bin, env, fmu, *args, check=True):
     return proc
 
 
+# `fmpy simulate`, as its console script runs it, but ended with os._exit once it returned: a
+# pythonfmu FMU's library stays loaded until exit (NODELETE) and its exit-time code corrupts the
+# heap when the ordinary exit handlers run it, which aborted fmpy now and then after its output
+# was written ("corrupted double-linked list", SIGABRT; as `ies simulate` avoids with _exit).
+FMPY_MAIN = """
+import os, sys
+from fmpy.cli import main
+sys.argv = ["fmpy"] + sys.argv[1:]
+try:
+    code = main() or 0
+except SystemExit as e:
+    code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+sys.stdout.flush()
+sys.stderr.flush()
+os._exit(code)
+"""
+
+
 def run_fmpy(fmu, *args):
-    proc = subprocess.run([str(VENV_BIN / "fmpy"), "simulate", str(fmu), *map(str, args)],
+    proc = subprocess.run([str(VENV_BIN / "python"), "-c", FMPY_MAIN, "simulate", str(fmu),
+                           *map(str, args)],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, f"fmpy simulate failed:\n{proc.stderr}"
     return proc

@@ -8,7 +8,9 @@ use std::path::Path;
 use plotters::prelude::*;
 use scenario::Scenario;
 
-use super::{figure_numbers, file_name, hours, panel, quantity, Line, PlotResult, COLORS, WIDTH};
+use super::chart::{
+    figure_numbers, file_name, hours, panel, quantity, Line, PlotResult, COLORS, WIDTH,
+};
 use crate::closed_loop::{Record, RunOutput};
 use crate::results::{Kind, Summary};
 use plant_model::index::x::{C_SOC, C_SOT, T_BR};

@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use scenario::{Interp, Scenario};
 
-use super::{hours, panel, Line, PlotResult, COLORS, WIDTH};
+use super::chart::{hours, panel, Line, PlotResult, COLORS, WIDTH};
 use crate::closed_loop::RunOutput;
 
 const TIME: &str = "time (h)";

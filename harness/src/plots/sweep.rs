@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{bounds, Line, PlotResult, COLORS, FONT, WIDTH};
+use super::chart::{bounds, Line, PlotResult, COLORS, FONT, WIDTH};
 use crate::stats::{CapacityStats, Spread};
 
 /// One controller's points of a panel: the capacity (%) and the index's spread over the seeds.
