@@ -364,9 +364,8 @@ impl Instance {
     /// # Errors
     /// As [`Instance::do_step`].
     pub fn do_grid_step(&mut self, grid: &CommunicationGrid, k: u64) -> Result<Status> {
-        let t = grid.time(k);
-        let t_next = grid.time(k + 1);
-        self.do_step(t, t_next - t)
+        let (t, h) = grid.step(k);
+        self.do_step(t, h)
     }
 
     /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, or `None` if unavailable.

@@ -79,14 +79,10 @@ pub(crate) fn do_step(call: StepCall, limit: Duration) -> std::io::Result<Outcom
         })?;
     Ok(match result.recv_timeout(limit) {
         Ok(raw) => Outcome::Returned(raw),
-        Err(mpsc::RecvTimeoutError::Timeout) => {
-            ABANDONED.fetch_add(1, Ordering::Relaxed);
-            Outcome::StillRunning
-        }
-        // The thread ended without sending: it panicked, which only a foreign unwind out of the
-        // FMU could cause. Treated as a step that did not return: nothing about the instance is
-        // known any more.
-        Err(mpsc::RecvTimeoutError::Disconnected) => {
+        // Still running at the limit, or (disconnected) the thread ended without sending, which
+        // only a foreign unwind out of the FMU could cause: either way nothing about the
+        // instance is known any more.
+        Err(mpsc::RecvTimeoutError::Timeout | mpsc::RecvTimeoutError::Disconnected) => {
             ABANDONED.fetch_add(1, Ordering::Relaxed);
             Outcome::StillRunning
         }

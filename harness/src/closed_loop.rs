@@ -375,15 +375,11 @@ pub fn run_with(
                 decision,
             });
             if k < steps {
+                let (t, h) = grid.step(k);
                 match step_limit {
-                    Some(limit) => {
-                        let (t, t_next) = (grid.time(k), grid.time(k + 1));
-                        inst.do_step_within(t, t_next - t, limit)?;
-                    }
-                    None => {
-                        inst.do_grid_step(&grid, k)?;
-                    }
-                }
+                    Some(limit) => inst.do_step_within(t, h, limit)?,
+                    None => inst.do_step(t, h)?,
+                };
             }
             Ok(progress(k, steps, &kpis))
         };

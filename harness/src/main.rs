@@ -62,14 +62,11 @@ fn main() -> ExitCode {
         _ => false,
     };
     let code = report(run(cli.command));
-    if fmi_import::abandoned_instances() > 0 {
-        // A step that never returned is still running inside the FMU: its extraction folder
-        // is still open (the step's thread keeps the FMU loaded), and the FMU's code must not
-        // see the exit handlers run under it.
+    // A step that never returned is still running inside its FMU, which keeps that FMU loaded
+    // and extracted: its folder is removed here (for a foreign FMU the destructors removed it
+    // already), and the FMU's code must not see the exit handlers run under it.
+    if foreign_fmu || fmi_import::abandoned_instances() > 0 {
         fmi_import::remove_extraction_folders();
-        end_after_foreign_code(code);
-    }
-    if foreign_fmu {
         end_after_foreign_code(code);
     }
     ExitCode::from(code)

@@ -196,18 +196,24 @@ pub fn draw_seeds(first: u64, n: usize) -> Vec<u64> {
     seeds
 }
 
+/// Why a run of `hours` cannot run, when it is shorter than one communication step.
+pub(crate) fn shorter_than_one_step(hours: f64) -> Option<String> {
+    (hours * 3600.0 < STEP_S).then(|| {
+        format!(
+            "--hours {hours} is shorter than one {STEP_S} s step (at least {} h)",
+            STEP_S / 3600.0
+        )
+    })
+}
+
 /// Checks the command line's numbers (before anything is computed).
 fn check_args(args: &Args) -> Result<(), StudyError> {
     let usage = |m: String| Err(StudyError::Usage(m));
     if !(args.hours > 0.0 && args.hours <= 24.0) {
         return usage(format!("--hours {} must be in (0, 24]", args.hours));
     }
-    if args.hours * 3600.0 < STEP_S {
-        return usage(format!(
-            "--hours {} is shorter than one {STEP_S} s step (at least {} h)",
-            args.hours,
-            STEP_S / 3600.0
-        ));
+    if let Some(why) = shorter_than_one_step(args.hours) {
+        return usage(why);
     }
     if !(args.start_hour >= 0.0 && args.start_hour < 24.0) {
         return usage(format!(

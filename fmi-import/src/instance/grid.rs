@@ -32,6 +32,12 @@ impl CommunicationGrid {
         self.t0 + k as f64 * self.h
     }
 
+    /// The step from point k: `(t_k, t_{k+1} - t_k)` (s), both computed from `k`.
+    pub fn step(&self, k: u64) -> (f64, f64) {
+        let t = self.time(k);
+        (t, self.time(k + 1) - t)
+    }
+
     /// The number of whole steps that fit in `[t0, t_end]`, with a relative tolerance of 1e-9
     /// step so that `0.3 / 0.1` counts as 3 steps.
     pub fn steps_until(&self, t_end: f64) -> u64 {

@@ -318,12 +318,8 @@ fn window(args: &Args) -> Result<(f64, f64), FederateCliError> {
             args.start_hour, args.hours
         )));
     }
-    if args.hours * 3600.0 < STEP_S {
-        return Err(FederateCliError::Usage(format!(
-            "--hours {} is shorter than one {STEP_S} s step (at least {} h)",
-            args.hours,
-            STEP_S / 3600.0
-        )));
+    if let Some(why) = run::shorter_than_one_step(args.hours) {
+        return Err(FederateCliError::Usage(why));
     }
     Ok((args.start_hour * 3600.0, args.hours * 3600.0))
 }
