@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ies" guid="{4750a72d-4928-872d-b7b6-9bcf16f01f67}" description="Grid-connected integrated energy system plant (PV, SOFC, microturbine + absorption chiller, electric chiller, battery, cold water storage, building): 23 states, after Wu, Yin, Pan, Liu (distributed economic MPC of integrated energy systems)" generationTool="ies xtask fmu (fmu-plant 0.1.0)" version="0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ies" guid="{1247b0e7-0008-8760-b7ae-df90a55e3458}" description="Grid-connected integrated energy system plant (PV, SOFC, microturbine + absorption chiller, electric chiller, battery, cold water storage, building): 23 states, after Wu, Yin, Pan, Liu (distributed economic MPC of integrated energy systems)" generationTool="ies xtask fmu (fmu-plant 0.1.0)" version="0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="ies" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="ies" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -251,115 +251,115 @@
     </ScalarVariable>
     <!-- index 40 -->
     <ScalarVariable name="P_pv" valueReference="300" description="PV array power at the maximum power point (paper eq. 1)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="0" max="122.4"/>
     </ScalarVariable>
     <!-- index 41 -->
     <ScalarVariable name="P_fc" valueReference="301" description="FC electrical power (paper eq. 2)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="0" max="197.12"/>
     </ScalarVariable>
     <!-- index 42 -->
     <ScalarVariable name="V_fc" valueReference="302" description="FC stack voltage" causality="output" variability="continuous" initial="calculated">
-      <Real unit="V"/>
+      <Real unit="V" min="0" max="246.4"/>
     </ScalarVariable>
     <!-- index 43 -->
     <ScalarVariable name="P_mt" valueReference="303" description="MT electrical power (paper eq. 3)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="-20" max="100"/>
     </ScalarVariable>
     <!-- index 44 -->
     <ScalarVariable name="P_ba" valueReference="304" description="Battery power, positive when discharging (paper eq. 5)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="-80" max="80"/>
     </ScalarVariable>
     <!-- index 45 -->
     <ScalarVariable name="V_ba" valueReference="305" description="Battery bank voltage" causality="output" variability="continuous" initial="calculated">
-      <Real unit="V"/>
+      <Real unit="V" min="100" max="600"/>
     </ScalarVariable>
     <!-- index 46 -->
     <ScalarVariable name="P_cp" valueReference="306" description="EC compressor power (paper eq. 6)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="0" max="100.8"/>
     </ScalarVariable>
     <!-- index 47 -->
     <ScalarVariable name="P_pmp" valueReference="307" description="Pump power (paper eq. 13)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="0" max="20"/>
     </ScalarVariable>
     <!-- index 48 -->
     <ScalarVariable name="Q_ab" valueReference="308" description="AB cooling power" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="-3800" max="3800"/>
     </ScalarVariable>
     <!-- index 49 -->
     <ScalarVariable name="Q_ec" valueReference="309" description="EC cooling power" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="-5100" max="5100"/>
     </ScalarVariable>
     <!-- index 50 -->
     <ScalarVariable name="Q_st" valueReference="310" description="CS cooling power, positive when discharging" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="-900" max="900"/>
     </ScalarVariable>
     <!-- index 51 -->
     <ScalarVariable name="Q_sl" valueReference="311" description="Cooling power supplied to the building" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="-7200" max="7200"/>
     </ScalarVariable>
     <!-- index 52 -->
     <ScalarVariable name="t_ab" valueReference="312" description="AB chilled water supply temperature (paper eq. 4)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="degC"/>
+      <Real unit="degC" min="-60" max="150"/>
     </ScalarVariable>
     <!-- index 53 -->
     <ScalarVariable name="t_ec" valueReference="313" description="EC chilled water supply temperature (paper eq. 7)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="degC"/>
+      <Real unit="degC" min="-60" max="150"/>
     </ScalarVariable>
     <!-- index 54 -->
     <ScalarVariable name="t_sl" valueReference="314" description="Supply water temperature to the building (paper eq. 9)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="degC"/>
+      <Real unit="degC" min="-60" max="150"/>
     </ScalarVariable>
     <!-- index 55 -->
     <ScalarVariable name="t_cp" valueReference="315" description="Water temperature in the pipe to the cold tank" causality="output" variability="continuous" initial="calculated">
-      <Real unit="degC"/>
+      <Real unit="degC" min="-60" max="150"/>
     </ScalarVariable>
     <!-- index 56 -->
     <ScalarVariable name="t_hp" valueReference="316" description="Water temperature in the pipe to the hot tank" causality="output" variability="continuous" initial="calculated">
-      <Real unit="degC"/>
+      <Real unit="degC" min="-60" max="150"/>
     </ScalarVariable>
     <!-- index 57 -->
     <ScalarVariable name="t_rec" valueReference="317" description="Return water temperature on the chillers side (paper eq. 10)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="degC"/>
+      <Real unit="degC" min="-60" max="150"/>
     </ScalarVariable>
     <!-- index 58 -->
     <ScalarVariable name="t_slc" valueReference="318" description="Chilled water temperature supplied by the chillers (paper eq. 11)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="degC"/>
+      <Real unit="degC" min="-60" max="150"/>
     </ScalarVariable>
     <!-- index 59 -->
     <ScalarVariable name="t_stc" valueReference="319" description="Cold tank temperature" causality="output" variability="continuous" initial="calculated">
-      <Real unit="degC"/>
+      <Real unit="degC" min="-60" max="150"/>
     </ScalarVariable>
     <!-- index 60 -->
     <ScalarVariable name="t_sth" valueReference="320" description="Hot tank temperature" causality="output" variability="continuous" initial="calculated">
-      <Real unit="degC"/>
+      <Real unit="degC" min="-60" max="150"/>
     </ScalarVariable>
     <!-- index 61 -->
     <ScalarVariable name="G_st" valueReference="321" description="Signed CS flow, positive when discharging (after plant guards)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" min="-1" max="1"/>
     </ScalarVariable>
     <!-- index 62 -->
     <ScalarVariable name="G_sl" valueReference="322" description="Supply water flow to the building" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" min="0" max="8.18"/>
     </ScalarVariable>
     <!-- index 63 -->
     <ScalarVariable name="G_all" valueReference="323" description="Circulated water flow (paper eq. 12)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" min="0" max="8.18"/>
     </ScalarVariable>
     <!-- index 64 -->
     <ScalarVariable name="G_r" valueReference="324" description="EC refrigerant mass flow" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kg/s"/>
+      <Real unit="kg/s" min="0" max="1.4"/>
     </ScalarVariable>
     <!-- index 65 -->
     <ScalarVariable name="eta_cp" valueReference="325" description="EC overall compressor efficiency" causality="output" variability="continuous" initial="calculated">
-      <Real/>
+      <Real min="0" max="1"/>
     </ScalarVariable>
     <!-- index 66 -->
     <ScalarVariable name="U_fc" valueReference="326" description="FC fuel utilization 2 K_r I_f / G_H2" causality="output" variability="continuous" initial="calculated">
-      <Real/>
+      <Real min="0" max="2"/>
     </ScalarVariable>
     <!-- index 67 -->
     <ScalarVariable name="P_bar_eff" valueReference="327" description="Battery power reference applied after the plant guard" causality="output" variability="continuous" initial="calculated">
-      <Real unit="kW"/>
+      <Real unit="kW" min="-40" max="40"/>
     </ScalarVariable>
     <!-- index 68 -->
     <ScalarVariable name="der(I_f)" valueReference="400" description="Time derivative of I_f (paper eq. 1a)" causality="local" variability="continuous" initial="calculated">

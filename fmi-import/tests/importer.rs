@@ -577,3 +577,138 @@ fn a_step_that_never_returns_abandons_its_instance_at_the_limit() {
     // The stuck step's folder is the caller's to remove before it exits.
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn dropping_an_instance_terminates_it_only_while_stepping() {
+    // fmi2Terminate is allowed while stepping, not in initialization mode; the fixture logs
+    // each call ("terminated ..." or "illegal call sequence"), so the log shows what Drop did.
+    let capture = captured();
+    let fmu = Fmu::open(lag_fmu("drop-terminate")).unwrap();
+    let lines_of = |name: &str| -> Vec<String> {
+        let tag = format!("[{name}]");
+        let lines = capture.0.lock().unwrap();
+        lines.iter().filter(|l| l.contains(&tag)).cloned().collect()
+    };
+    let terminations = |name: &str| -> Vec<String> {
+        lines_of(name)
+            .into_iter()
+            .filter(|l| l.contains(": terminated ") || l.contains("fmi2Terminate:"))
+            .collect()
+    };
+
+    // The fixture refuses a terminate in initialization mode, so the case below can fail.
+    let mut probe = fmu.instantiate("drop-probe", true).unwrap();
+    probe.setup_experiment(None, 0.0, None).unwrap();
+    probe.enter_initialization_mode().unwrap();
+    assert!(probe.terminate().is_err());
+    assert!(
+        terminations("drop-probe")
+            .iter()
+            .any(|l| l.contains("fmi2Terminate: illegal call sequence")),
+        "{:?}",
+        lines_of("drop-probe")
+    );
+    drop(probe);
+
+    // Dropped in initialization mode (a run refused before its first step): no terminate.
+    let mut init = fmu.instantiate("drop-in-init", true).unwrap();
+    init.setup_experiment(None, 0.0, None).unwrap();
+    init.enter_initialization_mode().unwrap();
+    assert_eq!(init.phase(), Phase::Initialization);
+    drop(init);
+    assert!(
+        terminations("drop-in-init").is_empty(),
+        "{:?}",
+        lines_of("drop-in-init")
+    );
+
+    // Dropped after instantiation only: no terminate either.
+    drop(fmu.instantiate("drop-instantiated", true).unwrap());
+    assert!(terminations("drop-instantiated").is_empty());
+
+    // Dropped while stepping: terminated once, at the time reached.
+    let mut stepping = fmu.instantiate("drop-stepping", true).unwrap();
+    stepping.setup_experiment(None, 0.0, None).unwrap();
+    stepping.enter_initialization_mode().unwrap();
+    stepping.exit_initialization_mode().unwrap();
+    stepping.do_step(0.0, 0.25).unwrap();
+    drop(stepping);
+    assert_eq!(
+        terminations("drop-stepping"),
+        ["[drop-stepping] logAll: terminated drop-stepping at t = 0.25".to_owned()]
+    );
+
+    // Terminated by the caller, then dropped: not terminated a second time.
+    let mut done = fmu.instantiate("drop-terminated", true).unwrap();
+    done.setup_experiment(None, 0.0, None).unwrap();
+    done.enter_initialization_mode().unwrap();
+    done.exit_initialization_mode().unwrap();
+    done.do_step(0.0, 0.1).unwrap();
+    done.terminate().unwrap();
+    drop(done);
+    assert_eq!(
+        terminations("drop-terminated").len(),
+        1,
+        "{:?}",
+        lines_of("drop-terminated")
+    );
+}
+
+#[test]
+fn a_fractional_value_for_an_integer_or_boolean_input_is_refused_with_its_row_and_time() {
+    use fmi_import::simulation::check_inputs;
+    use fmi_import::{simulate, InputTable, SimulationOptions};
+    let fmu = Fmu::open(lag_fmu("fractional")).unwrap();
+    // bias is an Integer input, on a Boolean one; u (Real) may take any value.
+    for (column, values, row, time, value, kind) in [
+        ("bias", [0.0, 3.0, 0.5], 2, 1.0, 0.5, "Integer"),
+        ("bias", [0.0, -2.25, 1.0], 1, 0.5, -2.25, "Integer"),
+        ("on", [1.0, 0.999, 1.0], 1, 0.5, 0.999, "Boolean"),
+        ("bias", [0.0, 3e10, 1.0], 1, 0.5, 3e10, "Integer"),
+    ] {
+        let table = || {
+            InputTable::new(
+                vec![0.0, 0.5, 1.0],
+                vec!["u".into(), column.into()],
+                vec![vec![0.25, 0.5, 0.75], values.to_vec()],
+            )
+            .unwrap()
+        };
+        let check = |e: Error| match e {
+            Error::FractionalInput {
+                name,
+                kind: k,
+                row: r,
+                time: t,
+                value: v,
+            } => {
+                assert_eq!((name.as_str(), k, r, t), (column, kind, row, time));
+                assert_eq!(v, value);
+            }
+            other => panic!("{column} {values:?}: {other:?}"),
+        };
+        check(check_inputs(fmu.model_description(), &table()).expect_err("fractional"));
+        // simulate refuses it before any step (nothing truncated, nothing run).
+        let options = SimulationOptions {
+            stop_time: Some(1.0),
+            output_interval: Some(0.5),
+            input: Some(table()),
+            ..SimulationOptions::default()
+        };
+        let mut steps = 0;
+        check(simulate(&fmu, &options, &mut |_| steps += 1).expect_err("fractional"));
+        assert_eq!(steps, 0);
+    }
+    // Whole numbers in the same columns are accepted.
+    let whole = InputTable::new(
+        vec![0.0, 0.5, 1.0],
+        vec!["u".into(), "bias".into(), "on".into()],
+        vec![
+            vec![0.1, 0.2, 0.3],
+            vec![0.0, -2.0, 3.0],
+            vec![1.0, 0.0, 1.0],
+        ],
+    )
+    .unwrap();
+    check_inputs(fmu.model_description(), &whole).unwrap();
+}

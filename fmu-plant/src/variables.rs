@@ -390,14 +390,19 @@ pub fn table(op: &OperatingPoint, params: &Params) -> Vec<FmuVariable> {
         )
     });
     for (i, spec) in QUANTITIES.iter().enumerate() {
-        let role = Role::Quantity(i);
-        v.push(calculated(
-            spec.name.to_owned(),
-            offset(vr::QUANTITY, i),
-            role,
-            unit_of(spec),
-            spec.description.to_owned(),
-        ));
+        // The unit's physical range at the default parameters (plant-model's table), as the
+        // states': an output outside it is no longer physics.
+        v.push(FmuVariable {
+            min: spec.physical_min,
+            max: spec.physical_max,
+            ..calculated(
+                spec.name.to_owned(),
+                offset(vr::QUANTITY, i),
+                Role::Quantity(i),
+                unit_of(spec),
+                spec.description.to_owned(),
+            )
+        });
     }
     for (i, spec) in STATES.iter().enumerate() {
         let description = format!("Time derivative of {} (paper eq. 1a)", spec.name);

@@ -41,6 +41,8 @@ struct Parsed {
     guid: String,
     names: Vec<String>,
     causality: Vec<String>,
+    /// `min`, `max` and `start` of each variable's type element (`Real`, `Integer`).
+    ranges: Vec<[Option<f64>; 3]>,
     sections: BTreeMap<String, Unknowns>,
 }
 
@@ -50,6 +52,7 @@ fn parse(xml: &str) -> Parsed {
         guid: String::new(),
         names: vec![],
         causality: vec![],
+        ranges: vec![],
         sections: BTreeMap::new(),
     };
     let mut section = String::new();
@@ -74,6 +77,11 @@ fn parse(xml: &str) -> Parsed {
                         p.names.push(attr("name").unwrap());
                         p.causality.push(attr("causality").unwrap());
                     }
+                    "Real" | "Integer" => {
+                        let number = |k: &str| attr(k).map(|v| v.parse::<f64>().unwrap());
+                        p.ranges
+                            .push([number("min"), number("max"), number("start")]);
+                    }
                     "Outputs" | "Derivatives" | "InitialUnknowns" => section = tag.clone(),
                     "Unknown" => {
                         let index: usize = attr("index").unwrap().parse().unwrap();
@@ -91,6 +99,31 @@ fn parse(xml: &str) -> Parsed {
         }
     }
     p
+}
+
+#[test]
+fn every_input_and_output_declares_its_physical_range() {
+    let p = parse(&committed());
+    assert_eq!(p.ranges.len(), p.names.len());
+    let mut declared = 0;
+    for ((name, causality), [min, max, start]) in p.names.iter().zip(&p.causality).zip(&p.ranges) {
+        if causality != "input" && causality != "output" {
+            continue;
+        }
+        let (Some(min), Some(max)) = (min, max) else {
+            panic!("{causality} {name} has no min and max: {min:?} {max:?}");
+        };
+        assert!(min.is_finite() && max.is_finite() && min < max, "{name}");
+        if let Some(start) = start {
+            assert!(
+                min <= start && start <= max,
+                "{name}: start {start} outside [{min}, {max}]"
+            );
+        }
+        declared += 1;
+    }
+    // 7 u, 4 w, 4 z, 23 states, P_sl and the 28 unit quantities.
+    assert_eq!(declared, 7 + 4 + 4 + 23 + 1 + 28);
 }
 
 #[test]

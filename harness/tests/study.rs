@@ -393,3 +393,31 @@ fn the_command_line_refuses_what_cannot_run_with_the_range() {
     let e = stderr(&o);
     assert_eq!(e.matches("not 7").count(), 1, "{e}");
 }
+
+#[test]
+fn bench_refuses_a_time_outside_the_day_with_the_range_before_any_compute() {
+    let cwd = tempfile::tempdir().unwrap();
+    // No FMU where the command would look: a refusal that came after the set-up would name it.
+    let missing = cwd.path().join("no.fmu");
+    for (time, expected) in [
+        ("-1", "--time -1 must be in [600, 86400) s"),
+        ("-3600.5", "--time -3600.5 must be in [600, 86400) s"),
+        ("599", "--time 599 must be in [600, 86400) s"),
+        ("86400", "--time 86400 must be in [600, 86400) s"),
+        ("NaN", "--time NaN must be in [600, 86400) s"),
+    ] {
+        let o = ies(
+            cwd.path(),
+            &["bench", "--time", time, "--fmu", missing.to_str().unwrap()],
+        );
+        assert!(!o.status.success(), "{time}");
+        let e = stderr(&o);
+        assert!(e.contains(expected), "{time}: {e}");
+        assert!(!e.contains("no.fmu"), "{time}: {e}");
+    }
+    assert_eq!(
+        std::fs::read_dir(cwd.path()).unwrap().count(),
+        0,
+        "nothing written"
+    );
+}

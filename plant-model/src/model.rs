@@ -7,11 +7,15 @@
 use crate::params::{Params, C_W};
 use crate::scalar::{k, Scalar};
 use crate::units::{battery, building, chiller, mtab, network, pump, pv, sofc, storage};
-use crate::variables::VarSpec;
+use crate::variables::{
+    VarSpec, G_ALL_MAX, G_R_MAX, G_STU_MAX, P_BAR_MAX, P_BA_MAX, P_CP_MAX, P_FC_MAX, P_MT_RANGE,
+    P_PMP_MAX, P_PV_MAX, Q_AB_MAX, Q_EC_MAX, Q_SL_MAX, Q_ST_MAX, T_MAX, T_MIN, U_FC_MAX,
+    V_BA_RANGE, V_FC_MAX,
+};
 use crate::{NU, NW, NX, NY, NZ};
 
 macro_rules! quantities {
-    ($( $field:ident : $name:literal, $unit:literal, $desc:literal; )*) => {
+    ($( $field:ident : $name:literal, $unit:literal, $desc:literal, $range:expr; )*) => {
         /// Unit-level quantities of the plant (the paper's Table 1 and more), for one evaluation.
         #[derive(Debug, Clone, Copy, PartialEq)]
         pub struct Quantities<T> {
@@ -20,7 +24,7 @@ macro_rules! quantities {
 
         /// Metadata of the [`Quantities`] fields, in field order.
         pub const QUANTITIES: [VarSpec; [$($name),*].len()] = [
-            $( VarSpec::unbounded($name, $unit, $desc), )*
+            $( VarSpec::quantity($name, $unit, $desc, $range), )*
         ];
 
         impl<T: Copy> Quantities<T> {
@@ -33,34 +37,34 @@ macro_rules! quantities {
 }
 
 quantities! {
-    p_pv: "P_pv", "kW", "PV array power at the maximum power point (paper eq. 1)";
-    p_fc: "P_fc", "kW", "FC electrical power (paper eq. 2)";
-    v_fc: "V_fc", "V", "FC stack voltage";
-    p_mt: "P_mt", "kW", "MT electrical power (paper eq. 3)";
-    p_ba: "P_ba", "kW", "Battery power, positive when discharging (paper eq. 5)";
-    v_ba: "V_ba", "V", "Battery bank voltage";
-    p_cp: "P_cp", "kW", "EC compressor power (paper eq. 6)";
-    p_pmp: "P_pmp", "kW", "Pump power (paper eq. 13)";
-    q_ab: "Q_ab", "kW", "AB cooling power";
-    q_ec: "Q_ec", "kW", "EC cooling power";
-    q_st: "Q_st", "kW", "CS cooling power, positive when discharging";
-    q_sl: "Q_sl", "kW", "Cooling power supplied to the building";
-    t_ab: "t_ab", "degC", "AB chilled water supply temperature (paper eq. 4)";
-    t_ec: "t_ec", "degC", "EC chilled water supply temperature (paper eq. 7)";
-    t_sl: "t_sl", "degC", "Supply water temperature to the building (paper eq. 9)";
-    t_cp: "t_cp", "degC", "Water temperature in the pipe to the cold tank";
-    t_hp: "t_hp", "degC", "Water temperature in the pipe to the hot tank";
-    t_rec: "t_rec", "degC", "Return water temperature on the chillers side (paper eq. 10)";
-    t_slc: "t_slc", "degC", "Chilled water temperature supplied by the chillers (paper eq. 11)";
-    t_stc: "t_stc", "degC", "Cold tank temperature";
-    t_sth: "t_sth", "degC", "Hot tank temperature";
-    g_st: "G_st", "kg/s", "Signed CS flow, positive when discharging (after plant guards)";
-    g_sl: "G_sl", "kg/s", "Supply water flow to the building";
-    g_all: "G_all", "kg/s", "Circulated water flow (paper eq. 12)";
-    g_r: "G_r", "kg/s", "EC refrigerant mass flow";
-    eta_cp: "eta_cp", "1", "EC overall compressor efficiency";
-    u_fc: "U_fc", "1", "FC fuel utilization 2 K_r I_f / G_H2";
-    p_bar_eff: "P_bar_eff", "kW", "Battery power reference applied after the plant guard";
+    p_pv: "P_pv", "kW", "PV array power at the maximum power point (paper eq. 1)", [0.0, P_PV_MAX];
+    p_fc: "P_fc", "kW", "FC electrical power (paper eq. 2)", [0.0, P_FC_MAX];
+    v_fc: "V_fc", "V", "FC stack voltage", [0.0, V_FC_MAX];
+    p_mt: "P_mt", "kW", "MT electrical power (paper eq. 3)", P_MT_RANGE;
+    p_ba: "P_ba", "kW", "Battery power, positive when discharging (paper eq. 5)", [-P_BA_MAX, P_BA_MAX];
+    v_ba: "V_ba", "V", "Battery bank voltage", V_BA_RANGE;
+    p_cp: "P_cp", "kW", "EC compressor power (paper eq. 6)", [0.0, P_CP_MAX];
+    p_pmp: "P_pmp", "kW", "Pump power (paper eq. 13)", [0.0, P_PMP_MAX];
+    q_ab: "Q_ab", "kW", "AB cooling power", [-Q_AB_MAX, Q_AB_MAX];
+    q_ec: "Q_ec", "kW", "EC cooling power", [-Q_EC_MAX, Q_EC_MAX];
+    q_st: "Q_st", "kW", "CS cooling power, positive when discharging", [-Q_ST_MAX, Q_ST_MAX];
+    q_sl: "Q_sl", "kW", "Cooling power supplied to the building", [-Q_SL_MAX, Q_SL_MAX];
+    t_ab: "t_ab", "degC", "AB chilled water supply temperature (paper eq. 4)", [T_MIN, T_MAX];
+    t_ec: "t_ec", "degC", "EC chilled water supply temperature (paper eq. 7)", [T_MIN, T_MAX];
+    t_sl: "t_sl", "degC", "Supply water temperature to the building (paper eq. 9)", [T_MIN, T_MAX];
+    t_cp: "t_cp", "degC", "Water temperature in the pipe to the cold tank", [T_MIN, T_MAX];
+    t_hp: "t_hp", "degC", "Water temperature in the pipe to the hot tank", [T_MIN, T_MAX];
+    t_rec: "t_rec", "degC", "Return water temperature on the chillers side (paper eq. 10)", [T_MIN, T_MAX];
+    t_slc: "t_slc", "degC", "Chilled water temperature supplied by the chillers (paper eq. 11)", [T_MIN, T_MAX];
+    t_stc: "t_stc", "degC", "Cold tank temperature", [T_MIN, T_MAX];
+    t_sth: "t_sth", "degC", "Hot tank temperature", [T_MIN, T_MAX];
+    g_st: "G_st", "kg/s", "Signed CS flow, positive when discharging (after plant guards)", [-G_STU_MAX, G_STU_MAX];
+    g_sl: "G_sl", "kg/s", "Supply water flow to the building", [0.0, G_ALL_MAX];
+    g_all: "G_all", "kg/s", "Circulated water flow (paper eq. 12)", [0.0, G_ALL_MAX];
+    g_r: "G_r", "kg/s", "EC refrigerant mass flow", [0.0, G_R_MAX];
+    eta_cp: "eta_cp", "1", "EC overall compressor efficiency", [0.0, 1.0];
+    u_fc: "U_fc", "1", "FC fuel utilization 2 K_r I_f / G_H2", [0.0, U_FC_MAX];
+    p_bar_eff: "P_bar_eff", "kW", "Battery power reference applied after the plant guard", [-P_BAR_MAX, P_BAR_MAX];
 }
 
 /// Number of unit-level quantities.

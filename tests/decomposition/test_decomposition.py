@@ -188,13 +188,16 @@ def test_small_graph_files_match_brute_force(ies_bin, tmp_path, seed):
 @pytest.mark.parametrize("tau", ['"abc"', "true", "[1]", '{"s": 2}'])
 def test_graph_file_tau_that_is_no_number_is_an_error(ies_bin, tmp_path, tau):
     path = tmp_path / "g.json"
-    path.write_text('{"nodes": [{"id": "x1", "tau": 2.0}, {"id": "x2", "tau": %s},'
-                    ' {"id": "u1"}], "edges": [{"from": "u1", "to": "x1"},'
+    # The bad value stands on line 3: the message names the file, that line and the value.
+    path.write_text('{"nodes": [\n  {"id": "x1", "tau": 2.0},\n  {"id": "x2", "tau": %s},\n'
+                    '  {"id": "u1"}],\n "edges": [{"from": "u1", "to": "x1"},'
                     ' {"from": "x1", "to": "x2"}]}' % tau)
     proc = subprocess.run([str(ies_bin), "decompose", "--graph", str(path)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode != 0
     assert proc.stdout == ""
+    assert str(path) in proc.stderr, proc.stderr
+    assert "at line 3 column" in proc.stderr, proc.stderr
     assert 'node "x2"' in proc.stderr and '"tau"' in proc.stderr, proc.stderr
     assert json.dumps(json.loads(tau), separators=(",", ":")) in proc.stderr, proc.stderr
 

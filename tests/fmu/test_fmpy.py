@@ -42,10 +42,13 @@ def test_fmpy_simulates_24_h_with_an_input_file(ies_fmu, tmp_path):
         for row in zip(t, s_ra, t_a, p_bar, g_stu, z_st):
             f.write(",".join(str(v) for v in row[:-1]) + f",{int(row[-1])}\n")
     out_csv = tmp_path / "out.csv"
+    # Every output (the states and the calculated quantities), to check their declared ranges.
+    md = read_model_description(str(ies_fmu))
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
     proc = subprocess.run(
         [PY, "-m", "fmpy", "simulate", str(ies_fmu), "--input-file", str(csv),
          "--stop-time", "86400", "--output-interval", "5", "--output-file", str(out_csv),
-         "--output-variables", "P_sl", "t_br", "C_soc", "C_sot", "P_pv", "S_ra"],
+         "--output-variables", *[v.name for v in outputs], "S_ra"],
         capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     res = np.genfromtxt(out_csv, delimiter=",", names=True)
@@ -60,6 +63,13 @@ def test_fmpy_simulates_24_h_with_an_input_file(ies_fmu, tmp_path):
     assert np.all(res["P_pv"][noon] > 30.0)
     assert res["C_soc"][res["time"] == 6 * 3600][0] > res["C_soc"][0] + 0.05
     assert 15.0 < res["t_br"].min() and res["t_br"].max() < 35.0
+    # Every output stays within the physical range the modelDescription declares for it.
+    assert len(outputs) == 23 + 1 + 28
+    for v in outputs:
+        lo, hi = float(v.min), float(v.max)
+        values = res[v.name]
+        assert np.all(np.isfinite(values)), v.name
+        assert lo <= values.min() and values.max() <= hi, (v.name, values.min(), values.max(), lo, hi)
 
 
 def _slave(fmu_path, name="s"):

@@ -57,6 +57,10 @@ rejected (bad data, never clamped; the same rounding allowance).</li>
 <b>fmi2Error</b>. A step whose end state lies outside it (beyond a slack of {slack:e} times the state's typical
 magnitude): <b>fmi2Discard</b> naming the state, and the state stays at the communication point.</li>
 <li>Integer inputs z other than 0 or 1: <b>fmi2Error</b>, value rejected.</li>
+<li>Calculated outputs (P_sl and the unit quantities P_pv .. P_bar_eff) declare the physical range [min, max] of
+their unit at the default parameters (what the unit can give with its inputs and disturbances in their physical
+ranges). They are functions of the checked states and inputs and are not checked again: a value outside it is
+returned as computed (a changed parameter, such as more PV modules, moves the range).</li>
 <li>States (settable before <code>fmi2ExitInitializationMode</code>; in Model Exchange also in event and
 continuous-time mode, like <code>fmi2SetContinuousStates</code>) and parameters (fixed: settable before
 <code>fmi2ExitInitializationMode</code> only, finite and positive): otherwise <b>fmi2Error</b>, value rejected.

@@ -20,8 +20,9 @@ pub struct Args {
     /// Instance kinds to run (default: all).
     #[arg(long, value_delimiter = ',')]
     pub kinds: Vec<String>,
-    /// Time of day of the instances, s (default: the scenario's design hour).
-    #[arg(long)]
+    /// Time of day of the instances, s, in [600, 86400): the closed-loop instances are taken
+    /// from a run of the 600 s before (default: half past the scenario's design hour).
+    #[arg(long, allow_negative_numbers = true)]
     pub time: Option<f64>,
     /// Override every instance's horizon N (small instances for quick cross-checks).
     #[arg(long)]
@@ -54,6 +55,21 @@ pub const DEFAULT_KINDS: [&str; 5] = ["fast1", "fast2", "fast3", "upper", "slow"
 /// How long the closed loop runs before the `upper` and `slow` instances are taken from it, s:
 /// ten samples of the layer, so that the call starts from the controller's shifted warm start.
 pub const RUN_LEAD_S: f64 = 600.0;
+
+/// The `--time` values an instance can be taken at, s: a closed loop of [`RUN_LEAD_S`] must fit
+/// before it, and the instance must start within the day.
+pub const TIME_RANGE: std::ops::Range<f64> = RUN_LEAD_S..86_400.0;
+
+/// `--time` checked against [`TIME_RANGE`]; the message gives the range.
+pub fn check_time(time: Option<f64>) -> Result<(), String> {
+    match time {
+        Some(t) if !TIME_RANGE.contains(&t) => Err(format!(
+            "--time {t} must be in [{}, {}) s",
+            TIME_RANGE.start, TIME_RANGE.end
+        )),
+        _ => Ok(()),
+    }
+}
 
 /// The time of day of the instances when `--time` is not given: half past the scenario's design
 /// hour, s.

@@ -53,7 +53,10 @@ use plant_model::Plant;
 use scenario::Scenario;
 
 use crate::locate::locate_fmu;
-pub use args::{default_time, Args, CASE1_CAPACITY, COST_TOL, DEFAULT_KINDS, KINDS, RUN_LEAD_S};
+pub use args::{
+    check_time, default_time, Args, CASE1_CAPACITY, COST_TOL, DEFAULT_KINDS, KINDS, RUN_LEAD_S,
+    TIME_RANGE,
+};
 pub use error::BenchError;
 use instances::{collect_instances, write_json};
 pub use ipopt::IpoptHessian;
@@ -74,6 +77,7 @@ pub fn run(args: &Args) -> Result<(), BenchError> {
             "--horizon and --repeats must be at least 1".into(),
         ));
     }
+    check_time(args.time).map_err(BenchError::Settings)?;
     let plant = Plant::default();
     let scenario = Scenario::default_day()?;
     let realization = scenario.realize(CASE1_CAPACITY)?;

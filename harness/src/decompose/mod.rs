@@ -9,16 +9,17 @@
 
 mod bench;
 mod fmu;
+mod graph_file;
 mod tables;
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use decomposition::export::{report_json, write_adjacency_svg, write_all};
 use decomposition::{
-    decompose, plant_system, Algorithm1Params, DecompositionError, DecompositionParams, Graph,
-    NodeKind, TimeConstantMethod,
+    decompose, plant_system, Algorithm1Params, DecompositionError, DecompositionParams,
+    TimeConstantMethod,
 };
 
 /// Arguments of `ies decompose`.
@@ -71,35 +72,29 @@ pub struct Args {
     /// Run the community-detection benchmark (generated graphs, references) instead.
     #[arg(long, conflicts_with_all = ["graph", "fmu"])]
     bench: bool,
+    /// Options of `--bench`.
+    #[command(flatten)]
+    bench_options: BenchOptions,
+}
+
+/// Options of `ies decompose --bench`, refused without it.
+#[derive(Debug, clap::Args)]
+#[group(requires = "bench", multiple = true)]
+struct BenchOptions {
     /// Benchmark graph sizes (nodes).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "1000,100000,1000000",
-        requires = "bench"
-    )]
+    #[arg(long, value_delimiter = ',', default_value = "1000,100000,1000000")]
     sizes: Vec<usize>,
     /// Benchmark references to run beside ours (networkx, leidenalg; empty for none).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "networkx,leidenalg",
-        requires = "bench"
-    )]
+    #[arg(long, value_delimiter = ',', default_value = "networkx,leidenalg")]
     references: Vec<String>,
     /// Time limit of each reference run, s.
-    #[arg(long, default_value_t = 600.0, requires = "bench")]
+    #[arg(long, default_value_t = 600.0)]
     reference_timeout: f64,
     /// References are skipped on graphs with more nodes than this.
-    #[arg(long, default_value_t = 100_000, requires = "bench")]
+    #[arg(long, default_value_t = 100_000)]
     reference_max_nodes: usize,
     /// Benchmark folder (edge lists, reference labels, decompose-bench.json).
-    #[arg(
-        long,
-        value_name = "DIR",
-        default_value = "results/decompose-bench",
-        requires = "bench"
-    )]
+    #[arg(long, value_name = "DIR", default_value = "results/decompose-bench")]
     bench_dir: PathBuf,
 }
 
@@ -143,19 +138,6 @@ pub enum Error {
         #[source]
         source: serde_json::Error,
     },
-    /// A node's `tau` in the graph file is neither a number nor null.
-    #[error(
-        "reading time constants from the graph file {path}: node {node:?} has \"tau\": {value}, \
-         expected a time constant in s (a number) or null (an integrator)"
-    )]
-    GraphTauValue {
-        /// The file.
-        path: String,
-        /// The node's id.
-        node: String,
-        /// The offending value, as JSON.
-        value: String,
-    },
     /// Building the FMU's graph failed.
     #[error("building the graph of the FMU {path}")]
     Fmu {
@@ -179,75 +161,21 @@ pub enum Error {
     Stdout(#[source] std::io::Error),
 }
 
-/// Reads a graph file and the states' time constants it may carry.
-fn read_graph(path: &Path) -> Result<(Graph, Vec<Option<f64>>), Error> {
-    let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadGraph {
-        path: shown.clone(),
-        source,
-    })?;
-    let is_json = path.extension().is_some_and(|e| e == "json");
-    let graph = if is_json {
-        Graph::from_json_str(&text)
-    } else {
-        Graph::from_edge_list(&text)
-    }
-    .map_err(|source| Error::ParseGraph {
-        path: shown.clone(),
-        source,
-    })?;
-    let mut tau: Vec<Option<f64>> = vec![Some(1.0); graph.nodes_of(NodeKind::State).len()];
-    if is_json {
-        let value: serde_json::Value =
-            serde_json::from_str(&text).map_err(|source| Error::GraphTau {
-                path: shown.clone(),
-                source,
-            })?;
-        let states = graph.nodes_of(NodeKind::State);
-        if let Some(nodes) = value.get("nodes").and_then(|n| n.as_array()) {
-            for node in nodes {
-                let (Some(id), Some(t)) =
-                    (node.get("id").and_then(|v| v.as_str()), node.get("tau"))
-                else {
-                    continue;
-                };
-                let value = match t {
-                    serde_json::Value::Null => None,
-                    serde_json::Value::Number(x) => x.as_f64(),
-                    other => {
-                        return Err(Error::GraphTauValue {
-                            path: shown,
-                            node: id.to_string(),
-                            value: other.to_string(),
-                        })
-                    }
-                };
-                if let Some(k) = graph
-                    .find(id)
-                    .and_then(|i| states.iter().position(|&s| s == i))
-                {
-                    tau[k] = value;
-                }
-            }
-        }
-    }
-    Ok((graph, tau))
-}
-
 /// The benchmark, its table (or JSON) on stdout.
 fn run_bench(args: &Args) -> Result<(), Error> {
+    let options = &args.bench_options;
     let settings = bench::BenchSettings {
-        sizes: args.sizes.clone(),
+        sizes: options.sizes.clone(),
         seed: args.seed,
-        references: args
+        references: options
             .references
             .iter()
             .filter(|r| !r.is_empty())
             .cloned()
             .collect(),
-        reference_timeout: Duration::from_secs_f64(args.reference_timeout.max(0.0)),
-        reference_max_nodes: args.reference_max_nodes,
-        dir: args.bench_dir.clone(),
+        reference_timeout: Duration::from_secs_f64(options.reference_timeout.max(0.0)),
+        reference_max_nodes: options.reference_max_nodes,
+        dir: options.bench_dir.clone(),
     };
     let report = bench::run(&settings).map_err(Error::Bench)?;
     let mut out = std::io::stdout().lock();
@@ -272,7 +200,7 @@ pub fn run(args: &Args) -> Result<(), Error> {
     let mut source = serde_json::json!({"kind": "plant"});
     let (graph, tau, other_tau) = match (&args.graph, &args.fmu) {
         (Some(path), _) => {
-            let (g, t) = read_graph(path)?;
+            let (g, t) = graph_file::read_graph(path)?;
             source = serde_json::json!({"kind": "graph file", "path": path});
             (g, t, None)
         }
