@@ -523,6 +523,15 @@ fn run_and_write(
     dir: &Path,
     factory: &ControllerFactory,
 ) -> Result<RunFile, StudyError> {
+    if let Some(signal) = study.interrupt.requested() {
+        // Still pending when the stop was asked: marked without being set up (opening its FMU
+        // and building its controller only to stop before the first step took minutes over
+        // many pending runs).
+        let end = format!("interrupted by {signal} before its first step");
+        let file = run_file(study, id, end, None, 0.0);
+        write_json(&run_file_path(dir, id.kind), &file)?;
+        return Ok(file);
+    }
     let mut bar = progress.run(id.label());
     let start = Instant::now();
     let outcome = run_one(study, setup, id.kind, settings, &mut bar, factory);
@@ -573,23 +582,34 @@ fn run_and_write(
             report::write_csv(r, w).map_err(std::io::Error::other)
         })?;
     }
-    let file = RunFile {
+    let file = run_file(study, id, end, run.as_ref(), wall_time_s);
+    write_json(&run_file_path(dir, id.kind), &file)?;
+    Ok(file)
+}
+
+/// The run file of run `id` that ended with `end` (`complete` when it is `"complete"`), after
+/// `run` if it started.
+fn run_file(
+    study: &Study,
+    id: &RunId,
+    end: String,
+    run: Option<&RunOutput>,
+    wall_time_s: f64,
+) -> RunFile {
+    RunFile {
         controller: id.kind.name().to_string(),
         seed: id.seed,
         capacity: id.capacity,
         preview: study.preview.name().to_string(),
-        complete,
+        complete: end == "complete",
         end,
-        kpis: run.as_ref().map(|r| r.kpis),
+        kpis: run.map(|r| r.kpis),
         wall_time_s,
-        controller_fallbacks: run.as_ref().map_or(0, |r| r.fallbacks.count),
+        controller_fallbacks: run.map_or(0, |r| r.fallbacks.count),
         first_controller_failure: run
-            .as_ref()
             .and_then(|r| r.fallbacks.first.as_ref())
             .map(|(t, e)| format!("at {t} s: {e}")),
-    };
-    write_json(&run_file_path(dir, id.kind), &file)?;
-    Ok(file)
+    }
 }
 
 /// One controller through its own FMU instance, stopped at the next step when asked or when a

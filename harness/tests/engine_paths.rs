@@ -8,19 +8,18 @@
 //! Needs the packed FMU, found as `ies run` finds it: `$IES_FMU`, else
 //! `<target dir>/fmu/ies.fmu` (`cargo xtask fmu`; `tests/run-all.sh` builds it first).
 
+mod common;
+
 use std::sync::OnceLock;
 
-use controllers::problems::{Problem, Setup};
-use controllers::supervisory::{self, Supervisory, SupervisorySettings};
-use fmi_import::Fmu;
+use controllers::supervisory::SupervisorySettings;
 use harness::bench::instances::{collect_instances, BenchInstance};
 use harness::bench::{default_time, Args, CASE1_CAPACITY};
-use harness::closed_loop::{run, RunOutput, RunSettings};
+use harness::closed_loop::RunOutput;
 use harness::locate::locate_fmu;
 use mpc::{QpComparison, SolveReport, SolveStatus, SqpSettings};
 use plant_model::Plant;
 use scenario::Scenario;
-use schedule::{plan_day, ScheduleSettings};
 
 /// The kinds compared: every MPC of the controllers but the lower trackers (closed loop below).
 const KINDS: [&str; 5] = ["fast1", "fast2", "fast3", "upper", "slow"];
@@ -210,23 +209,6 @@ fn a_forced_failure_falls_back_to_clarabel_and_is_counted() {
 /// P2 of Case 1 with its default settings on one QP path, through the FMU for `duration` s
 /// from `t0`.
 fn supervisory_loop(condensed: bool, t0: f64, duration: f64) -> RunOutput {
-    let plant = Plant::default();
-    let scenario = Scenario::default_day().unwrap();
-    let realization = scenario.realize(CASE1_CAPACITY).unwrap();
-    let schedule = plan_day(
-        &plant,
-        &scenario,
-        &ScheduleSettings::for_capacity(CASE1_CAPACITY),
-    )
-    .unwrap();
-    let setup = Setup::new(
-        plant,
-        scenario.clone(),
-        realization.clone(),
-        schedule.clone(),
-    )
-    .unwrap();
-    let config = supervisory::configuration(Problem::P2, &setup).unwrap();
     let defaults = SupervisorySettings::default();
     let settings = SupervisorySettings {
         upper_sqp: SqpSettings {
@@ -239,23 +221,7 @@ fn supervisory_loop(condensed: bool, t0: f64, duration: f64) -> RunOutput {
         },
         ..defaults
     };
-    let mut p2 = Supervisory::new(&config, &setup, settings).unwrap();
-    let fmu = Fmu::open(locate_fmu(None).expect("ies.fmu")).unwrap();
-    let run_settings = RunSettings {
-        t0,
-        duration,
-        step: 5.0,
-    };
-    run(
-        &fmu,
-        &scenario,
-        &realization,
-        &schedule,
-        &mut p2,
-        &run_settings,
-        |_, _, _| {},
-    )
-    .unwrap()
+    common::p2_case1(settings, t0, duration)
 }
 
 #[test]

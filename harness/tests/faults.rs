@@ -318,3 +318,250 @@ fn an_fmu_that_cannot_be_opened_is_reported_with_every_cause_once() {
         "{err}"
     );
 }
+
+/// Environment variable that makes [`a_results_writer_killed_mid_write`] the writer child of
+/// [`a_result_killed_mid_write_keeps_the_previous_complete_file`]: the folder to write in and
+/// whether a first complete version is written before the slow one (`DIR:previous` or `DIR`).
+const WRITER_ENV: &str = "IES_TEST_KILLED_WRITER";
+
+/// Rows of the slowly written result (5 ms each: the write takes about 2 s).
+const SLOW_ROWS: usize = 400;
+
+fn result_text(version: &str, rows: usize) -> String {
+    let mut text = String::from("time,P_sl\n");
+    for k in 0..rows {
+        text.push_str(&format!("{},{version}.{k}\n", 5 * k));
+    }
+    text
+}
+
+/// The writer child: run only by the test below, in a process of its own that the test kills.
+#[test]
+#[ignore = "the writer child of a_result_killed_mid_write_keeps_the_previous_complete_file"]
+fn a_results_writer_killed_mid_write() {
+    use std::io::Write as _;
+    let Ok(arg) = std::env::var(WRITER_ENV) else {
+        return;
+    };
+    let (dir, previous) = match arg.strip_suffix(":previous") {
+        Some(dir) => (PathBuf::from(dir), true),
+        None => (PathBuf::from(arg), false),
+    };
+    let path = dir.join("schedule.csv");
+    if previous {
+        harness::outdir::write_atomic(&path, result_text("v1", 50).as_bytes()).unwrap();
+    }
+    // The result every run writes goes through this writer: one row at a time, flushed, so
+    // that the file under its temporary name grows while the parent watches.
+    harness::outdir::write_atomic_with(&path, |w| {
+        for line in result_text("v2", SLOW_ROWS).lines() {
+            writeln!(w, "{line}")?;
+            w.flush()?;
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        Ok(())
+    })
+    .unwrap();
+}
+
+#[test]
+fn a_result_killed_mid_write_keeps_the_previous_complete_file() {
+    for previous in [true, false] {
+        let dir = tempfile::tempdir().unwrap();
+        let arg = format!(
+            "{}{}",
+            dir.path().display(),
+            if previous { ":previous" } else { "" }
+        );
+        let mut child = Command::new(std::env::current_exe().unwrap())
+            .args(["--ignored", "--exact", "a_results_writer_killed_mid_write"])
+            .env(WRITER_ENV, &arg)
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let temporary = dir.path().join(format!(".schedule.csv.tmp-{}", child.id()));
+        // Kill it (SIGKILL: no destructor, no clean-up) once a part of the new version is on
+        // disk under the temporary name: in the middle of the write.
+        let start = std::time::Instant::now();
+        let result = dir.path().join("schedule.csv");
+        // The slow version's temporary (the first, complete version is renamed into place
+        // before it starts; it is shorter than this).
+        let partial = |p: &Path| std::fs::metadata(p).is_ok_and(|m| m.len() > 1000);
+        while !(partial(&temporary) && (result.exists() || !previous)) {
+            assert!(start.elapsed().as_secs() < 60, "the writer never started");
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "the writer ended early"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        child.kill().unwrap();
+        let status = child.wait().unwrap();
+        assert!(!status.success(), "killed before it finished");
+
+        if previous {
+            // The previous version, complete, byte for byte.
+            assert_eq!(
+                std::fs::read_to_string(&result).unwrap(),
+                result_text("v1", 50)
+            );
+        } else {
+            assert!(!result.exists(), "no result rather than half of one");
+        }
+        // The killed write is left only under its temporary name, and it was half-written:
+        // a writer that wrote in place would have left this half as the result.
+        let left = std::fs::read_to_string(&temporary).unwrap();
+        let full = result_text("v2", SLOW_ROWS);
+        assert!(left.len() < full.len() && full.starts_with(&left));
+        let mut names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        let mut expected = vec![temporary
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned()];
+        if previous {
+            expected.push("schedule.csv".into());
+        }
+        assert_eq!(names, expected);
+        // No reader takes the temporary for a result: results are read by their exact names
+        // (`layout::csv_path`, `layout::run_file_path`), and the temporary's name is hidden
+        // and ends in neither `.csv` nor `.json`.
+        let name = &expected[0];
+        assert!(name.starts_with('.') && !name.ends_with(".csv") && !name.ends_with(".json"));
+        // A later run writes its result over the killed one's without touching its temporary.
+        harness::outdir::write_atomic(&result, result_text("v3", 10).as_bytes()).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&result).unwrap(),
+            result_text("v3", 10)
+        );
+        assert_eq!(std::fs::read_to_string(&temporary).unwrap(), left);
+    }
+}
+
+/// P2 through ies.fmu from 12:00 for `minutes` with its settings edited by `edit`.
+fn p2_with(
+    edit: impl FnOnce(&mut controllers::supervisory::SupervisorySettings),
+    minutes: f64,
+) -> harness::closed_loop::RunOutput {
+    let mut settings = controllers::supervisory::SupervisorySettings::default();
+    edit(&mut settings);
+    common::p2_case1(settings, 12.0 * 3600.0, minutes * 60.0)
+}
+
+#[test]
+fn a_real_mpc_whose_qps_fail_falls_back_at_each_failing_call_and_the_run_completes() {
+    // The upper layer's SQP with its Hessian shifted by -1 on the diagonal: its QPs are not
+    // convex, and the interior-point backend ends each without a usable solution (the SQP's
+    // status Fallback). No wrapper: the failure comes from the engine, at the controller's
+    // real calls through ies.fmu.
+    let out = p2_with(|s| s.upper_sqp.hessian.regularization = -1.0, 4.0);
+    // The run completes: 4 minutes of 5 s steps.
+    assert_eq!(out.records.len(), 49);
+    let metric = |r: &harness::closed_loop::Record, name: &str| {
+        r.decision
+            .metrics
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+    };
+    let upper_calls: Vec<&harness::closed_loop::Record> = out
+        .records
+        .iter()
+        .filter(|r| {
+            r.decision
+                .solve_times
+                .iter()
+                .any(|(a, _)| a == controllers::closed_loop::UPPER_AGENT)
+        })
+        .collect();
+    // The upper layer runs every 60 s: at 0, 60, 120 and 180 s.
+    assert_eq!(upper_calls.len(), 4);
+    for r in &upper_calls {
+        // Each call fell back (the engine's shifted previous plan, or its initial guess at
+        // the first call) and was counted at that call.
+        assert_eq!(metric(r, "fallback upper"), Some(1.0), "t = {}", r.time);
+        assert!(r.decision.fallbacks >= 1, "t = {}", r.time);
+        // The plant got inputs within the bounds of their modes and ran on.
+        let b = controllers::shared::input_bounds(&r.z);
+        for (&u, [lo, hi]) in r.u.iter().zip(b) {
+            assert!(
+                lo <= u && u <= hi,
+                "t = {}: {u} outside [{lo}, {hi}]",
+                r.time
+            );
+        }
+    }
+    // Counted per run: the run's fallback figure (summary.json, tables.md) has every failed
+    // upper call.
+    let summary = harness::results::ProblemSummary::of(&out);
+    assert!(
+        summary.fallbacks >= upper_calls.len() as u64,
+        "{}",
+        summary.fallbacks
+    );
+    // The controller itself handled them: none reached the master's own fallback.
+    assert_eq!(out.fallbacks.count, 0);
+
+    // The same run with the default settings does not fall back: the failure above is the
+    // settings', not the scenario's.
+    let normal = p2_with(|_| {}, 1.0);
+    assert!(normal
+        .records
+        .iter()
+        .all(|r| metric(r, "fallback upper") != Some(1.0)));
+}
+
+#[test]
+fn runs_still_pending_at_a_sigint_are_marked_without_being_set_up() {
+    let cwd = tempfile::tempdir().unwrap();
+    let fmu = harness::run::locate_fmu(None).expect("ies.fmu");
+    // Three realizations of P1 one after another (one job): interrupted in the first.
+    let child = ies(cwd.path())
+        .args(["run", "--problems", "P1", "--seeds", "3", "--jobs", "1"])
+        .args(["--hours", "0.5", "--out", "study"])
+        .args(["--fmu", fmu.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let (status, signalled, lines) = common::signal_at_line(child, &["P1", "  5 %"], "-INT");
+    let text = lines.join("\n");
+    assert!(signalled, "the first run never reached 5 %: {text}");
+    assert!(!status.success(), "{text}");
+    assert!(text.contains("stopped by SIGINT"), "{text}");
+
+    let study = cwd.path().join("study");
+    let mut ends = Vec::new();
+    for e in std::fs::read_dir(&study).unwrap() {
+        let dir = e.unwrap().path();
+        if !dir.join("settings.json").is_file() {
+            continue;
+        }
+        let run = common::read_json(&dir.join("P1.run.json"));
+        assert_eq!(run["complete"], false, "{run}");
+        let end = run["end"].as_str().unwrap().to_owned();
+        // A run set up and stopped has its rows; a pending one has none, and no CSV.
+        assert_eq!(
+            dir.join("P1.csv").exists(),
+            run["kpis"].is_object(),
+            "{}: {run}",
+            dir.display()
+        );
+        ends.push(end);
+    }
+    ends.sort();
+    assert_eq!(ends.len(), 3, "{ends:?}");
+    let pending = "interrupted by SIGINT before its first step";
+    assert_eq!(ends.iter().filter(|e| *e == pending).count(), 2, "{ends:?}");
+    assert!(
+        ends.iter()
+            .any(|e| e.starts_with("interrupted by SIGINT at") && e.contains("steps)")),
+        "{ends:?}"
+    );
+    assert_eq!(summary(&study)["complete"], false);
+    no_import_folders(cwd.path());
+}

@@ -2,6 +2,8 @@
 //! interrupted run's partial results, shards merged into the study one process writes, and the
 //! command line's refusals. Windows of a few minutes (the full day is the main job).
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -144,7 +146,7 @@ fn interrupted_by(signal: &str) {
     let cwd = tempfile::tempdir().unwrap();
     let fmu = fmu();
     let out = cwd.path().join("study");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_ies"))
+    let child = Command::new(env!("CARGO_BIN_EXE_ies"))
         .current_dir(cwd.path())
         .env("TMPDIR", cwd.path())
         .args([
@@ -162,27 +164,7 @@ fn interrupted_by(signal: &str) {
         .spawn()
         .unwrap();
     // Plain progress lines (stderr is a pipe): wait for the run to be under way.
-    let err = child.stderr.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        use std::io::BufRead;
-        let mut lines = Vec::new();
-        let mut signalled = false;
-        for line in std::io::BufReader::new(err).lines() {
-            let line = line.unwrap();
-            if !signalled && line.contains("P1 c=25%") && line.contains("  5 %") {
-                let pid = child.id().to_string();
-                assert!(Command::new("kill")
-                    .args([&flag, &pid])
-                    .status()
-                    .unwrap()
-                    .success());
-                signalled = true;
-            }
-            lines.push(line);
-        }
-        (child.wait().unwrap(), lines)
-    });
-    let (status, lines) = reader.join().unwrap();
+    let (status, _, lines) = common::signal_at_line(child, &["P1 c=25%", "  5 %"], &flag);
     let text = lines.join("\n");
     assert!(
         !status.success(),
