@@ -565,3 +565,38 @@ fn runs_still_pending_at_a_sigint_are_marked_without_being_set_up() {
     assert_eq!(summary(&study)["complete"], false);
     no_import_folders(cwd.path());
 }
+
+/// `ies simulate` of ies.fmu from 0 to 15 s in 5 s steps driven by the input file `csv`.
+fn simulate_with_inputs(cwd: &Path, csv: &Path) -> Output {
+    let fmu = harness::run::locate_fmu(None).expect("ies.fmu");
+    ies(cwd)
+        .args(["simulate", fmu.to_str().unwrap(), "--input"])
+        .arg(csv)
+        .args(["--stop", "15", "--step", "5"])
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_fractional_integer_input_is_refused_with_its_line_of_the_csv_file() {
+    let cwd = tempfile::tempdir().unwrap();
+    // z_fc is an Integer input; 0.5 stands on line 5 (row 2: the blank line is skipped, so
+    // the line is not the row plus a header).
+    let csv = cwd.path().join("inputs.csv");
+    std::fs::write(&csv, "time,z_fc\n0,1\n\n5,1\n10,0.5\n15,1\n").unwrap();
+    let o = simulate_with_inputs(cwd.path(), &csv);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("line 5: column \"z_fc\": 0.5 is not a whole number"),
+        "{err}"
+    );
+    assert!(err.contains("inputs.csv"), "{err}");
+    assert_eq!(err.matches("0.5 is not a whole number").count(), 1, "{err}");
+    assert!(o.stdout.is_empty(), "nothing simulated");
+    // A whole number there is accepted: the same file runs.
+    std::fs::write(&csv, "time,z_fc\n0,1\n\n5,1\n10,0\n15,1\n").unwrap();
+    let o = simulate_with_inputs(cwd.path(), &csv);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    no_import_folders(cwd.path());
+}
