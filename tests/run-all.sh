@@ -39,12 +39,47 @@ cargo clippy --workspace --all-targets --quiet -- -D warnings
 step "FMU (cargo xtask fmu)"
 cargo xtask fmu
 export IES_FMU="${CARGO_TARGET_DIR:-$root/target}/fmu/ies.fmu"
-step "cargo test"
-cargo test --workspace --quiet 2>&1 | tee /tmp/ies-cargo-test.log
+# One build of every test target, with fmi-import's `fmi-crate` feature: its test runs the same
+# FMUs through the `fmi` crate, a second and independent importer. (Built in the same cargo run as
+# the rest, the `fmi` crate compiles beside the workspace instead of in a second build after it.)
+features=(--features fmi-import/fmi-crate)
+step "cargo test: build"
+cargo test --workspace "${features[@]}" --no-run --quiet
 # The harness's integration tests made the `ies` binary (test profile); pytest uses it as it is.
 export IES_BIN="${CARGO_TARGET_DIR:-$root/target}/debug/ies"
-step "cargo test: fmi-import against the fmi crate (second, independent importer)"
-cargo test -p fmi-import --features fmi-crate --quiet --test fmi_crate
+step "cargo test: run"
+# The federation tests spend most of their time waiting on HELICS timeouts and their brokers
+# (16 s of CPU in 104 s of wall time, measured): they run beside the other tests, not after them.
+# Every test target is named on the command line but those, so nothing is run twice or left out.
+side=(federate)
+own_targets=()
+while IFS= read -r name; do
+    own_targets+=(--test "$name")
+done < <(cargo metadata --format-version 1 --no-deps --quiet | python3 -c '
+import json, sys
+side = set(sys.argv[1:])
+for package in json.load(sys.stdin)["packages"]:
+    for target in package["targets"]:
+        if "test" in target["kind"] and target["name"] not in side:
+            print(target["name"])' "${side[@]}")
+side_log=$(mktemp)
+side_targets=()
+for name in "${side[@]}"; do side_targets+=(--test "$name"); done
+cargo test --workspace "${features[@]}" --quiet "${side_targets[@]}" >"$side_log" 2>&1 &
+side_pid=$!
+status=0
+{ cargo test --workspace "${features[@]}" --quiet --lib --bins "${own_targets[@]}" \
+    && cargo test --workspace "${features[@]}" --quiet --doc; } 2>&1 | tee /tmp/ies-cargo-test.log \
+    || status=$?
+side_status=0
+wait "$side_pid" || side_status=$?
+echo "-- ${side[*]} (run beside the others):"
+cat "$side_log" | tee -a /tmp/ies-cargo-test.log
+rm -f "$side_log"
+if (( status != 0 || side_status != 0 )); then
+    echo "cargo test failed (the others: exit $status; ${side[*]}: exit $side_status)" >&2
+    exit 1
+fi
 step "cross-tool tests (pytest)"
 "$venv/bin/python" -m pytest -q tests
 step "done"
