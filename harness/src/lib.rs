@@ -9,6 +9,7 @@ pub mod aggregate;
 pub mod bench;
 pub mod closed_loop;
 pub mod controller_name;
+pub mod count_arg;
 pub mod error;
 pub mod federate;
 pub mod interrupt;

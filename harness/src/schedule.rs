@@ -20,14 +20,18 @@ use serde::Serialize;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The paper's case: 1 (25 % capacity), 2 (no grid response) or 3 (with --capacity).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     case: u32,
     /// Regulation capacity c (fraction); required for case 3, whose sweep runs 0 .. 0.30.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     capacity: Option<f64>,
     /// Seed of the realization whose hourly means are shown beside the forecasts (the plan
     /// itself sees only the day-ahead forecasts); default: the scenario's seed.
-    #[arg(long)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_parser = harness::count_arg::at_least::<u64>(0),
+    )]
     seed: Option<u64>,
     /// Print one JSON object instead of a table.
     #[arg(long)]

@@ -33,11 +33,21 @@ pub struct Args {
     /// The plant FMU (default: $IES_FMU, else <target>/fmu/ies.fmu, built if missing).
     #[arg(long)]
     pub fmu: Option<PathBuf>,
-    /// Sessions idle this many seconds are stopped.
-    #[arg(long, default_value_t = 900)]
+    /// Sessions idle this many seconds (at least 1) are stopped.
+    #[arg(
+        long,
+        default_value_t = 900,
+        allow_negative_numbers = true,
+        value_parser = harness::count_arg::at_least::<u64>(1),
+    )]
     pub idle_timeout: u64,
-    /// Sessions at most at once.
-    #[arg(long, default_value_t = 16)]
+    /// Sessions at most at once (at least 1).
+    #[arg(
+        long,
+        default_value_t = 16,
+        allow_negative_numbers = true,
+        value_parser = harness::count_arg::at_least::<usize>(1),
+    )]
     pub max_sessions: usize,
     /// Measure instead of serving: steps per second of one session and of --bench-sessions
     /// concurrent ones (5 s steps, a trivial client on 127.0.0.1), and the server's overhead
@@ -45,10 +55,20 @@ pub struct Args {
     #[arg(long)]
     pub bench: bool,
     /// Steps per session of the benchmark.
-    #[arg(long, default_value_t = 720)]
+    #[arg(
+        long,
+        default_value_t = 720,
+        allow_negative_numbers = true,
+        value_parser = harness::count_arg::at_least::<u64>(1),
+    )]
     pub bench_steps: u64,
     /// Concurrent sessions of the benchmark's second part.
-    #[arg(long, default_value_t = 4)]
+    #[arg(
+        long,
+        default_value_t = 4,
+        allow_negative_numbers = true,
+        value_parser = harness::count_arg::at_least::<usize>(1),
+    )]
     pub bench_sessions: usize,
 }
 

@@ -27,7 +27,7 @@ pub struct Args {
     pub stop: Option<f64>,
     /// Communication step = output interval (s); default as fmpy (DefaultExperiment stepSize,
     /// doubled until at most 1000 steps, else a round value giving 500 to 1000 steps).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub step: Option<f64>,
     /// Input CSV: first column time (s), other columns named after FMU variables.
     #[arg(long)]

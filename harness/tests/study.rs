@@ -403,3 +403,82 @@ fn bench_refuses_a_time_outside_the_day_with_the_range_before_any_compute() {
         "nothing written"
     );
 }
+
+#[test]
+fn whole_number_and_time_options_read_a_sign_and_refuse_it_with_the_range() {
+    // Each of these used to end with clap's "unexpected argument '-1' found".
+    let cwd = tempfile::tempdir().unwrap();
+    let fmu = fmu();
+    let f = fmu.to_str().unwrap();
+    let range = "9223372036854775807";
+    for (args, expected) in [
+        (
+            vec!["decompose", "--communities", "-1"],
+            format!("-1 is not in 0..{range}"),
+        ),
+        (
+            vec!["decompose", "--seed", "-1"],
+            format!("-1 is not in 0..{range}"),
+        ),
+        (
+            vec!["decompose", "--min-loops", "-3"],
+            format!("-3 is not in 0..{range}"),
+        ),
+        (
+            vec!["decompose", "--bench", "--sizes", "1000,-5"],
+            format!("-5 is not in 1..{range}"),
+        ),
+        (
+            vec!["decompose", "--bench", "--reference-timeout", "-1"],
+            "--reference-timeout -1 must be a positive number of seconds".to_string(),
+        ),
+        (
+            vec!["bench", "--horizon", "-1"],
+            format!("-1 is not in 1..{range}"),
+        ),
+        (
+            vec!["bench", "--repeats", "0"],
+            format!("0 is not in 1..{range}"),
+        ),
+        (
+            vec!["simulate", f, "--step", "-1"],
+            "the output interval must be positive (got -1)".to_string(),
+        ),
+        (
+            vec!["schedule", "--case", "3", "--capacity", "-0.1"],
+            "not -0.1".to_string(),
+        ),
+        (
+            vec!["schedule", "--case", "1", "--seed", "-1"],
+            format!("-1 is not in 0..{range}"),
+        ),
+        (
+            vec!["serve", "--max-sessions", "0"],
+            format!("0 is not in 1..{range}"),
+        ),
+        (
+            vec!["serve", "--idle-timeout", "-5"],
+            format!("-5 is not in 1..{range}"),
+        ),
+    ] {
+        let o = ies(cwd.path(), &args);
+        assert!(!o.status.success(), "{args:?}");
+        let e = stderr(&o);
+        assert!(e.contains(&expected), "{args:?}: {e}");
+        assert!(!e.contains("unexpected argument"), "{args:?}: {e}");
+    }
+    assert_eq!(std::fs::read_dir(cwd.path()).unwrap().count(), 0);
+    // Values in range still run.
+    let o = ies(
+        cwd.path(),
+        &[
+            "decompose",
+            "--json",
+            "--communities",
+            "0",
+            "--min-loops",
+            "0",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}

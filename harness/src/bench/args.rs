@@ -24,11 +24,20 @@ pub struct Args {
     /// from a run of the 600 s before (default: half past the scenario's design hour).
     #[arg(long, allow_negative_numbers = true)]
     pub time: Option<f64>,
-    /// Override every instance's horizon N (small instances for quick cross-checks).
-    #[arg(long)]
+    /// Override every instance's horizon N, at least 1 (small instances for quick
+    /// cross-checks).
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_parser = crate::count_arg::at_least::<usize>(1),
+    )]
     pub horizon: Option<usize>,
-    /// Solves per instance and solver (default 30, 5 with --quick).
-    #[arg(long)]
+    /// Solves per instance and solver, at least 1 (default 30, 5 with --quick).
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_parser = crate::count_arg::at_least::<usize>(1),
+    )]
     pub repeats: Option<usize>,
     /// ies.fmu (default: $IES_FMU, else <target>/fmu/ies.fmu, built if missing).
     #[arg(long)]

@@ -16,6 +16,8 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use harness::count_arg::at_least;
+
 use decomposition::export::{report_json, write_adjacency_svg, write_all};
 use decomposition::{
     decompose, plant_system, Algorithm1Params, DecompositionError, DecompositionParams,
@@ -32,16 +34,38 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Seed of Algorithm 1's random node orders (and of the benchmark's graphs).
-    #[arg(long, default_value_t = 0)]
+    #[arg(
+        long,
+        default_value_t = 0,
+        allow_negative_numbers = true,
+        value_parser = at_least::<u64>(0),
+    )]
     seed: u64,
     /// Upper limit N_c^u on the number of communities (0 = no limit); the paper uses 3.
-    #[arg(long, alias = "max-communities", value_name = "N", default_value_t = 3)]
+    #[arg(
+        long,
+        alias = "max-communities",
+        value_name = "N",
+        default_value_t = 3,
+        allow_negative_numbers = true,
+        value_parser = at_least::<usize>(0),
+    )]
     communities: usize,
     /// N_l^l: lower limit on the number of main loops of Algorithm 1.
-    #[arg(long, default_value_t = 20)]
+    #[arg(
+        long,
+        default_value_t = 20,
+        allow_negative_numbers = true,
+        value_parser = at_least::<usize>(0),
+    )]
     min_loops: usize,
     /// N_m^l: lower limit on the recurrences of the best modularity.
-    #[arg(long, default_value_t = 10)]
+    #[arg(
+        long,
+        default_value_t = 10,
+        allow_negative_numbers = true,
+        value_parser = at_least::<usize>(0),
+    )]
     min_recurrences: usize,
     /// Time constants for the vertical split (plant only): diagonal -1/J_ii or eigen.
     #[arg(long, value_enum, default_value_t = Tau::Diagonal)]
@@ -82,16 +106,27 @@ pub struct Args {
 #[group(requires = "bench", multiple = true)]
 struct BenchOptions {
     /// Benchmark graph sizes (nodes).
-    #[arg(long, value_delimiter = ',', default_value = "1000,100000,1000000")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1000,100000,1000000",
+        allow_negative_numbers = true,
+        value_parser = at_least::<usize>(1),
+    )]
     sizes: Vec<usize>,
     /// Benchmark references to run beside ours (networkx, leidenalg; empty for none).
     #[arg(long, value_delimiter = ',', default_value = "networkx,leidenalg")]
     references: Vec<String>,
-    /// Time limit of each reference run, s.
-    #[arg(long, default_value_t = 600.0)]
+    /// Time limit of each reference run, s (positive).
+    #[arg(long, default_value_t = 600.0, allow_negative_numbers = true)]
     reference_timeout: f64,
     /// References are skipped on graphs with more nodes than this.
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(
+        long,
+        default_value_t = 100_000,
+        allow_negative_numbers = true,
+        value_parser = at_least::<usize>(0),
+    )]
     reference_max_nodes: usize,
     /// Benchmark folder (edge lists, reference labels, decompose-bench.json).
     #[arg(long, value_name = "DIR", default_value = "results/decompose-bench")]
@@ -108,6 +143,9 @@ enum Tau {
 /// Errors of `ies decompose`, each naming the step that failed.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// A command-line value is unusable (the message says which and its range).
+    #[error("{0}")]
+    Usage(String),
     /// Building the plant's graph failed.
     #[error("building the plant's graph")]
     Plant(#[source] DecompositionError),
@@ -164,6 +202,12 @@ pub enum Error {
 /// The benchmark, its table (or JSON) on stdout.
 fn run_bench(args: &Args) -> Result<(), Error> {
     let options = &args.bench_options;
+    let timeout = options.reference_timeout;
+    if !(timeout > 0.0 && timeout.is_finite()) {
+        return Err(Error::Usage(format!(
+            "--reference-timeout {timeout} must be a positive number of seconds"
+        )));
+    }
     let settings = bench::BenchSettings {
         sizes: options.sizes.clone(),
         seed: args.seed,
@@ -173,7 +217,7 @@ fn run_bench(args: &Args) -> Result<(), Error> {
             .filter(|r| !r.is_empty())
             .cloned()
             .collect(),
-        reference_timeout: Duration::from_secs_f64(options.reference_timeout.max(0.0)),
+        reference_timeout: Duration::from_secs_f64(timeout),
         reference_max_nodes: options.reference_max_nodes,
         dir: options.bench_dir.clone(),
     };
