@@ -18,25 +18,24 @@
 
 pub mod config;
 pub mod lower;
+mod step_data;
+mod steps;
 pub mod upper;
+
+pub use step_data::{LowerStep, UpperSolve};
 
 #[cfg(test)]
 mod tests;
 
 use std::sync::Arc;
 
-use plant_model::{Integrator, ModelError, Plant, NU};
+use plant_model::{Integrator, ModelError, Plant};
 use scenario::{Predictor, Scenario};
 
-use crate::closed_loop::{
-    Action, ControlError, Controller, Decision, Measurement, UPPER_AGENT, UPPER_CONVERGED_METRIC,
-    UPPER_ITERATIONS_METRIC, UPPER_PLAN_METRIC,
-};
+use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
 use crate::shared::settings_check::{at_least_one, fraction, multiple_of, non_negative, positive};
 use crate::shared::{input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup};
-use mpc::{
-    Mode, NextCall, ProblemError, Rk4, SolveReport, SolveStatus, Sqp, SqpSettings, StageInput,
-};
+use mpc::{Mode, NextCall, ProblemError, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use schedule::Schedule;
 
 use config::{ConfigError, Configuration, SubsystemSpec};
@@ -368,99 +367,16 @@ impl Controller for Supervisory {
     }
 
     fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
-        let first = self.last.is_none();
-        let prev = self.last.unwrap_or_else(|| self.before(m.t));
-        let mut decision = Decision::default();
-        let due = match &self.plan {
-            None => true,
-            Some(p) => m.t >= p.t0 + p.dt - 1e-6,
+        // The public steps in turn (the federation runs them in separate processes).
+        let upper = if self.upper_due(m.t) {
+            Some(self.upper_sample(m)?)
+        } else {
+            None
         };
-        // Per-step metrics with stable names: 0 iterations and no fallback when the upper layer
-        // did not run at this call.
-        let (mut upper_iterations, mut upper_fallback, mut upper_converged) = (0.0, 0.0, 0.0);
-        let mut unrefined = 0.0;
-        if due {
-            let (report, refined) = self.solve_upper(m, &prev, first)?;
-            unrefined = f64::from(u8::from(!refined));
-            decision
-                .solve_times
-                .push((UPPER_AGENT.into(), report.stats.total_time));
-            decision.fallbacks += u32::from(report.is_fallback());
-            upper_iterations = report.stats.sqp_iterations as f64;
-            upper_fallback = f64::from(u8::from(report.is_fallback()));
-            upper_converged = f64::from(u8::from(report.status == SolveStatus::Converged));
-        }
-        decision
-            .metrics
-            .push((UPPER_ITERATIONS_METRIC.into(), upper_iterations));
-        decision
-            .metrics
-            .push(("fallback upper".into(), upper_fallback));
-        decision
-            .metrics
-            .push((UPPER_CONVERGED_METRIC.into(), upper_converged));
-        decision
-            .metrics
-            .push(("upper plan unrefined".into(), unrefined));
-        let plan = self
-            .plan
-            .clone()
-            .ok_or_else(|| self.fail("no upper plan"))?;
-        let z = self.schedule.z_at(m.t);
-        let bounds = input_bounds(&z);
-        let mut u = [0.0; NU];
-        let (schedule, predictor, now) = (self.schedule.clone(), self.predictor.clone(), m.now());
-        let z_at = |t: f64| schedule.z_at(t);
-        let w_at = |t: f64| predictor.disturbance(&now, t);
-        let (x_ref, u_ref) = (plan.x_at(m.t), plan.u_at(m.t));
-        let mut track = Vec::with_capacity(self.lowers.len());
-        for agent in &mut self.lowers {
-            let input = lower::lower_input(
-                agent.sqp.ocp(),
-                &plan,
-                m.t,
-                &m.x,
-                &prev.u,
-                (!first).then_some(prev.z),
-                &z_at,
-                &w_at,
-            )
-            .map_err(|e| ControlError::step(self.name.clone(), "lower-layer input", e))?;
-            let report = agent
-                .sqp
-                .solve(&input)
-                .map_err(|e| ControlError::step(self.name.clone(), "lower-layer solve", e))?;
-            decision
-                .solve_times
-                .push((agent.time_name.clone(), report.stats.total_time));
-            decision.fallbacks += u32::from(report.is_fallback());
-            decision.metrics.push((
-                agent.fallback_name.clone(),
-                f64::from(u8::from(report.is_fallback())),
-            ));
-            // The interior-point QP meets its bounds to its tolerance only: clamp into
-            // z_r u_min..z_r u_max so that an off unit gets exactly 0 and no flow is negative.
-            for (&i, &v) in agent.spec.inputs.iter().zip(report.u0()) {
-                u[i] = v.clamp(bounds[i][0], bounds[i][1]);
-            }
-            track.push(agent.track_name.clone());
-        }
-        for (agent, name) in self.lowers.iter().zip(track) {
-            let e = lower::tracking_error(&agent.spec, &self.magnitudes, &m.x, &u, &x_ref, &u_ref);
-            decision.metrics.push((name, e));
-        }
-        let ev = self.plant.evaluate(&x_ref, &u_ref, &z, &m.w);
-        decision.metrics.push((UPPER_PLAN_METRIC.into(), ev.y[0]));
-        decision.metrics.push((
-            "upper t_br plan degC".into(),
-            x_ref[plant_model::index::x::T_BR],
-        ));
-        decision
-            .metrics
-            .push(("upper y_sp degC".into(), plan.y_sp_at(m.t)));
-        let action = Action { u, z };
-        self.last = Some(action);
-        Ok((action, decision))
+        let lowers = (0..self.lowers.len())
+            .map(|i| self.lower_sample(i, m))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.finish_sample(m, upper, &lowers)
     }
 }
 

@@ -3,7 +3,7 @@ use super::*;
 use crate::closed_loop::{run_on_plant, LoopRecord, UPPER_CONVERGED_METRIC};
 use crate::shared::paper_decomposition;
 use plant_model::variables::{state_index, INPUTS, STATES};
-use plant_model::NX;
+use plant_model::{NU, NX};
 use schedule::{plan_day, ScheduleSettings};
 
 fn covers_once(c: &Configuration) {
