@@ -1,6 +1,7 @@
-//! The DEMPC's agents as federates: the slow EMPC and each fast agent in its own process, each
-//! running its part of a sample with the same code as the in-process controller (the public
-//! steps of [`Dempc`]), at the slots of [`Clock`].
+//! The controllers' agents as federates: the DEMPC's slow EMPC and each fast agent in its own
+//! process, each running its part of a sample with the same code as the in-process controller
+//! (the public steps of [`Dempc`]), at the slots of [`Clock`]; the supervisory baselines' upper
+//! layer and lower trackers likewise ([`crate::supervisory`]).
 //!
 //! A fast agent whose neighbour's round message is missing in its slot (late) keeps that
 //! neighbour's previous trajectory (at round 0 its shifted previous plan) and counts a
@@ -8,86 +9,23 @@
 //! is an error that is reported to the whole federation and ends it.
 
 use controllers::closed_loop::{ControlError, Measurement};
-use controllers::dempc::{converged, AgentRound, AgentShape, Dempc, SlowDecision, SlowSolve};
+use controllers::dempc::{
+    converged, AgentRound, AgentShape, Dempc, DempcSettings, SlowDecision, SlowSolve,
+};
+use controllers::problems::{Problem, Setup};
+use controllers::supervisory::Supervisory;
 
-use crate::clock::{Clock, ClockError};
-use crate::fault::{Fault, FaultKind, GARBAGE};
-use crate::helics::{Federate, FederateConfig, Helics, HelicsError, InputId};
-use crate::messages::{ActionMsg, MeasurementMsg, RoundMsg, SlowMsg};
+use crate::agent_io::{measurement, need, wire};
+pub use crate::agent_io::{AgentSummary, FederateError, Run};
+use crate::clock::Clock;
+use crate::fault::{FaultKind, GARBAGE};
+use crate::helics::{Federate, Helics, InputId};
+use crate::messages::{ActionMsg, RoundMsg, SlowMsg};
 use crate::role::Role;
-use crate::site::{Site, SiteError};
-use crate::wire::WireError;
 
-/// Errors of a federate.
-#[derive(Debug, thiserror::Error)]
-pub enum FederateError {
-    /// HELICS failed or timed out.
-    #[error(transparent)]
-    Helics(#[from] HelicsError),
-    /// The site could not be built.
-    #[error(transparent)]
-    Site(#[from] SiteError),
-    /// The clock's settings.
-    #[error(transparent)]
-    Clock(#[from] ClockError),
-    /// The controller failed.
-    #[error(transparent)]
-    Control(#[from] ControlError),
-    /// A malformed message.
-    #[error("{federate}: malformed {what} at t = {t} s")]
-    Wire {
-        /// The receiving federate.
-        federate: String,
-        /// The message.
-        what: String,
-        /// Sample time, s since 00:00.
-        t: f64,
-        /// What was wrong.
-        #[source]
-        source: WireError,
-    },
-    /// An expected message did not come in its slot.
-    #[error("{federate}: {what}")]
-    Protocol {
-        /// The federate.
-        federate: String,
-        /// What was missing.
-        what: String,
-    },
-}
-
-/// What a federate needs besides its role.
-#[derive(Debug, Clone)]
-pub struct Run {
-    /// The site.
-    pub site: Site,
-    /// Start of the run, s since 00:00.
-    pub t0: f64,
-    /// Duration, s.
-    pub duration: f64,
-    /// Communication step, s.
-    pub step: f64,
-    /// HELICS connection.
-    pub connect: FederateConfig,
-    /// A fault to commit (tests).
-    pub fault: Option<Fault>,
-    /// The day-ahead plan computed once for the federation (none: planned here).
-    pub plan: Option<schedule::Schedule>,
-}
-
-/// Figures of an agent's run.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct AgentSummary {
-    /// Samples run.
-    pub samples: u64,
-    /// Coordination rounds run (fast agents).
-    pub rounds: u64,
-    /// Fallbacks counted for late neighbours' messages.
-    pub late: u64,
-}
-
-/// Runs agent `role` (slow or fast) of `run` to the end; `ready` is called once its set-up
-/// is built, before it joins the federation.
+/// Runs agent `role` of `run` to the end: the slow EMPC or a fast agent of P1, the upper layer or
+/// a lower tracker of P2 to P4 ([`crate::supervisory`]); `ready` is called once its set-up is
+/// built, before it joins the federation.
 pub fn run_agent(
     helics: &Helics,
     role: Role,
@@ -95,20 +33,69 @@ pub fn run_agent(
     ready: impl FnOnce(),
 ) -> Result<AgentSummary, FederateError> {
     let setup = run.site.setup(run.plan.as_ref())?;
-    let mut dempc = Dempc::new(&setup)?;
-    ready();
-    let clock = Clock::new(run.t0, run.duration, run.step, dempc.settings().c_max)?;
     let name = run.site.federate_name(&role.to_string());
-    let mut fed = helics.federate(&name, &run.connect)?;
-    let result = match role {
-        Role::Slow => slow_loop(&mut fed, &mut dempc, &clock, run),
-        Role::Fast(j) => fast_loop(&mut fed, &mut dempc, &clock, run, j),
-        Role::Plant | Role::Aggregator => Err(FederateError::Protocol {
-            federate: name.clone(),
-            what: format!("the {role} is not an agent of the DEMPC"),
-        }),
+    let wrong = |what: &str| FederateError::Protocol {
+        federate: name.clone(),
+        what: format!("the {role} is not an agent of {what}"),
     };
-    match result {
+    match (role, run.problem) {
+        (Role::Slow | Role::Fast(_), Problem::P1) => {
+            let mut dempc = Dempc::new(&setup)?;
+            ready();
+            let clock = Clock::new(run.t0, run.duration, run.step, dempc.settings().c_max)?;
+            joined(helics, &name, run, |fed| match role {
+                Role::Fast(j) => fast_loop(fed, &mut dempc, &clock, run, j),
+                _ => slow_loop(fed, &mut dempc, &clock, run),
+            })
+        }
+        (Role::Upper | Role::Lower(_), Problem::P2 | Problem::P3 | Problem::P4) => {
+            let mut sup = Supervisory::for_problem(run.problem, &setup)
+                .map_err(|e| ControlError::step(run.problem.name(), "construction", e))?;
+            ready();
+            let clock = Clock::new(run.t0, run.duration, run.step, rounds(run.problem))?;
+            joined(helics, &name, run, |fed| match role {
+                Role::Lower(i) => crate::supervisory::lower_loop(fed, &mut sup, &clock, run, i),
+                _ => crate::supervisory::upper_loop(fed, &mut sup, &clock, run),
+            })
+        }
+        _ => Err(wrong(run.problem.name())),
+    }
+}
+
+/// Coordination rounds per sample of `problem`'s agents, the clock's `c_max`: the DEMPC's
+/// `c_max` for P1; one for the supervisory baselines (the lower trackers solve once, then the
+/// first one gathers their inputs).
+pub fn rounds(problem: Problem) -> u32 {
+    match problem {
+        Problem::P1 | Problem::P1Paper => DempcSettings::default().c_max,
+        Problem::P2 | Problem::P3 | Problem::P4 => 1,
+    }
+}
+
+/// The roles of a site of `problem` (the plant first), as `--local` starts them.
+pub fn roles(problem: Problem, setup: &Setup) -> Result<Vec<Role>, FederateError> {
+    match problem {
+        Problem::P1 | Problem::P1Paper => {
+            Ok(Role::all(DempcSettings::default().fast_horizons.len()))
+        }
+        Problem::P2 | Problem::P3 | Problem::P4 => {
+            let config = controllers::supervisory::configuration(problem, setup)
+                .map_err(|e| ControlError::step(problem.name(), "configuration", e))?;
+            Ok(Role::supervisory(config.subsystems.len()))
+        }
+    }
+}
+
+/// Joins the federation as `name`, runs `body` and leaves: finalized after a run to its end,
+/// with the error reported to the whole federation otherwise.
+fn joined(
+    helics: &Helics,
+    name: &str,
+    run: &Run,
+    body: impl FnOnce(&mut Federate) -> Result<AgentSummary, FederateError>,
+) -> Result<AgentSummary, FederateError> {
+    let mut fed = helics.federate(name, &run.connect)?;
+    match body(&mut fed) {
         Ok(summary) => {
             fed.finalize()?;
             Ok(summary)
@@ -118,40 +105,6 @@ pub fn run_agent(
             Err(e)
         }
     }
-}
-
-/// Reads `input`'s message of the sample at `t`, which must have been updated.
-fn need(fed: &mut Federate, input: InputId, what: &str, t: f64) -> Result<Vec<u8>, FederateError> {
-    fed.receive(input)?.ok_or_else(|| FederateError::Protocol {
-        federate: fed.name().to_string(),
-        what: format!("no {what} for t = {t} s in its slot"),
-    })
-}
-
-fn wire(fed: &Federate, what: &str, t: f64) -> impl FnOnce(WireError) -> FederateError {
-    let (federate, what) = (fed.name().to_string(), what.to_string());
-    move |source| FederateError::Wire {
-        federate,
-        what,
-        t,
-        source,
-    }
-}
-
-fn measurement(
-    fed: &mut Federate,
-    input: InputId,
-    t: f64,
-) -> Result<MeasurementMsg, FederateError> {
-    let bytes = need(fed, input, "measurement", t)?;
-    let msg = MeasurementMsg::decode(&bytes).map_err(wire(fed, "measurement", t))?;
-    if msg.m.t != t {
-        return Err(FederateError::Protocol {
-            federate: fed.name().to_string(),
-            what: format!("the measurement of t = {} s came at t = {t} s", msg.m.t),
-        });
-    }
-    Ok(msg)
 }
 
 fn slow_loop(

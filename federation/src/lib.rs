@@ -17,14 +17,18 @@
 //! - [`wire`] and [`messages`]: the messages as bytes (f64 bit for bit);
 //! - [`clock`]: where in HELICS time each federate acts (the rounds' sub-sample slots);
 //! - [`agents`]: the slow EMPC and the fast agents as federates, with the DEMPC's own steps;
+//! - [`supervisory`]: the baselines P2 to P4's upper layer and lower trackers as federates,
+//!   with the supervisory controller's own steps;
 //! - [`plan`]: the day-ahead plan as bytes, computed once for every federate;
 //! - [`plant`]: the plant side, a controller for the harness's closed-loop master;
 //! - [`launch`]: a broker and every federate as its own process on one machine;
 //! - [`grid`]: many sites under one grid operator, the aggregator federate;
-//! - [`site`], [`role`], [`fault`]: what every federate builds alike, the roles, test faults.
+//! - [`site`], [`role`], [`fault`], [`agent_io`]: what every federate builds alike, the roles,
+//!   test faults, what every agent federate shares.
 
 #![warn(missing_docs)]
 
+pub mod agent_io;
 pub mod agents;
 pub mod clock;
 pub mod fault;
@@ -36,4 +40,5 @@ pub mod plan;
 pub mod plant;
 pub mod role;
 pub mod site;
+pub mod supervisory;
 pub mod wire;

@@ -36,6 +36,10 @@ pub enum Kind {
     Split = 6,
     /// Site plant to aggregator: the site's run, at its end.
     Report = 7,
+    /// Supervisory upper layer to the lower trackers: the plan of a 60 s sample.
+    Plan = 8,
+    /// Supervisory lower tracker to the first one: its step.
+    Lower = 9,
 }
 
 pub(crate) fn header(kind: Kind, t: f64) -> Writer {

@@ -1,9 +1,10 @@
 //! The plant's side of the federation: a [`Controller`] for the closed-loop master that sends
 //! each measurement to the agents through HELICS and returns the action they publish, so that
 //! the plant federate is the harness's own master (`ies run`'s loop, FMU, KPIs and writers)
-//! with the DEMPC in other processes.
+//! with the controller (the DEMPC, or a supervisory baseline) in other processes.
 
 use controllers::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
+use controllers::problems::Problem;
 
 use crate::clock::Clock;
 use crate::grid::messages::{OfferMsg, ReportMsg, SplitMsg};
@@ -12,9 +13,12 @@ use crate::messages::{ActionMsg, MeasurementMsg};
 use crate::role::Role;
 use crate::site::Site;
 
-/// The DEMPC (P1) as seen from the plant federate.
+/// The federated controller (P1's DEMPC, or a supervisory baseline P2 to P4) as seen from the
+/// plant federate.
 #[derive(Debug)]
-pub struct RemoteDempc {
+pub struct RemoteController {
+    problem: Problem,
+    label: String,
     fed: Federate,
     clock: Clock,
     measurement: PublicationId,
@@ -33,19 +37,20 @@ struct GridLink {
     report: PublicationId,
 }
 
-impl RemoteDempc {
-    /// Joins the federation as `site`'s plant and waits (at most the timeout) for every other
-    /// federate to join.
+impl RemoteController {
+    /// Joins the federation of `problem`'s agents as `site`'s plant and waits (at most the
+    /// timeout) for every other federate to join.
     pub fn connect(
         helics: &Helics,
+        problem: Problem,
         site: &Site,
         clock: Clock,
         connect: &crate::helics::FederateConfig,
     ) -> Result<Self, HelicsError> {
-        Self::join(helics, site, clock, connect, false)
+        Self::join(helics, problem, site, clock, connect, false)
     }
 
-    /// [`RemoteDempc::connect`] for one site of a fleet under an aggregator
+    /// [`RemoteController::connect`] for one site of a fleet under an aggregator
     /// ([`crate::grid`]): the plant also offers its capacity and receives its split.
     pub fn connect_site(
         helics: &Helics,
@@ -53,11 +58,12 @@ impl RemoteDempc {
         clock: Clock,
         connect: &crate::helics::FederateConfig,
     ) -> Result<Self, HelicsError> {
-        Self::join(helics, site, clock, connect, true)
+        Self::join(helics, Problem::P1, site, clock, connect, true)
     }
 
     fn join(
         helics: &Helics,
+        problem: Problem,
         site: &Site,
         clock: Clock,
         connect: &crate::helics::FederateConfig,
@@ -78,6 +84,8 @@ impl RemoteDempc {
         };
         fed.enter_executing()?;
         Ok(Self {
+            problem,
+            label: format!("{} (federated)", problem.name()),
             fed,
             clock,
             measurement,
@@ -166,7 +174,13 @@ impl RemoteDempc {
             .fed
             .receive(self.action)
             .map_err(|e| e.to_string())?
-            .ok_or_else(|| format!("no action from the DEMPC for t = {} s in its slot", m.t))?;
+            .ok_or_else(|| {
+                format!(
+                    "no action from {}'s agents for t = {} s in its slot",
+                    self.problem.name(),
+                    m.t
+                )
+            })?;
         let a = ActionMsg::decode(&bytes)
             .map_err(|e| format!("malformed action at t = {} s: {e}", m.t))?;
         if a.t != m.t {
@@ -177,15 +191,15 @@ impl RemoteDempc {
     }
 }
 
-impl Controller for RemoteDempc {
+impl Controller for RemoteController {
     fn name(&self) -> &str {
-        "P1"
+        self.problem.name()
     }
 
     fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
         if self.failed {
             return Err(ControlError::Failed {
-                controller: "P1 (federated)".into(),
+                controller: self.label.clone(),
                 message: "the federation has failed".into(),
             });
         }
@@ -194,7 +208,7 @@ impl Controller for RemoteDempc {
             let message = format!("{}: {message}", self.fed.name());
             self.fed.global_error(&message);
             ControlError::Failed {
-                controller: "P1 (federated)".into(),
+                controller: self.label.clone(),
                 message,
             }
         })

@@ -1,7 +1,8 @@
 //! `ies federate --local` end to end: a broker on 127.0.0.1 and the plant, the slow EMPC and
 //! the three fast agents as five processes give the same per-step CSV as the in-process P1
 //! (every column but the solve times, bit for bit: the exchanged f64 travel as their bytes and
-//! every agent runs the same code on the same data), and a federate that sends garbage or dies
+//! every agent runs the same code on the same data), and so do the plant, the upper layer and
+//! the lower trackers of the supervisory baseline P2; a federate that sends garbage or dies
 //! ends the federation with a clear error (HELICS drops a dead federate from the time
 //! negotiation: its neighbours notice its silence over a whole sample).
 //!
@@ -29,9 +30,13 @@ fn ies() -> Command {
 }
 
 fn federate(out: &Path, extra: &[&str]) -> std::process::Output {
+    federate_problem("P1", out, extra)
+}
+
+fn federate_problem(problem: &str, out: &Path, extra: &[&str]) -> std::process::Output {
     let _one_at_a_time = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     ies()
-        .args(["federate", "--local", "--case", "1", "--problems", "P1"])
+        .args(["federate", "--local", "--case", "1", "--problems", problem])
         .args(["--start-hour", &START_HOUR.to_string()])
         .args(["--hours", &HOURS.to_string()])
         .args(["--out", out.to_str().unwrap()])
@@ -50,14 +55,16 @@ fn rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
-#[test]
-fn five_federates_give_the_in_process_csv() {
+/// Runs `problem` federated and in-process over the test's window and checks that the two
+/// per-step CSVs are equal as text in every column but the solve times (bit for bit: the CSV
+/// writes shortest round-trip f64); returns the CSV's header and the federated rows.
+fn federated_equals_in_process(problem: &str) -> (Vec<String>, Vec<Vec<String>>) {
     let fed_dir = tempfile::tempdir().unwrap();
-    let out = federate(fed_dir.path(), &[]);
+    let out = federate_problem(problem, fed_dir.path(), &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         out.status.success(),
-        "ies federate --local failed:\n{stderr}"
+        "ies federate --local --problems {problem} failed:\n{stderr}"
     );
 
     let local_dir = tempfile::tempdir().unwrap();
@@ -67,7 +74,7 @@ fn five_federates_give_the_in_process_csv() {
         start_s: START_HOUR * 3600.0,
         ..Study::new(
             Case::One,
-            parse_kinds("P1").unwrap(),
+            parse_kinds(problem).unwrap(),
             vec![seed],
             HOURS * 3600.0,
             harness::run::locate_fmu(None).unwrap(),
@@ -84,13 +91,13 @@ fn five_federates_give_the_in_process_csv() {
         "summary.json",
         "settings.json",
         "tables.md",
-        "P1.csv",
+        &format!("{problem}.csv"),
         "power.png",
     ] {
         assert!(fed_path.join(f).exists(), "federated run lacks {f}");
     }
-    let (h_fed, r_fed) = rows(&fed_path.join("P1.csv"));
-    let (h_in, r_in) = rows(&local_path.join("P1.csv"));
+    let (h_fed, r_fed) = rows(&fed_path.join(format!("{problem}.csv")));
+    let (h_in, r_in) = rows(&local_path.join(format!("{problem}.csv")));
     assert_eq!(h_fed, h_in);
     assert_eq!(r_fed.len(), r_in.len());
     assert_eq!(r_in.len(), 73);
@@ -108,7 +115,13 @@ fn five_federates_give_the_in_process_csv() {
             }
         }
     }
-    assert!(compared > 73 * 40);
+    assert!(compared > 73 * 40, "{compared} values compared");
+    (h_fed, r_fed)
+}
+
+#[test]
+fn five_federates_give_the_in_process_csv() {
+    let (h_in, r_fed) = federated_equals_in_process("P1");
     // P1 iterated: the rounds went through HELICS.
     let iterations = h_in.iter().position(|h| h == "iterations").unwrap();
     assert!(r_fed[..72]
@@ -117,6 +130,40 @@ fn five_federates_give_the_in_process_csv() {
     assert!(r_fed[..72]
         .iter()
         .any(|r| r[iterations].parse::<u32>().unwrap() >= 2));
+}
+
+#[test]
+fn the_upper_layer_and_the_lower_trackers_of_p2_give_the_in_process_csv() {
+    let (h, r) = federated_equals_in_process("P2");
+    // The upper layer re-planned every 60 s (multi-rate) and its plans reached the trackers:
+    // it solved at 6 of the 72 samples, and there is a tracker per subsystem.
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let iterations = col("upper sqp_iterations");
+    let solved = r[..72]
+        .iter()
+        .filter(|row| row[iterations].parse::<f64>().unwrap() > 0.0)
+        .count();
+    assert_eq!(solved, 6, "upper solves in 6 minutes");
+    assert!(
+        h.iter().filter(|c| c.starts_with("track_err ")).count() >= 2,
+        "{h:?}"
+    );
+}
+
+#[test]
+fn garbage_from_a_lower_tracker_ends_the_federation_with_its_name() {
+    let dir = tempfile::tempdir().unwrap();
+    // The upper layer's first solve is cold (5.1 s at most measured): a timeout above it.
+    let out = federate_problem(
+        "P2",
+        dir.path(),
+        &["--timeout", "60", "--fault", "lower2:garbage@30"],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the federation succeeded");
+    for e in ["malformed step of lower2", "t = 46830"] {
+        assert!(stderr.contains(e), "stderr lacks {e:?}:\n{stderr}");
+    }
 }
 
 fn assert_fails_clearly(fault: &str, expect: &[&str]) {

@@ -7,7 +7,7 @@ use scenario::Scenario;
 
 use super::messages::{OfferMsg, ReportMsg, SplitMsg};
 use super::{grid_signal, split};
-use crate::agents::FederateError;
+use crate::agent_io::FederateError;
 use crate::clock::Clock;
 use crate::helics::{Federate, FederateConfig, Helics, InputId, PublicationId};
 use crate::site::Site;

@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use controllers::problems::Problem;
 use federation::site::SiteError;
 use scenario::Case;
 
@@ -12,8 +11,9 @@ use crate::interrupt::Interrupt;
 use crate::progress::ProgressMode;
 use crate::run::{self, Kind, Study};
 
-/// The P1 closed loop's wall time (s) and coordination rounds in a results folder.
-fn loop_figures(dir: &Path) -> Result<(f64, f64, u64), FederateCliError> {
+/// The closed loop of `problem` in a results folder: its wall time (s), coordination rounds
+/// (0 for a controller that does not iterate) and samples.
+fn loop_figures(dir: &Path, problem: &str) -> Result<(f64, f64, u64), FederateCliError> {
     // The one realization's folder, <dir>/seed_<seed>.
     let realization = std::fs::read_dir(dir)
         .ok()
@@ -32,11 +32,18 @@ fn loop_figures(dir: &Path) -> Result<(f64, f64, u64), FederateCliError> {
     };
     let v = read(path.clone())?;
     let timings = read(realization.join("timings.json"))?;
-    let p1 = &v["problems"]["P1"];
-    let num = |x: &serde_json::Value| x.as_f64().ok_or_else(|| bad("P1 figures missing".into()));
-    let wall = num(&timings["P1"]["wall_time_s"])?;
-    let rounds = num(&p1["iterations"]["mean"])? * num(&p1["iterations"]["calls"])?;
-    Ok((wall, rounds, p1["steps"].as_u64().unwrap_or(0)))
+    let p = &v["problems"][problem];
+    let num = |x: &serde_json::Value| {
+        x.as_f64()
+            .ok_or_else(|| bad(format!("{problem} figures missing")))
+    };
+    let wall = num(&timings[problem]["wall_time_s"])?;
+    let iterations = &p["iterations"];
+    let rounds = match (iterations["mean"].as_f64(), iterations["calls"].as_f64()) {
+        (Some(mean), Some(calls)) => mean * calls,
+        _ => 0.0,
+    };
+    Ok((wall, rounds, p["steps"].as_u64().unwrap_or(0)))
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -44,8 +51,11 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// `--bench`: the federation's overhead against the in-process P1 on the same window.
+/// `--bench`: the federation's overhead against the in-process controller (`--problems`, P1 by
+/// default) on the same window.
 pub fn overhead(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
+    let problem = super::federated_problem(args)?;
+    let name = problem.name();
     let root = args.out.clone().unwrap_or_else(|| {
         std::env::temp_dir().join(format!("ies-federate-bench-{}", std::process::id()))
     });
@@ -59,7 +69,7 @@ pub fn overhead(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
         let in_dir = root.join(format!("inprocess_{rep}"));
         run::execute(&Study {
             case: Case::from_number(args.case).map_err(SiteError::from)?,
-            kinds: vec![Kind::Problem(Problem::P1)],
+            kinds: vec![Kind::Problem(problem)],
             seeds: vec![site.seed],
             start_s: t0,
             duration_s: duration,
@@ -81,8 +91,8 @@ pub fn overhead(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
             ..args.clone()
         };
         let reports = local(&fed_args)?.children;
-        let (w_in, r_in, n) = loop_figures(&in_dir)?;
-        let (w_fed, r_fed, _) = loop_figures(&fed_dir)?;
+        let (w_in, r_in, n) = loop_figures(&in_dir, name)?;
+        let (w_fed, r_fed, _) = loop_figures(&fed_dir, name)?;
         if r_in != r_fed {
             return Err(FederateCliError::Usage(format!(
                 "the runs differ: {r_in} rounds in-process, {r_fed} federated"
@@ -97,7 +107,7 @@ pub fn overhead(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
     let (w_in, w_fed) = (median(in_walls), median(fed_walls));
     let n = samples.max(1) as f64;
     println!(
-        "P1 {:.2} h from {:.2} h, {samples} samples, {rounds:.0} coordination rounds, median of {} runs:",
+        "{name} {:.2} h from {:.2} h, {samples} samples, {rounds:.0} coordination rounds, median of {} runs:",
         duration / 3600.0,
         t0 / 3600.0,
         repeats.max(1)
@@ -110,11 +120,18 @@ pub fn overhead(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
         "  federated closed loop  {w_fed:.2} s ({:.2} ms per sample)",
         1e3 * w_fed / n
     );
-    println!(
-        "  federation overhead    {:.2} ms per sample, {:.3} ms per coordination round",
-        1e3 * (w_fed - w_in) / n,
-        1e3 * (w_fed - w_in) / rounds.max(1.0)
-    );
+    if rounds > 0.0 {
+        println!(
+            "  federation overhead    {:.2} ms per sample, {:.3} ms per coordination round",
+            1e3 * (w_fed - w_in) / n,
+            1e3 * (w_fed - w_in) / rounds
+        );
+    } else {
+        println!(
+            "  federation overhead    {:.2} ms per sample",
+            1e3 * (w_fed - w_in) / n
+        );
+    }
     for r in &peaks {
         println!(
             "  {:>6} peak memory {:.0} MB",

@@ -1,11 +1,12 @@
-//! `ies federate`: the closed-loop study of `ies run` with the plant and every DEMPC agent as
-//! HELICS federates ([`federation`]).
+//! `ies federate`: the closed-loop study of `ies run` with the plant and every agent of the
+//! controller as HELICS federates ([`federation`]): P1's slow EMPC and fast agents, or a
+//! supervisory baseline's (P2 to P4) upper layer and lower trackers.
 //!
-//! - `--role plant|slow|fast1|fast2|fast3 --broker HOST[:PORT]`: one federate. The plant
-//!   federate is `ies run`'s master with the DEMPC behind a HELICS proxy
-//!   ([`federation::plant::RemoteDempc`]) and writes `ies run`'s results folder.
-//! - `--local`: a broker on 127.0.0.1 in this process and the five federates as child
-//!   processes of this executable.
+//! - `--role plant|slow|fast1|fast2|fast3|upper|lower1|... --broker HOST[:PORT]`: one federate.
+//!   The plant federate is `ies run`'s master with the controller behind a HELICS proxy
+//!   ([`federation::plant::RemoteController`]) and writes `ies run`'s results folder.
+//! - `--local`: a broker on 127.0.0.1 in this process and every federate as a child process of
+//!   this executable.
 //!
 //! - `--sites N` ([`sites`]): N sites under one grid instruction, split by an aggregator
 //!   federate (`--role aggregator`; a site's federates take `--site I`).
@@ -21,14 +22,13 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use controllers::closed_loop::{ControlError, Controller};
-use controllers::dempc::DempcSettings;
 use controllers::problems::{Problem, Setup};
-use federation::agents::{run_agent, FederateError, Run};
+use federation::agents::{rounds, run_agent, FederateError, Run};
 use federation::clock::{Clock, ClockError};
 use federation::fault::{BadFault, Fault};
 use federation::helics::{FederateConfig, Helics, HelicsError};
 use federation::launch::{free_port, run_local, ChildSpec, LaunchError, LocalRun};
-use federation::plant::RemoteDempc;
+use federation::plant::RemoteController;
 use federation::role::{Role, UnknownRole};
 use federation::site::{Site, SiteError};
 use scenario::{Case, Scenario};
@@ -43,7 +43,9 @@ pub const DEFAULT_PORT: u16 = 23405;
 /// Arguments of `ies federate`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// Run one federate: plant, slow, fast1, fast2 or fast3 (of site `--site`), or aggregator.
+    /// Run one federate: plant, slow, fast1, fast2 or fast3 (P1), upper, lower1, lower2, ...
+    /// (P2 to P4; as many trackers as the configuration has subsystems), of site `--site`, or
+    /// aggregator.
     #[arg(long, conflicts_with = "local")]
     pub role: Option<String>,
     /// Many sites under one grid operator: N sites (real-time curves from N seeds drawn from
@@ -57,6 +59,10 @@ pub struct Args {
     /// writes it and passes it to every federate). Without it each federate plans the day.
     #[arg(long)]
     pub plan: Option<PathBuf>,
+    /// Plans the day once for a federation across machines: writes the plan to this file (for
+    /// every federate's --plan) and prints the federation's roles, one a line, the plant first.
+    #[arg(long, conflicts_with_all = ["role", "local", "plan"])]
+    pub write_plan: Option<PathBuf>,
     /// The broker, HOST[:PORT] (HELICS zmq; default port 23405).
     #[arg(long, default_value = "127.0.0.1")]
     pub broker: String,
@@ -70,7 +76,8 @@ pub struct Args {
     /// The paper's case: 1 (25 % capacity) or 2 (no grid response).
     #[arg(long, default_value_t = 1)]
     pub case: u32,
-    /// Controllers (the DEMPC, P1, is the federated one).
+    /// The federated controller: P1 (the DEMPC) or a supervisory baseline, P2, P3 or P4 (one
+    /// per federation; --sites runs P1).
     #[arg(long, default_value = "P1")]
     pub problems: String,
     /// Seed of the real-time curves (default: the scenario's own seed).
@@ -174,9 +181,13 @@ fn dispatch(args: &Args) -> Result<(), FederateCliError> {
         local(args)?;
         return Ok(());
     }
+    if let Some(path) = &args.write_plan {
+        return prepare(args, path);
+    }
     let Some(role) = &args.role else {
         return Err(FederateCliError::Usage(
-            "give --role plant|slow|fast1|fast2|fast3 (one federate) or --local".into(),
+            "give --role plant|slow|fast1|fast2|fast3|upper|lower1|... (one federate) or --local"
+                .into(),
         ));
     };
     let role: Role = role.parse()?;
@@ -185,7 +196,8 @@ fn dispatch(args: &Args) -> Result<(), FederateCliError> {
     let site = site(args)?;
     let connect = connect(args)?;
     let (t0, duration) = window(args)?;
-    let clock = Clock::new(t0, duration, STEP_S, DempcSettings::default().c_max)?;
+    let problem = federated_problem(args)?;
+    let clock = Clock::new(t0, duration, STEP_S, rounds(problem))?;
     let plan = args.plan.as_deref().map(read_plan).transpose()?;
     match (role, args.sites) {
         (Role::Aggregator, None) => Err(FederateCliError::Usage(
@@ -200,7 +212,7 @@ fn dispatch(args: &Args) -> Result<(), FederateCliError> {
             &sites::fleet_out(args.out.as_deref(), args.case, n),
         ),
         (Role::Plant, Some(n)) => {
-            check_p1(args)?;
+            only_p1_with_sites(problem)?;
             sites::site_plant(
                 &helics,
                 &site,
@@ -211,7 +223,7 @@ fn dispatch(args: &Args) -> Result<(), FederateCliError> {
                 &sites::fleet_out(args.out.as_deref(), args.case, n),
             )
         }
-        (Role::Plant, None) => plant(args, &helics, site, connect, t0, duration),
+        (Role::Plant, None) => plant(args, &helics, site, connect, (t0, duration), clock),
         _ => {
             let run = Run {
                 site,
@@ -221,6 +233,7 @@ fn dispatch(args: &Args) -> Result<(), FederateCliError> {
                 connect,
                 fault,
                 plan,
+                problem,
             };
             run_agent(&helics, role, &run, ready)?;
             Ok(())
@@ -277,15 +290,30 @@ fn read_plan(path: &std::path::Path) -> Result<schedule::Schedule, FederateCliEr
 }
 
 /// Plans the day once for a local federation and writes it to a file of its own (removed by
-/// the caller).
-fn write_plan(site: &Site, port: u16) -> Result<PathBuf, FederateCliError> {
+/// the caller); returns the file and the plan.
+fn write_plan(site: &Site, port: u16) -> Result<(PathBuf, schedule::Schedule), FederateCliError> {
     let plan = site.plan()?;
     let path = std::env::temp_dir().join(format!(
         "ies-federate-plan-{}-{port}.bin",
         std::process::id()
     ));
     crate::outdir::write_atomic(&path, &federation::plan::encode(&plan))?;
-    Ok(path)
+    Ok((path, plan))
+}
+
+/// `--write-plan FILE`: the day-ahead plan for every federate of a federation across machines,
+/// and its roles on stdout.
+fn prepare(args: &Args, path: &std::path::Path) -> Result<(), FederateCliError> {
+    window(args)?;
+    let problem = federated_problem(args)?;
+    let site = site(args)?;
+    let plan = site.plan()?;
+    let roles = federation::agents::roles(problem, &site.setup(Some(&plan))?)?;
+    crate::outdir::write_atomic(path, &federation::plan::encode(&plan))?;
+    for r in roles {
+        println!("{r}");
+    }
+    Ok(())
 }
 
 /// This federate's site.
@@ -300,15 +328,26 @@ fn site(args: &Args) -> Result<Site, FederateCliError> {
     Ok(fleet(args, n)?.swap_remove(args.site))
 }
 
-fn check_p1(args: &Args) -> Result<Vec<Kind>, FederateCliError> {
-    let kinds = run::parse_kinds(&args.problems)?;
-    if kinds != [Kind::Problem(Problem::P1)] {
-        return Err(FederateCliError::Usage(format!(
-            "--problems {}: the federation runs the DEMPC, P1, alone",
+/// The one controller of `--problems` that the federation runs.
+fn federated_problem(args: &Args) -> Result<Problem, FederateCliError> {
+    match run::parse_kinds(&args.problems)?.as_slice() {
+        [Kind::Problem(p @ (Problem::P1 | Problem::P2 | Problem::P3 | Problem::P4))] => Ok(*p),
+        _ => Err(FederateCliError::Usage(format!(
+            "--problems {}: a federation runs one controller, P1, P2, P3 or P4",
             args.problems
+        ))),
+    }
+}
+
+/// Many sites run the DEMPC (P1).
+fn only_p1_with_sites(problem: Problem) -> Result<(), FederateCliError> {
+    if problem != Problem::P1 {
+        return Err(FederateCliError::Usage(format!(
+            "--sites runs P1's DEMPC at every site, not {}",
+            problem.name()
         )));
     }
-    Ok(kinds)
+    Ok(())
 }
 
 fn window(args: &Args) -> Result<(f64, f64), FederateCliError> {
@@ -364,15 +403,14 @@ fn plant(
     helics: &Helics,
     site: Site,
     connect: FederateConfig,
-    t0: f64,
-    duration: f64,
+    (t0, duration): (f64, f64),
+    clock: Clock,
 ) -> Result<(), FederateCliError> {
-    let kinds = check_p1(args)?;
+    let problem = federated_problem(args)?;
     let case = Case::from_number(args.case).map_err(SiteError::from)?;
-    let clock = Clock::new(t0, duration, STEP_S, DempcSettings::default().c_max)?;
     let study = Study {
         case,
-        kinds,
+        kinds: vec![Kind::Problem(problem)],
         seeds: vec![site.seed],
         start_s: t0,
         duration_s: duration,
@@ -390,12 +428,13 @@ fn plant(
         scenario: scenario::DEFAULT_SCENARIO.into(),
     };
     let helics = helics.clone();
+    let label = format!("{} (federated)", problem.name());
     let factory = move |_: Kind, _: &Setup| -> Result<Box<dyn Controller>, ControlError> {
         ready();
-        RemoteDempc::connect(&helics, &site, clock, &connect)
+        RemoteController::connect(&helics, problem, &site, clock, &connect)
             .map(|c| Box::new(c) as Box<dyn Controller>)
             .map_err(|e| ControlError::Failed {
-                controller: "P1 (federated)".into(),
+                controller: label.clone(),
                 message: e.to_string(),
             })
     };
@@ -422,6 +461,8 @@ fn shared_args(args: &Args, seed: u64, port: u16) -> Vec<String> {
         args.timeout.to_string(),
         "--join-timeout".into(),
         args.join_timeout.to_string(),
+        "--problems".into(),
+        args.problems.clone(),
     ];
     if let Some(n) = args.sites {
         a.extend(["--sites".into(), n.to_string()]);
@@ -473,6 +514,10 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
     fleet(args, n)?;
     window(args)?;
     connect(args)?;
+    let problem = federated_problem(args)?;
+    if args.sites.is_some() {
+        only_p1_with_sites(problem)?;
+    }
     let faults = args
         .fault
         .as_deref()
@@ -490,10 +535,21 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
     if let Some(dir) = &fleet_out {
         crate::outdir::claim(dir, false)?;
     }
-    let fast = DempcSettings::default().fast_horizons.len();
     // The day-ahead plan once for every federate (the single site's plant plans inside
     // `ies run`'s own study).
-    let plan = write_plan(&site(args)?, port)?;
+    let first = site(args)?;
+    let (plan, schedule) = write_plan(&first, port)?;
+    let roles = first
+        .setup(Some(&schedule))
+        .map_err(FederateCliError::from)
+        .and_then(|setup| Ok(federation::agents::roles(problem, &setup)?));
+    let roles = match roles {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = std::fs::remove_file(&plan);
+            return Err(e);
+        }
+    };
     let mut children: Vec<ChildSpec> = Vec::new();
     if args.sites.is_some() {
         let mut a = shared_args(args, seed, port);
@@ -508,7 +564,7 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
         });
     }
     for i in 0..n {
-        for role in Role::all(fast) {
+        for &role in &roles {
             let mut a = shared_args(args, seed, port);
             a.extend(["--role".into(), role.to_string()]);
             if args.sites.is_some() {
@@ -516,7 +572,6 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
             }
             a.extend(["--plan".into(), plan.display().to_string()]);
             if role == Role::Plant {
-                a.extend(["--problems".into(), args.problems.clone()]);
                 a.extend(["--fmu".into(), fmu.display().to_string()]);
                 if let Some(out) = &out {
                     a.extend(["--out".into(), out.display().to_string()]);

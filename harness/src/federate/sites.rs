@@ -14,7 +14,7 @@ use federation::clock::Clock;
 use federation::grid::aggregator::{run_aggregator, Fleet, FleetFigures};
 use federation::grid::messages::ReportMsg;
 use federation::helics::{FederateConfig, Helics};
-use federation::plant::RemoteDempc;
+use federation::plant::RemoteController;
 use federation::site::Site;
 use fmi_import::Fmu;
 use scenario::Curve;
@@ -68,7 +68,7 @@ pub fn site_plant(
     let dir = site_dir(out, site.index);
     create_dir(&dir)?;
     ready();
-    let mut remote = RemoteDempc::connect_site(helics, site, clock, connect)?;
+    let mut remote = RemoteController::connect_site(helics, site, clock, connect)?;
     let start = std::time::Instant::now();
     let result = (|| {
         let xi = remote.split(capacity).map_err(fail)?;
