@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::shared::settings_check::{at_least_one, fraction, multiple_of, non_negative, positive};
+use crate::shared::settings_check::{at_least_one, check_fields, each, multiple_of, non_negative};
 use crate::shared::{SettingsError, ECONOMIC_WEIGHTS, WHOLE_PLANT_SQP_ITERATIONS};
 
 /// How the fast agents combine their new solution with the previous iterate.
@@ -129,35 +129,23 @@ impl DempcSettings {
     /// # Errors
     /// The first setting outside its range.
     pub fn validate(&self) -> Result<(), SettingsError> {
-        positive("slow_dt", self.slow_dt)?;
-        positive("fast_dt", self.fast_dt)?;
+        check_fields!(self;
+            positive: [slow_dt, fast_dt],
+            at_least_one: [slow_horizon, fast_sqp_iterations, slow_sqp_iterations],
+            non_negative: [
+                psi, slow_r_u, fast_alpha_1, fast_alpha_2, fast_r_1.0, fast_r_1.1, fast_r_2
+            ],
+            fraction: [
+                slow_rate_fraction, du_s_fraction, du_c_fraction, du_p_fraction,
+                fast_rate_fraction
+            ],
+        )?;
         multiple_of("slow_dt", self.slow_dt, self.fast_dt)?;
-        at_least_one("slow_horizon", self.slow_horizon)?;
         at_least_one("fast_horizons.len()", self.fast_horizons.len())?;
-        for (i, &n) in self.fast_horizons.iter().enumerate() {
-            at_least_one(&format!("fast_horizons[{i}]"), n)?;
-        }
+        each("fast_horizons", &self.fast_horizons, at_least_one)?;
         at_least_one("c_max", self.c_max as usize)?;
-        non_negative("psi", self.psi)?;
-        for (i, &a) in self.slow_alpha.iter().enumerate() {
-            non_negative(&format!("slow_alpha[{i}]"), a)?;
-        }
-        for (i, &r) in self.slow_r_storage.iter().enumerate() {
-            non_negative(&format!("slow_r_storage[{i}]"), r)?;
-        }
-        non_negative("slow_r_u", self.slow_r_u)?;
-        non_negative("fast_alpha_1", self.fast_alpha_1)?;
-        non_negative("fast_alpha_2", self.fast_alpha_2)?;
-        non_negative("fast_r_1.0", self.fast_r_1.0)?;
-        non_negative("fast_r_1.1", self.fast_r_1.1)?;
-        non_negative("fast_r_2", self.fast_r_2)?;
-        fraction("slow_rate_fraction", self.slow_rate_fraction)?;
-        fraction("du_s_fraction", self.du_s_fraction)?;
-        fraction("du_c_fraction", self.du_c_fraction)?;
-        fraction("du_p_fraction", self.du_p_fraction)?;
-        fraction("fast_rate_fraction", self.fast_rate_fraction)?;
-        at_least_one("fast_sqp_iterations", self.fast_sqp_iterations)?;
-        at_least_one("slow_sqp_iterations", self.slow_sqp_iterations)
+        each("slow_alpha", &self.slow_alpha, non_negative)?;
+        each("slow_r_storage", &self.slow_r_storage, non_negative)
     }
 }
 
@@ -185,15 +173,12 @@ impl DempcSettings {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shared::settings_check::first_refused;
 
     #[test]
     fn the_defaults_are_valid_and_a_bad_setting_is_named() {
         assert_eq!(DempcSettings::default().validate(), Ok(()));
-        let bad = |change: fn(&mut DempcSettings)| {
-            let mut s = DempcSettings::default();
-            change(&mut s);
-            s.validate().unwrap_err().setting
-        };
+        let bad = |change: fn(&mut DempcSettings)| first_refused(DempcSettings::validate, change);
         assert_eq!(bad(|s| s.fast_dt = 0.0), "fast_dt");
         assert_eq!(bad(|s| s.slow_dt = 62.0), "slow_dt");
         assert_eq!(bad(|s| s.fast_horizons[1] = 0), "fast_horizons[1]");

@@ -67,6 +67,36 @@ pub fn at_least_one(setting: &str, value: usize) -> Result<(), SettingsError> {
     }
 }
 
+/// Every element of `values` through `check`, each named as its index (`slow_alpha[2]`).
+pub fn each<T: Copy>(
+    setting: &str,
+    values: &[T],
+    check: fn(&str, T) -> Result<(), SettingsError>,
+) -> Result<(), SettingsError> {
+    values
+        .iter()
+        .enumerate()
+        .try_for_each(|(i, &v)| check(&format!("{setting}[{i}]"), v))
+}
+
+/// Runs checks of this module on fields of a settings value, each field named once and
+/// reported as it is spelled (`fast_r_1.0`): `check_fields!(s; positive: [dt],
+/// non_negative: [psi, r.0])` calls `positive("dt", s.dt)?` and so on, in the order written,
+/// and is `Ok(())` when all pass.
+macro_rules! check_fields {
+    ($s:expr; $($rule:ident: [$($field:ident $(. $sub:tt)*),* $(,)?]),* $(,)?) => {{
+        let s = &$s;
+        $($(
+            $crate::shared::settings_check::$rule(
+                concat!(stringify!($field) $(, ".", stringify!($sub))*),
+                s.$field $(.$sub)*,
+            )?;
+        )*)*
+        Ok::<(), $crate::shared::SettingsError>(())
+    }};
+}
+pub(crate) use check_fields;
+
 /// `slow_dt` a whole multiple of `fast_dt` (both already positive): the slow layer acts at
 /// fast sampling instants.
 pub fn multiple_of(setting: &str, slow_dt: f64, fast_dt: f64) -> Result<(), SettingsError> {
@@ -80,6 +110,20 @@ pub fn multiple_of(setting: &str, slow_dt: f64, fast_dt: f64) -> Result<(), Sett
             "a whole multiple of the fast sample time",
         ))
     }
+}
+
+/// The setting that `validate` refuses first after `change` is applied to the default
+/// settings (for the controllers' tests of their `validate`).
+#[cfg(test)]
+pub(crate) fn first_refused<S: Default>(
+    validate: fn(&S) -> Result<(), SettingsError>,
+    change: impl FnOnce(&mut S),
+) -> String {
+    let mut settings = S::default();
+    change(&mut settings);
+    validate(&settings)
+        .expect_err("the changed settings are refused")
+        .setting
 }
 
 #[cfg(test)]
@@ -104,6 +148,20 @@ mod tests {
         assert!(multiple_of("slow_dt", 60.0, 5.0).is_ok());
         assert!(multiple_of("slow_dt", 62.5, 5.0).is_err());
         assert!(multiple_of("slow_dt", 2.0, 5.0).is_err());
+        assert_eq!(
+            each("h", &[1, 0, 2], at_least_one).unwrap_err().setting,
+            "h[1]"
+        );
+        struct S {
+            dt: f64,
+            r: (f64, f64),
+        }
+        let s = S {
+            dt: 1.0,
+            r: (0.5, -1.0),
+        };
+        let checked = || check_fields!(s; positive: [dt], non_negative: [r.0, r.1]);
+        assert_eq!(checked().unwrap_err().setting, "r.1");
         let e = fraction("dt", 2.0).unwrap_err().within("upper");
         assert_eq!(e.to_string(), "setting upper.dt = 2 must be in (0, 1]");
     }

@@ -33,7 +33,7 @@ use plant_model::{Integrator, ModelError, Plant};
 use scenario::{Predictor, Scenario};
 
 use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
-use crate::shared::settings_check::{at_least_one, fraction, multiple_of, non_negative, positive};
+use crate::shared::settings_check::{check_fields, multiple_of};
 use crate::shared::{input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup};
 use mpc::{Mode, NextCall, ProblemError, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use schedule::Schedule;
@@ -116,21 +116,20 @@ impl SupervisorySettings {
     /// The first setting outside its range, named inside its layer (`upper.dt`).
     pub fn validate(&self) -> Result<(), SettingsError> {
         let (u, l) = (&self.upper, &self.lower);
-        let upper = || -> Result<(), SettingsError> {
-            positive("dt", u.dt)?;
-            at_least_one("horizon", u.horizon)?;
-            non_negative("alpha_1", u.alpha_1)?;
-            non_negative("alpha_2", u.alpha_2)?;
-            non_negative("alpha_3", u.alpha_3)?;
-            non_negative("w_storage", u.w_storage)?;
-            non_negative("r_day_ahead", u.r_day_ahead)?;
-            fraction("rate_fraction", u.rate_fraction)?;
-            at_least_one("substep_factor", u.substep_factor)
+        let upper = || {
+            check_fields!(u;
+                positive: [dt],
+                at_least_one: [horizon, substep_factor],
+                non_negative: [alpha_1, alpha_2, alpha_3, w_storage, r_day_ahead],
+                fraction: [rate_fraction],
+            )
         };
-        let lower = || -> Result<(), SettingsError> {
-            positive("dt", l.dt)?;
-            fraction("rate_fraction", l.rate_fraction)?;
-            at_least_one("substep_factor", l.substep_factor)
+        let lower = || {
+            check_fields!(l;
+                positive: [dt],
+                fraction: [rate_fraction],
+                at_least_one: [substep_factor],
+            )
         };
         upper().map_err(|e| e.within("upper"))?;
         lower().map_err(|e| e.within("lower"))?;

@@ -2,6 +2,7 @@ use super::config::{from_decomposition, from_toml, ConfigError, CONFIG_TOML};
 use super::*;
 use crate::closed_loop::{run_on_plant, LoopRecord, UPPER_CONVERGED_METRIC};
 use crate::shared::paper_decomposition;
+use crate::shared::settings_check::first_refused;
 use plant_model::variables::{state_index, INPUTS, STATES};
 use plant_model::{NU, NX};
 use schedule::{plan_day, ScheduleSettings};
@@ -289,11 +290,8 @@ fn the_next_upper_call_is_the_closed_loops_without_solving_it() {
 #[test]
 fn the_default_settings_are_valid_and_a_bad_one_is_named_in_its_layer() {
     assert_eq!(SupervisorySettings::default().validate(), Ok(()));
-    let bad = |change: fn(&mut SupervisorySettings)| {
-        let mut s = SupervisorySettings::default();
-        change(&mut s);
-        s.validate().unwrap_err().setting
-    };
+    let bad =
+        |change: fn(&mut SupervisorySettings)| first_refused(SupervisorySettings::validate, change);
     assert_eq!(bad(|s| s.upper.horizon = 0), "upper.horizon");
     assert_eq!(bad(|s| s.upper.alpha_3 = f64::NAN), "upper.alpha_3");
     assert_eq!(bad(|s| s.lower.dt = -5.0), "lower.dt");
