@@ -28,3 +28,4 @@ pub mod shard;
 pub mod stats;
 pub mod tables;
 pub mod testcase;
+pub mod window;

@@ -42,6 +42,7 @@ use crate::layout::{
 use crate::outdir::{self, write_atomic_with, write_json};
 use crate::progress::{clock, Progress, ProgressMode};
 use crate::report;
+use crate::window::WindowArgs;
 
 pub use crate::error::{error_chain, StudyError};
 pub use crate::locate::{locate_fmu, workspace_root};
@@ -71,14 +72,9 @@ pub struct Args {
     /// Replace an earlier study in --out.
     #[arg(long)]
     pub force: bool,
-    /// Simulated hours from the start, in (0, 24] and at least one 5 s step (the paper runs
-    /// 24).
-    #[arg(long, default_value_t = 24.0, allow_negative_numbers = true)]
-    pub hours: f64,
-    /// Start of the run, hours since 00:00 in [0, 24) (the plant starts from the FMU's initial
-    /// state whatever the hour: windows of the day compare controllers from the same state).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub start_hour: f64,
+    /// The simulated window.
+    #[command(flatten)]
+    pub window: WindowArgs,
     /// The plant FMU (default: $IES_FMU, else <target>/fmu/ies.fmu, built if missing).
     #[arg(long)]
     pub fmu: Option<PathBuf>,
@@ -196,37 +192,10 @@ pub fn draw_seeds(first: u64, n: usize) -> Vec<u64> {
     seeds
 }
 
-/// Why a run of `hours` cannot run, when it is shorter than one communication step.
-pub(crate) fn shorter_than_one_step(hours: f64) -> Option<String> {
-    (hours * 3600.0 < STEP_S).then(|| {
-        format!(
-            "--hours {hours} is shorter than one {STEP_S} s step (at least {} h)",
-            STEP_S / 3600.0
-        )
-    })
-}
-
 /// Checks the command line's numbers (before anything is computed).
-fn check_args(args: &Args) -> Result<(), StudyError> {
+fn check_args(args: &Args) -> Result<(f64, f64), StudyError> {
     let usage = |m: String| Err(StudyError::Usage(m));
-    if !(args.hours > 0.0 && args.hours <= 24.0) {
-        return usage(format!("--hours {} must be in (0, 24]", args.hours));
-    }
-    if let Some(why) = shorter_than_one_step(args.hours) {
-        return usage(why);
-    }
-    if !(args.start_hour >= 0.0 && args.start_hour < 24.0) {
-        return usage(format!(
-            "--start-hour {} must be in [0, 24)",
-            args.start_hour
-        ));
-    }
-    if args.start_hour + args.hours > 24.0 {
-        return usage(format!(
-            "--start-hour {} with --hours {} must stay within the day (end <= 24 h)",
-            args.start_hour, args.hours
-        ));
-    }
+    let (start_s, duration_s) = args.window.seconds().map_err(StudyError::Usage)?;
     if !(1..=10_000).contains(&args.seeds) {
         return usage(format!("--seeds {} must be in [1, 10000]", args.seeds));
     }
@@ -242,12 +211,12 @@ fn check_args(args: &Args) -> Result<(), StudyError> {
     if args.shard.is_some() && args.out.is_none() {
         return usage("--shard needs --out (the shard's own folder, reused when rerun)".into());
     }
-    Ok(())
+    Ok((start_s, duration_s))
 }
 
 /// `ies run` from the command line.
 pub fn main(args: &Args) -> Result<(), StudyError> {
-    check_args(args)?;
+    let (start_s, duration_s) = check_args(args)?;
     let case = Case::from_number(args.case)?;
     let kinds = parse_kinds(&args.problems)?;
     let scenario = Scenario::named_or_load(&args.scenario)?;
@@ -269,8 +238,8 @@ pub fn main(args: &Args) -> Result<(), StudyError> {
         case,
         kinds,
         seeds: draw_seeds(first_seed, args.seeds as usize),
-        start_s: args.start_hour * 3600.0,
-        duration_s: args.hours * 3600.0,
+        start_s,
+        duration_s,
         fmu,
         out,
         progress: ProgressMode::Auto,

@@ -36,6 +36,7 @@ use scenario::{Case, Scenario};
 use crate::interrupt::Interrupt;
 use crate::progress::ProgressMode;
 use crate::run::{self, Kind, Study, StudyError, STEP_S};
+use crate::window::WindowArgs;
 
 /// Default port of HELICS's zmq broker.
 pub const DEFAULT_PORT: u16 = 23405;
@@ -86,12 +87,9 @@ pub struct Args {
     /// Output folder of the plant federate (default: results/case<N>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Simulated hours from the start, at least one 5 s step.
-    #[arg(long, default_value_t = 24.0, allow_negative_numbers = true)]
-    pub hours: f64,
-    /// Start of the run, hours since 00:00.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub start_hour: f64,
+    /// The simulated window.
+    #[command(flatten)]
+    pub window: WindowArgs,
     /// The plant FMU (default: as `ies run` finds it).
     #[arg(long)]
     pub fmu: Option<PathBuf>,
@@ -351,16 +349,7 @@ fn only_p1_with_sites(problem: Problem) -> Result<(), FederateCliError> {
 }
 
 fn window(args: &Args) -> Result<(f64, f64), FederateCliError> {
-    if !(args.hours > 0.0 && args.start_hour >= 0.0 && args.start_hour + args.hours <= 24.0) {
-        return Err(FederateCliError::Usage(format!(
-            "--start-hour {} with --hours {} must stay within the day",
-            args.start_hour, args.hours
-        )));
-    }
-    if let Some(why) = run::shorter_than_one_step(args.hours) {
-        return Err(FederateCliError::Usage(why));
-    }
-    Ok((args.start_hour * 3600.0, args.hours * 3600.0))
+    args.window.seconds().map_err(FederateCliError::Usage)
 }
 
 fn seconds(what: &str, s: f64) -> Result<Duration, FederateCliError> {
@@ -454,9 +443,9 @@ fn shared_args(args: &Args, seed: u64, port: u16) -> Vec<String> {
         "--seed".into(),
         seed.to_string(),
         "--hours".into(),
-        args.hours.to_string(),
+        args.window.hours.to_string(),
         "--start-hour".into(),
-        args.start_hour.to_string(),
+        args.window.start_hour.to_string(),
         "--timeout".into(),
         args.timeout.to_string(),
         "--join-timeout".into(),
@@ -667,22 +656,10 @@ mod tests {
     }
 
     #[test]
-    fn negative_and_too_short_windows_are_refused_with_the_range() {
-        for (argv, says) in [
-            (&["--hours", "-1"][..], "must stay within the day"),
-            (
-                &["--start-hour", "-2", "--hours", "1"][..],
-                "must stay within the day",
-            ),
-            (
-                &["--start-hour", "23.5", "--hours", "1"][..],
-                "must stay within the day",
-            ),
-            (&["--hours", "1e-9"][..], "shorter than one 5 s step"),
-        ] {
-            let e = window(&parse(argv)).unwrap_err().to_string();
-            assert!(e.contains(says), "{argv:?}: {e}");
-        }
+    fn the_window_and_the_timeouts_are_refused_out_of_range() {
+        // The window's ranges are window.rs's; here, that federate passes them through.
+        let e = window(&parse(&["--start-hour", "23.5", "--hours", "1"])).unwrap_err();
+        assert!(e.to_string().contains("must stay within the day"), "{e}");
         assert_eq!(
             window(&parse(&["--start-hour", "13", "--hours", "0.5"])).unwrap(),
             (46800.0, 1800.0)
