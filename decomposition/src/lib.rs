@@ -24,6 +24,7 @@
 
 pub mod community;
 pub mod csr;
+mod error;
 pub mod export;
 pub mod graph;
 pub mod louvain;
@@ -40,6 +41,7 @@ mod tests;
 
 pub use community::{algorithm1, exhaustive_partition, Algorithm1Params, CommunityResult};
 pub use csr::WGraph;
+pub use error::DecompositionError;
 pub use graph::{
     graph_from_jacobians, Edge, Graph, JacobianBlocks, Node, NodeKind, SparsityRule, VariableNames,
 };
@@ -50,55 +52,3 @@ pub use plant::{plant_system, PlantSystem, TimeConstantMethod};
 pub use planted::{normalized_mutual_information, planted_graph, PlantedGraph, PlantedParams};
 pub use subsystem::{OrderSummary, Subsystem};
 pub use vertical::{vertical_split, TimeScale, VerticalParams, VerticalSplit};
-
-/// Errors of the decomposition tools.
-#[derive(Debug, thiserror::Error)]
-pub enum DecompositionError {
-    /// Two nodes share an id.
-    #[error("duplicate node id {0:?}")]
-    DuplicateNode(String),
-    /// An edge endpoint is not a node.
-    #[error("edge {from} -> {to} names a node outside 0..{nodes}")]
-    EdgeOutOfRange {
-        /// Source index.
-        from: usize,
-        /// Target index.
-        to: usize,
-        /// Number of nodes.
-        nodes: usize,
-    },
-    /// A node id that the graph does not have.
-    #[error("unknown node {0:?}")]
-    UnknownNode(String),
-    /// Matrix or vector dimensions that do not fit together.
-    #[error("shape mismatch: {0}")]
-    Shape(String),
-    /// A file that could not be parsed.
-    #[error("parse error: {0}")]
-    Parse(String),
-    /// An invalid parameter.
-    #[error("invalid parameter: {0}")]
-    Parameter(String),
-    /// A problem too large for an exhaustive method.
-    #[error("{nodes} nodes are too many for the {what}")]
-    TooLarge {
-        /// Number of nodes.
-        nodes: usize,
-        /// The method.
-        what: &'static str,
-    },
-    /// Writing an export failed.
-    #[error("I/O error on {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Drawing the adjacency picture failed.
-    #[error("plotting failed: {0}")]
-    Plot(String),
-    /// The plant model failed.
-    #[error("plant model: {0}")]
-    Plant(String),
-}

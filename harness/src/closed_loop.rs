@@ -224,7 +224,7 @@ pub fn storage_correction(
     let battery_kwh =
         ba.n_sb * ba.n_pb * ba.q_cell * plant_model::units::battery::e_m(0.5) / 1000.0;
     let n = &params.nominal;
-    let cooling_kwh = params.st.m_st * plant_model::params::C_W * (n.t_sth - n.t_stc) / 3600.0;
+    let cooling_kwh = params.st.m_st * plant_model::units::C_W * (n.t_sth - n.t_stc) / 3600.0;
     let cop_nominal = 50.0 / 12.6;
     let mean_p_se = (0..24)
         .map(|h| scenario.prices.p_se(h as f64 * 3600.0 + 1800.0))

@@ -28,6 +28,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod dims;
 pub mod error;
 pub mod index;
 pub mod integrate;
@@ -38,6 +39,7 @@ mod scalar;
 pub mod units;
 pub mod variables;
 
+pub use dims::{NG, NU, NW, NX, NY, NZ};
 pub use error::ModelError;
 pub use integrate::Integrator;
 pub use model::{Evaluation, Quantities, NQ, QUANTITIES};
@@ -45,16 +47,3 @@ pub use params::{NominalSettings, Params};
 pub use plant::{Jacobians, OperatingPoint, Plant};
 pub use scalar::Scalar;
 pub use variables::VarSpec;
-
-/// Number of states.
-pub const NX: usize = 23;
-/// Number of continuous manipulated inputs.
-pub const NU: usize = 7;
-/// Number of integer inputs.
-pub const NZ: usize = 4;
-/// Number of disturbances.
-pub const NW: usize = 4;
-/// Number of controlled outputs.
-pub const NY: usize = 2;
-/// Size of the paper's augmented input u_g = [u; w].
-pub const NG: usize = NU + NW;

@@ -4,8 +4,9 @@
 //! derivatives, the controlled outputs and every unit-level quantity at once, for any
 //! [`Scalar`]. Nothing here checks its inputs: [`crate::Plant`] validates before calling.
 
-use crate::params::{Params, C_W};
+use crate::params::Params;
 use crate::scalar::{k, Scalar};
+use crate::units::C_W;
 use crate::units::{battery, building, chiller, mtab, network, pump, pv, sofc, storage};
 use crate::variables::{
     VarSpec, G_ALL_MAX, G_R_MAX, G_STU_MAX, P_BAR_MAX, P_BA_MAX, P_CP_MAX, P_FC_MAX, P_MT_RANGE,

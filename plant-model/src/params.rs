@@ -12,11 +12,8 @@ use crate::{ModelError, VarSpec};
 
 use crate::units::{
     battery::BatteryParams, building::BuildingParams, chiller::ChillerParams, mtab::MtAbParams,
-    pump::PumpParams, pv::PvParams, sofc::SofcParams, storage::StorageParams,
+    pump::PumpParams, pv::PvParams, sofc::SofcParams, storage::StorageParams, C_W,
 };
-
-/// Specific heat capacity of water c_w, kJ/(kg K) [asm].
-pub const C_W: f64 = 4.18;
 
 /// The nominal operating point's free choices: inputs, disturbances and the integrating
 /// states, whose equilibrium value is not fixed by f = 0 (spec section 1).

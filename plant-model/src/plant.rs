@@ -6,7 +6,8 @@ use serde::Serialize;
 
 use crate::error::ModelError;
 use crate::model::{evaluate, Evaluation};
-use crate::params::{Params, C_W};
+use crate::params::Params;
+use crate::units::C_W;
 use crate::variables::{DISTURBANCES, INPUTS, INTEGER_INPUTS, INTEGRATING_STATES, OUTPUTS, STATES};
 use crate::{Scalar, NG, NU, NW, NX, NY, NZ};
 

@@ -6,7 +6,9 @@ use plant_model::{Plant, NU, NZ};
 use scenario::{Scenario, HOURS};
 
 use super::steady::{input_bounds, quasi_steady, SteadyModel};
-use super::{Schedule, ScheduleError, ScheduleSettings, SolveStats};
+use crate::error::ScheduleError;
+use crate::plan::{Schedule, SolveStats};
+use crate::settings::ScheduleSettings;
 
 /// Range of t_re (degC) for the exact linearization of z * t_re.
 const T_RE_RANGE: [f64; 2] = [0.0, 40.0];

@@ -12,7 +12,7 @@ use plant_model::variables::INTEGRATING_STATES;
 use plant_model::{Evaluation, OperatingPoint, Plant, NU, NW, NX, NZ};
 use serde::Serialize;
 
-use super::ScheduleError;
+use crate::error::ScheduleError;
 
 pub use plant_model::index::x::{C_SOC, C_SOT, T_BR};
 

@@ -40,7 +40,7 @@ pub fn derivatives<T: Scalar>(
     t_a: T,
     q_o: T,
 ) -> [T; 2] {
-    let c_w = crate::params::C_W;
+    let c_w = super::C_W;
     [
         (g_sl * (t_sl - t_re) * c_w + (t_br - t_re) * p.ua_fc) / p.c_fc,
         ((t_a - t_br) * p.u_br - q_sl + q_o) / p.c_br,

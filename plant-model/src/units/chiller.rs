@@ -164,7 +164,7 @@ pub fn derivatives<T: Scalar>(
     g_ec: T,
     t_rec: T,
 ) -> [T; 6] {
-    let c_w = crate::params::C_W;
+    let c_w = super::C_W;
     let [t_c, t_cs, t_cwm, t_e, t_es, t_ewm] = *x;
     let q_cs = (t_c - t_cs) * p.ua_cs;
     let q_cw = (t_cs - t_cwm) * p.ua_cw;

@@ -4,6 +4,9 @@
 //! its equations as functions generic over [`crate::Scalar`]. The evaluation order that joins
 //! them is in [`crate::model`].
 
+/// Specific heat capacity of water c_w, kJ/(kg K) [asm]: the heat every water loop carries.
+pub const C_W: f64 = 4.18;
+
 pub mod battery;
 pub mod building;
 pub mod chiller;

@@ -40,7 +40,7 @@ pub struct MtAbParams {
 
 impl Default for MtAbParams {
     fn default() -> Self {
-        let c_w = crate::params::C_W;
+        let c_w = super::C_W;
         let g_ab0 = 75.0 / (c_w * 5.0);
         Self {
             p_mt0: 80.0,

@@ -59,7 +59,7 @@ pub fn signed_flow<T: Scalar>(p: &StorageParams, c_sot: T, g_stu: T, g_ch: T, z_
 
 /// Cold- and hot-tank temperatures t_stc, t_sth, degC.
 pub fn tank_temperatures<T: Scalar>(p: &StorageParams, x: &[T; 3]) -> (T, T) {
-    let c_w = crate::params::C_W;
+    let c_w = super::C_W;
     let [c_sot, c_stc, c_sth] = *x;
     let cold = floor_at(c_sot, 1e-6);
     let hot = floor_at(-c_sot + 1.0, 1e-6);
@@ -72,6 +72,6 @@ pub fn tank_temperatures<T: Scalar>(p: &StorageParams, x: &[T; 3]) -> (T, T) {
 /// Derivatives of [C_sot, C_stc, C_sth] for the signed flow `g_st` (kg/s) and the pipe
 /// temperatures `t_cp`, `t_hp` (degC).
 pub fn derivatives<T: Scalar>(p: &StorageParams, g_st: T, t_cp: T, t_hp: T) -> [T; 3] {
-    let c_w = crate::params::C_W;
+    let c_w = super::C_W;
     [-g_st / p.m_st, -g_st * t_cp * c_w, g_st * t_hp * c_w]
 }
