@@ -121,6 +121,19 @@ pub struct QpData {
 }
 
 impl QpData {
+    /// The objective `1/2 d^T P d + q^T d` at `d` (`P` stored as its upper triangle).
+    pub fn objective(&self, d: &[f64]) -> f64 {
+        let mut value: f64 = self.q.iter().zip(d).map(|(q, d)| q * d).sum();
+        for (c, span) in self.p.colptr.windows(2).enumerate() {
+            for e in span[0]..span[1] {
+                let r = self.p.rowval[e];
+                let p = self.p.nzval[e] * d[r] * d[c];
+                value += if r == c { 0.5 * p } else { p };
+            }
+        }
+        value
+    }
+
     /// Number of variables.
     pub fn n(&self) -> usize {
         self.q.len()

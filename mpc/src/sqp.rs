@@ -38,6 +38,7 @@ mod assemble;
 mod compare;
 mod condensed;
 mod convergence;
+mod entries;
 mod layout;
 mod line_search;
 mod linearize;
@@ -50,15 +51,24 @@ mod warm_start;
 use std::time::Instant;
 
 use super::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, StageInput};
-use super::qp::{ClarabelQp, QpData, QpSolver};
-use assemble::Entries;
+use super::qp::{ClarabelQp, QpData, QpSolver, ENGINE_QP_TOL};
+use compare::Observer;
 use condensed::CondensedQp;
+use entries::Entries;
 use layout::Layout;
-use warm_start::Guess;
 
-pub use compare::{compare_qp_paths, QpComparison};
+pub use compare::QpComparison;
 pub use report::{FailureKind, NextCall, Plan, SolveReport, SolveStats, SolveStatus};
 pub use settings::{HessianOptions, Mode, SqpSettings, CONTROLLER_QP_TOL};
+
+/// An initial guess set by the caller for the next call.
+#[derive(Debug, Clone)]
+enum Guess {
+    /// Input sequence; states simulated from the measurement.
+    Inputs(Vec<Vec<f64>>),
+    /// Whole primal point in the decision-vector layout.
+    Point(Vec<f64>),
+}
 
 /// The SQP solver of one agent: the problem, its QP structure, the backend and the warm start.
 pub struct Sqp<D, O, S = ClarabelQp> {
@@ -302,7 +312,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     fn solve_observed(
         &mut self,
         input: &StageInput,
-        mut observer: Option<&mut compare::Observer>,
+        mut observer: Option<&mut Observer>,
     ) -> Result<SolveReport, ProblemError> {
         input.validate(&self.ocp)?;
         let start = Instant::now();
@@ -431,6 +441,36 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             stats,
         })
     }
+}
+
+/// Solves one call of `ocp` (data `input`, starting from `start` or the engine's cold guess) to
+/// the end with `settings` on the condensed path, every QP also solved by the sparse backend,
+/// and returns the figures of the pairs.
+pub fn compare_qp_paths<D: DiscreteDynamics, O: Objective>(
+    ocp: Ocp<D, O>,
+    settings: SqpSettings,
+    input: &StageInput,
+    start: Option<&Plan>,
+) -> Result<QpComparison, ProblemError> {
+    let mut sqp = Sqp::new(
+        ocp,
+        SqpSettings {
+            condensed: true,
+            ..settings
+        },
+    );
+    if let Some(p) = start {
+        sqp.set_initial_point(p)?;
+    }
+    let mut observer = Observer::new(
+        sqp.w_scale.clone(),
+        (0..=sqp.ocp.horizon)
+            .flat_map(|_| sqp.ocp.x_scale.iter().copied())
+            .collect(),
+        settings.qp_tol.min(ENGINE_QP_TOL),
+    );
+    let report = sqp.solve_observed(input, Some(&mut observer))?;
+    Ok(observer.finish(&report))
 }
 
 #[cfg(test)]

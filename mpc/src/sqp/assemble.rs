@@ -1,32 +1,11 @@
 //! The sparse QP of one iteration: its structure recorded once, its values rewritten each
 //! iteration, and its solution by the sparse backend (scaled to the problem's magnitudes).
 
+use super::entries::Entries;
 use super::linearize::Linearization;
 use super::Sqp;
 use crate::problem::{DiscreteDynamics, Objective, StageInput};
 use crate::qp::{CscMatrix, QpData, QpError, QpSolution, QpSolver};
-
-/// Collects matrix entries in a fixed order: the first pass records the pattern, later passes
-/// only overwrite values in the same order.
-#[derive(Debug, Default)]
-pub(super) struct Entries {
-    at: Vec<(usize, usize)>,
-    val: Vec<f64>,
-    cursor: usize,
-    recording: bool,
-}
-
-impl Entries {
-    fn put(&mut self, r: usize, c: usize, v: f64) {
-        if self.recording {
-            self.at.push((r, c));
-            self.val.push(v);
-        } else {
-            self.val[self.cursor] = v;
-        }
-        self.cursor += 1;
-    }
-}
 
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// Writes the QP of the linearization `lin` at `w`; the first call records the structure.

@@ -1,13 +1,10 @@
 //! The condensed path against the sparse one on the QPs of one solve: the figures `ies bench`
 //! reports per instance kind (speed-up, largest difference of the solutions, SQP iterations).
 
-use super::report::{Plan, SolveStatus};
-use super::Sqp;
-use crate::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, StageInput};
+use super::report::{SolveReport, SolveStatus};
 use crate::qp::{ClarabelQp, QpData, QpSolution, QpStatus, ENGINE_QP_TOL};
-use crate::sqp::SqpSettings;
 
-/// What [`compare_qp_paths`] measured.
+/// What [`compare_qp_paths`](super::compare_qp_paths) measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpComparison {
     /// QPs solved both ways.
@@ -65,6 +62,25 @@ pub(super) struct Observer {
 }
 
 impl Observer {
+    /// An observer of a solve whose decision vector has the typical magnitudes `scale` and whose
+    /// initial-state and dynamics rows those of `eq_scale`, with the oracle at `oracle_tol`.
+    pub fn new(scale: Vec<f64>, eq_scale: Vec<f64>, oracle_tol: f64) -> Self {
+        Self {
+            scale,
+            eq_scale,
+            ratios: Vec::new(),
+            condensed_time: 0.0,
+            sparse_time: 0.0,
+            max_rel_diff: 0.0,
+            max_rel_objective_diff: 0.0,
+            max_rel_multiplier_diff: 0.0,
+            fallbacks: 0,
+            fallback_reasons: Vec::new(),
+            oracle: ClarabelQp::with_tolerance(oracle_tol),
+            oracle_failures: 0,
+        }
+    }
+
     /// A QP solved both ways (the condensed solution's `solve_time` is its wall time), with the
     /// oracle's solution of it if it solved it.
     pub fn record(
@@ -96,10 +112,7 @@ impl Observer {
             size = size.max(s.abs() * sc);
         }
         self.max_rel_multiplier_diff = self.max_rel_multiplier_diff.max(diff / (1.0 + size));
-        let (oc, os) = (
-            super::qp_step::sparse_objective(qp, &condensed.x),
-            super::qp_step::sparse_objective(qp, &sparse.x),
-        );
+        let (oc, os) = (qp.objective(&condensed.x), qp.objective(&sparse.x));
         self.max_rel_objective_diff = self
             .max_rel_objective_diff
             .max((oc - os).abs() / (1.0 + os.abs()));
@@ -110,63 +123,29 @@ impl Observer {
         self.fallbacks += 1;
         self.fallback_reasons.push(reason);
     }
-}
 
-/// Solves one call of `ocp` (data `input`, starting from `start` or the engine's cold guess) to
-/// the end with `settings` on the condensed path, every QP also solved by the sparse backend,
-/// and returns the figures of the pairs.
-pub fn compare_qp_paths<D: DiscreteDynamics, O: Objective>(
-    ocp: Ocp<D, O>,
-    settings: SqpSettings,
-    input: &StageInput,
-    start: Option<&Plan>,
-) -> Result<QpComparison, ProblemError> {
-    let mut sqp = Sqp::new(
-        ocp,
-        SqpSettings {
-            condensed: true,
-            ..settings
-        },
-    );
-    if let Some(p) = start {
-        sqp.set_initial_point(p)?;
+    /// The figures of the pairs recorded in a solve that ended with `report`.
+    pub fn finish(self, report: &SolveReport) -> QpComparison {
+        let mut ratios = self.ratios;
+        ratios.sort_by(f64::total_cmp);
+        let speedup = match ratios.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => ratios[n / 2],
+            n => 0.5 * (ratios[n / 2 - 1] + ratios[n / 2]),
+        };
+        QpComparison {
+            qps: ratios.len(),
+            fallbacks: self.fallbacks,
+            fallback_reasons: self.fallback_reasons,
+            speedup,
+            condensed_time: self.condensed_time,
+            sparse_time: self.sparse_time,
+            max_rel_diff: self.max_rel_diff,
+            max_rel_objective_diff: self.max_rel_objective_diff,
+            max_rel_multiplier_diff: self.max_rel_multiplier_diff,
+            oracle_failures: self.oracle_failures,
+            sqp_iterations: report.stats.sqp_iterations,
+            status: report.status.clone(),
+        }
     }
-    let mut observer = Observer {
-        scale: sqp.w_scale.clone(),
-        eq_scale: (0..=sqp.ocp.horizon)
-            .flat_map(|_| sqp.ocp.x_scale.iter().copied())
-            .collect(),
-        ratios: Vec::new(),
-        condensed_time: 0.0,
-        sparse_time: 0.0,
-        max_rel_diff: 0.0,
-        max_rel_objective_diff: 0.0,
-        max_rel_multiplier_diff: 0.0,
-        fallbacks: 0,
-        fallback_reasons: Vec::new(),
-        oracle: ClarabelQp::with_tolerance(settings.qp_tol.min(ENGINE_QP_TOL)),
-        oracle_failures: 0,
-    };
-    let report = sqp.solve_observed(input, Some(&mut observer))?;
-    let mut ratios = observer.ratios;
-    ratios.sort_by(f64::total_cmp);
-    let speedup = match ratios.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => ratios[n / 2],
-        n => 0.5 * (ratios[n / 2 - 1] + ratios[n / 2]),
-    };
-    Ok(QpComparison {
-        qps: ratios.len(),
-        fallbacks: observer.fallbacks,
-        fallback_reasons: observer.fallback_reasons,
-        speedup,
-        condensed_time: observer.condensed_time,
-        sparse_time: observer.sparse_time,
-        max_rel_diff: observer.max_rel_diff,
-        max_rel_objective_diff: observer.max_rel_objective_diff,
-        max_rel_multiplier_diff: observer.max_rel_multiplier_diff,
-        oracle_failures: observer.oracle_failures,
-        sqp_iterations: report.stats.sqp_iterations,
-        status: report.status,
-    })
 }

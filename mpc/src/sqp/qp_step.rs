@@ -1,6 +1,7 @@
 //! The QP of one SQP iteration: on the condensed path ([`super::condensed`]) when it is on,
 //! on the sparse backend otherwise or when the condensed path fails (counted).
 
+use super::compare::Observer;
 use super::condensed::{CondensedFailure, CondensedQp, QpStart, Shape, StageData};
 use super::linearize::Linearization;
 use super::Sqp;
@@ -19,7 +20,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         lin: &Linearization,
         new_sample: bool,
         stats: &mut super::SolveStats,
-        observer: Option<&mut super::compare::Observer>,
+        observer: Option<&mut Observer>,
     ) -> Result<QpSolution, QpError> {
         if self.settings.condensed {
             let start = std::time::Instant::now();
@@ -120,21 +121,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             None => return Err(CondensedFailure::Data("condensed QP not set up".into())),
         };
         if let Some(qp) = self.qp.as_ref() {
-            sol.objective = sparse_objective(qp, &sol.x);
+            sol.objective = qp.objective(&sol.x);
         }
         Ok(sol)
     }
-}
-
-/// `1/2 d^T P d + q^T d` of the sparse QP (`P` stored as its upper triangle).
-pub(super) fn sparse_objective(qp: &QpData, d: &[f64]) -> f64 {
-    let mut value: f64 = qp.q.iter().zip(d).map(|(q, d)| q * d).sum();
-    for (c, span) in qp.p.colptr.windows(2).enumerate() {
-        for e in span[0]..span[1] {
-            let r = qp.p.rowval[e];
-            let p = qp.p.nzval[e] * d[r] * d[c];
-            value += if r == c { 0.5 * p } else { p };
-        }
-    }
-    value
 }

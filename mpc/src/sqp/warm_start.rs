@@ -1,18 +1,9 @@
 //! Warm starts: the previous plan shifted by one stage, a caller's guess, or the held input, made
 //! a start of this call (measured state, inputs clamped, slacks fitted).
 
-use super::Sqp;
+use super::{Guess, Sqp};
 use crate::problem::{DiscreteDynamics, Objective, StageInput};
 use crate::qp::QpSolver;
-
-/// An initial guess set by the caller for the next call.
-#[derive(Debug, Clone)]
-pub(super) enum Guess {
-    /// Input sequence; states simulated from the measurement.
-    Inputs(Vec<Vec<f64>>),
-    /// Whole primal point in the decision-vector layout.
-    Point(Vec<f64>),
-}
 
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// The warm start: the previous plan shifted by one stage (last input held, last state
