@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use crate::ffi::Status;
+use crate::status::Status;
 
 /// Everything that can go wrong between a `.fmu` path and a finished simulation.
 #[derive(Debug, thiserror::Error)]

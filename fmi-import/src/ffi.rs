@@ -1,7 +1,7 @@
 //! The FMI 2.0 C ABI (fmi2FunctionTypes.h, fmi2TypesPlatform.h) and the table of function
 //! pointers loaded from an FMU binary.
 //!
-//! C enums are kept as `c_int` at the boundary and converted with [`Status::from_raw`], so an FMU
+//! C enums are kept as `c_int` at the boundary and converted with [`Status::from_raw`](crate::Status), so an FMU
 //! returning an out-of-range value cannot create an invalid Rust enum.
 
 use std::ffi::{c_char, c_int, c_uint, c_void};
@@ -14,44 +14,6 @@ use crate::error::{Error, Result};
 pub(crate) type Component = *mut c_void;
 pub(crate) type FmuStatePtr = *mut c_void;
 pub(crate) type ValueReference = c_uint;
-
-/// `fmi2Status`, the result of every FMI function.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Status {
-    /// `fmi2OK`.
-    Ok,
-    /// `fmi2Warning`.
-    Warning,
-    /// `fmi2Discard`: the call could not be completed (e.g. a step was rejected).
-    Discard,
-    /// `fmi2Error`: the instance is unusable except for a few calls.
-    Error,
-    /// `fmi2Fatal`: all instances of the model are corrupted.
-    Fatal,
-    /// `fmi2Pending`: an asynchronous step is still running.
-    Pending,
-    /// A value outside the enumeration.
-    Invalid(i32),
-}
-
-impl Status {
-    pub(crate) fn from_raw(raw: c_int) -> Self {
-        match raw {
-            0 => Self::Ok,
-            1 => Self::Warning,
-            2 => Self::Discard,
-            3 => Self::Error,
-            4 => Self::Fatal,
-            5 => Self::Pending,
-            other => Self::Invalid(other),
-        }
-    }
-
-    /// `fmi2OK` and `fmi2Warning` mean the call succeeded.
-    pub fn is_success(self) -> bool {
-        matches!(self, Self::Ok | Self::Warning)
-    }
-}
 
 /// `fmi2CoSimulation` in `fmi2Type`.
 pub(crate) const FMI2_CO_SIMULATION: c_int = 1;

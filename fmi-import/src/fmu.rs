@@ -1,70 +1,17 @@
 //! Opening an `.fmu`: unzip into a fresh temporary folder, parse the model description, load the
-//! binary of this platform.
-//!
-//! Every extraction folder is also listed in a process-wide registry while its FMU is open, so
-//! that a program that is interrupted (SIGINT, SIGTERM: no destructor runs) can remove them
-//! all first with [`remove_extraction_folders`].
+//! binary of this platform. The folder is an [`ExtractionDir`], removed when the last user is
+//! dropped.
 
-use std::collections::BTreeSet;
 use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
-
-/// The extraction folders of the FMUs open in this process.
-static OPEN_FOLDERS: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
-
-fn registry() -> std::sync::MutexGuard<'static, BTreeSet<PathBuf>> {
-    // A panic while the lock was held leaves a valid set: keep using it.
-    OPEN_FOLDERS
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// The extraction folders of the FMUs currently open in this process.
-pub fn extraction_folders() -> Vec<PathBuf> {
-    registry().iter().cloned().collect()
-}
-
-/// Removes the extraction folder of every FMU open in this process and returns the folders
-/// removed. For a program that is about to exit without running destructors: call it from a
-/// SIGINT/SIGTERM handler that runs on an ordinary thread (the `ctrlc` crate's, or
-/// `signal-hook`'s iterator; it takes a lock and does file I/O, so not from a raw signal
-/// handler), then exit. The loaded binaries stay mapped, so calls still running finish; FMUs
-/// that read their `resources/` folder afterwards fail. Dropping an [`Fmu`] afterwards is fine.
-pub fn remove_extraction_folders() -> Vec<PathBuf> {
-    let folders: Vec<PathBuf> = std::mem::take(&mut *registry()).into_iter().collect();
-    folders
-        .into_iter()
-        .filter(|dir| std::fs::remove_dir_all(dir).is_ok())
-        .collect()
-}
-
-/// Owns an extraction folder: listed in the registry while alive, removed on drop.
-pub(crate) struct ExtractionDir(tempfile::TempDir);
-
-impl ExtractionDir {
-    fn new() -> std::io::Result<Self> {
-        let dir = tempfile::Builder::new().prefix("fmi-import-").tempdir()?;
-        registry().insert(dir.path().to_path_buf());
-        Ok(Self(dir))
-    }
-
-    pub(crate) fn path(&self) -> &Path {
-        self.0.path()
-    }
-}
-
-impl Drop for ExtractionDir {
-    fn drop(&mut self) {
-        registry().remove(self.0.path());
-        // `TempDir`'s own drop removes the folder (and ignores that it may be gone already).
-    }
-}
+use std::sync::Arc;
 
 use crate::error::{Error, Result};
+use crate::extraction::ExtractionDir;
 use crate::ffi::Api;
 use crate::instance::Instance;
 use crate::model_description::ModelDescription;
+use crate::shared::Shared;
 
 /// `binaries/<platform>` folder name and shared-library suffix of FMI 2.0.5 section 2.3.
 #[cfg(all(target_os = "linux", target_pointer_width = "64"))]
@@ -77,15 +24,6 @@ const PLATFORM: (&str, &str) = ("darwin64", "dylib");
 const PLATFORM: (&str, &str) = ("win64", "dll");
 #[cfg(all(target_os = "windows", target_pointer_width = "32"))]
 const PLATFORM: (&str, &str) = ("win32", "dll");
-
-/// What every instance of one loaded FMU shares. Field order is drop order: the library is
-/// unloaded before the extracted folder is deleted.
-pub(crate) struct Shared {
-    pub api: Api,
-    pub model_description: ModelDescription,
-    pub resource_uri: String,
-    pub dir: ExtractionDir,
-}
 
 /// An opened FMU: extracted, described and loaded. Cheap to clone (shared by `Arc`); the binary
 /// stays loaded and the folder stays on disk while this or any [`Instance`] lives.

@@ -23,9 +23,9 @@ use crate::ffi::{
     self, CallbackFunctions, Component, FmuStatePtr, Status, FMI2_CO_SIMULATION,
     FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED,
 };
-use crate::fmu::Shared;
 use crate::logging::{self, LogEnv};
 use crate::model_description::ModelDescription;
+use crate::shared::Shared;
 use crate::watchdog;
 
 pub use grid::CommunicationGrid;

@@ -34,17 +34,20 @@
 #[cfg(feature = "fmi-crate")]
 pub mod cross_check;
 mod error;
+mod extraction;
 mod ffi;
 mod fmu;
 mod instance;
 mod logging;
 pub mod model_description;
+mod shared;
 pub mod simulation;
+mod status;
 mod watchdog;
 
 pub use error::{Error, Result};
-pub use ffi::Status;
-pub use fmu::{extraction_folders, remove_extraction_folders, Fmu};
+pub use extraction::{extraction_folders, remove_extraction_folders};
+pub use fmu::Fmu;
 pub use instance::{CommunicationGrid, Instance, Phase, StateHandle};
 pub use logging::LOG_TARGET;
 pub use model_description::{
@@ -52,4 +55,5 @@ pub use model_description::{
     VarType, Variability,
 };
 pub use simulation::{simulate, InputTable, SimulationOptions, SimulationResult};
+pub use status::Status;
 pub use watchdog::abandoned_instances;

@@ -7,7 +7,8 @@
 use std::ffi::{c_char, c_int, c_void, CStr};
 use std::sync::Mutex;
 
-use crate::ffi::{Logger, Status};
+use crate::ffi::Logger;
+use crate::status::Status;
 
 /// The `log` target of messages coming from FMUs.
 pub const LOG_TARGET: &str = "fmi_import::fmu";

@@ -18,12 +18,15 @@
 //!
 //! Deliberate differences: unknown start-value names and values that cannot be set are
 //! errors (FMPy ignores them unless validating); a step that returns fmi2Discard without the FMU
-//! asking to terminate is an error (FMPy retries the same step forever).//!
-//! One job per file: this one the run itself (options, start values, the stepping loop);
-//! `inputs.rs` the input table and its interpolation, `recorder.rs` what is recorded,
-//! `time_grid.rs` start, stop and step, `python_repr.rs` floats as Python prints them.
+//! asking to terminate is an error (FMPy retries the same step forever).
+//!
+//! One job per file: this one the run itself (start values, the stepping loop); `options.rs`
+//! the options, `inputs.rs` the input table and its interpolation, `recorder.rs` what is
+//! recorded and the result, `time_grid.rs` start, stop and step, `python_repr.rs` floats as
+//! Python prints and compares them.
 
 mod inputs;
+mod options;
 mod python_repr;
 mod recorder;
 mod time_grid;
@@ -34,39 +37,13 @@ use crate::instance::Instance;
 use crate::model_description::{Causality, Initial, ScalarVariable, Value, VarType, Variability};
 
 pub use inputs::{check_inputs, InputTable};
-pub use python_repr::python_float_repr;
-pub use time_grid::{auto_interval, isclose, TimeGrid};
+pub use options::SimulationOptions;
+pub use python_repr::{isclose, python_float_repr};
+pub use recorder::SimulationResult;
+pub use time_grid::{auto_interval, TimeGrid};
 
 use inputs::Inputs;
 use recorder::{recorded_variables, Recorder};
-
-/// Options of [`simulate`], as `fmpy simulate` takes them.
-#[derive(Debug, Clone, Default)]
-pub struct SimulationOptions {
-    /// `--start-time` (s).
-    pub start_time: Option<f64>,
-    /// `--stop-time` (s).
-    pub stop_time: Option<f64>,
-    /// `--output-interval` (s): the communication step size.
-    pub output_interval: Option<f64>,
-    /// `--start-values`: name and value text, converted by the variable's type.
-    pub start_values: Vec<(String, String)>,
-    /// `--input-file`, already read.
-    pub input: Option<InputTable>,
-    /// Enable the FMU's debug logging (`loggingOn`).
-    pub debug_logging: bool,
-}
-
-/// The recorded trajectories: one row per sample.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimulationResult {
-    /// Names of the recorded variables (after `time`).
-    pub names: Vec<String>,
-    /// Sample times (s).
-    pub time: Vec<f64>,
-    /// `rows[i][j]`: variable j at `time[i]`.
-    pub rows: Vec<Vec<Value>>,
-}
 
 /// Converts a start value given as text, by the variable's type (as FMPy does: `float`, `int`,
 /// `true`/`false` in any case, or the text itself).

@@ -18,8 +18,8 @@ use std::sync::{mpsc, Arc};
 use std::time::Duration;
 
 use crate::ffi::{CallbackFunctions, Component};
-use crate::fmu::Shared;
 use crate::logging::LogEnv;
+use crate::shared::Shared;
 
 static ABANDONED: AtomicUsize = AtomicUsize::new(0);
 

@@ -3,7 +3,8 @@
 
 use super::{Instance, Phase, StateHandle};
 use crate::error::{Error, Result};
-use crate::ffi::{FmuStatePtr, Status};
+use crate::ffi::FmuStatePtr;
+use crate::status::Status;
 
 impl Instance {
     fn require_state_capability(&self) -> Result<()> {

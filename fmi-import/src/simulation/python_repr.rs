@@ -1,4 +1,10 @@
-//! Floats as Python's `repr` prints them (what FMPy's `write_csv` writes).
+//! Floats as Python prints them (`repr`, what FMPy's `write_csv` writes) and compares them
+//! (`math.isclose`, FMPy's test of equal times).
+
+/// `math.isclose(a, b)` with Python's defaults (relative tolerance 1e-9, no absolute one).
+pub fn isclose(a: f64, b: f64) -> bool {
+    a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
+}
 
 /// Formats a float as Python's `repr` does (what FMPy's `write_csv` prints): shortest
 /// round-trip digits, positional notation for decimal exponents -4..16, else `1e-05` style.
@@ -47,6 +53,13 @@ pub fn python_float_repr(x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn isclose_is_relative() {
+        assert!(isclose(0.30000000000000004, 0.3));
+        assert!(!isclose(1e-12, 0.0));
+        assert!(isclose(0.0, 0.0));
+    }
 
     #[test]
     fn python_repr_formats() {

@@ -1,9 +1,19 @@
-//! What a run records (FMPy's default variables) and the recorder itself.
+//! What a run records (FMPy's default variables), the recorder itself and its result.
 
-use super::SimulationResult;
 use crate::error::Result;
 use crate::instance::Instance;
 use crate::model_description::{ModelDescription, ScalarVariable, Value, VarType};
+
+/// The recorded trajectories: one row per sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationResult {
+    /// Names of the recorded variables (after `time`).
+    pub names: Vec<String>,
+    /// Sample times (s).
+    pub time: Vec<f64>,
+    /// `rows[i][j]`: variable j at `time[i]`.
+    pub rows: Vec<Vec<Value>>,
+}
 
 /// FMPy's default recorded variables: the outputs; without outputs the first five continuous
 /// states; else the first five variables. Strings are never recorded.

@@ -1,13 +1,8 @@
 //! Start, stop and communication step of a run, resolved as FMPy's `simulate_fmu` does.
 
-use super::SimulationOptions;
+use super::options::SimulationOptions;
 use crate::error::{Error, Result};
 use crate::model_description::ModelDescription;
-
-/// `math.isclose(a, b)` with Python's defaults (relative tolerance 1e-9, no absolute one).
-pub fn isclose(a: f64, b: f64) -> bool {
-    a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
-}
 
 /// FMPy's `auto_interval(t)`: a round interval giving 500 to 1000 steps over `t` seconds.
 pub fn auto_interval(t: f64) -> f64 {
@@ -108,12 +103,5 @@ mod tests {
                 auto_interval(t)
             );
         }
-    }
-
-    #[test]
-    fn isclose_is_relative() {
-        assert!(isclose(0.30000000000000004, 0.3));
-        assert!(!isclose(1e-12, 0.0));
-        assert!(isclose(0.0, 0.0));
     }
 }
