@@ -32,8 +32,7 @@ use crate::variables::{self, FmuVariable};
 /// Relative excess over a declared bound that `fmi2SetReal` takes as the bound itself.
 pub const ROUNDING_TOL: f64 = 1e-9;
 
-/// Relative tolerance of `fmi2DoStep` when `fmi2SetupExperiment` defines none.
-pub const DEFAULT_RTOL: f64 = 1e-9;
+pub use crate::tolerance::DEFAULT_RTOL;
 
 /// Longest communication step `fmi2DoStep` accepts, s (one hour; longer steps are refused with
 /// fmi2Error). The explicit integrator's steps are held to about 2.5 s by the plant's fastest

@@ -28,5 +28,6 @@ pub mod panic_hook;
 pub mod snapshot;
 pub mod state_check;
 pub mod state_machine;
+pub mod tolerance;
 pub mod types;
 pub mod variables;
