@@ -8,13 +8,16 @@ defines it, so a facade (`lib.rs` re-exporting its children) is no cycle by itse
 (`tests.rs` files and inline `#[cfg(test)] mod tests { .. }` blocks) are left out: they sit below
 the code they test. Declaring a child module (`mod b;`) is no edge.
 
-    python tests/architecture/module_graph.py controllers harness   # prints cycles, exit 1 if any
+    python tests/architecture/module_graph.py            # every crate of the workspace
+    python tests/architecture/module_graph.py mpc harness  # these crates
+prints each crate's modules, edges and cycles, and exits 1 if it found any cycle.
 """
 
 from __future__ import annotations
 
 import re
 import sys
+import tomllib
 from pathlib import Path
 
 ITEM = re.compile(
@@ -59,11 +62,13 @@ def module_of(src: Path, f: Path) -> tuple[str, ...]:
 
 def expand(tree: str) -> list[list[str]]:
     """`a::{b, c::{d, e as f}, g::*}` -> [[a, b], [a, c, d], [a, c, e], [a, g, *]]."""
+    # `x as y` keeps its path `x`; the rename is marked before the blanks go, so that an `as`
+    # inside a name (`testcase`) is not taken for one.
+    tree = re.sub(r"\s+as\s+[A-Za-z_][A-Za-z0-9_]*", "", tree)
     tree = re.sub(r"\s+", "", tree)
 
     def parse(s: str, prefix: list[str]) -> list[list[str]]:
         if "{" not in s:
-            s = s.split("as")[0] if re.search(r"[A-Za-z0-9_]as[A-Za-z_]", s) is None else re.split(r"(?<=[A-Za-z0-9_])as(?=[A-Za-z_])", s)[0]
             return [prefix + [p for p in s.split("::") if p]]
         head, rest = s.split("{", 1)
         body = rest[: rest.rfind("}")]
@@ -195,6 +200,12 @@ def cycles(g):
     return out
 
 
+def workspace_crates(root: Path) -> list[str]:
+    """The member crates of the workspace at `root` (its Cargo.toml's `[workspace] members`)."""
+    with open(root / "Cargo.toml", "rb") as f:
+        return list(tomllib.load(f)["workspace"]["members"])
+
+
 def name(m: tuple[str, ...]) -> str:
     return "::".join(m) if m else "(crate root)"
 
@@ -202,7 +213,7 @@ def name(m: tuple[str, ...]) -> str:
 def main(argv: list[str]) -> int:
     root = Path(__file__).resolve().parents[2]
     bad = 0
-    for crate in argv or ["controllers", "harness"]:
+    for crate in argv or workspace_crates(root):
         c = Crate(root / crate)
         g = c.edges()
         found = cycles(g)

@@ -1,13 +1,18 @@
-"""Architecture checks on the sources: no import cycle between the files of the controllers'
-crate and of the harness (issue 17), and the checker itself finds the cycles it must find."""
+"""Architecture checks on the sources: no import cycle between the files of any crate of the
+workspace (issue 17), and the checker itself finds the cycles it must find."""
 
+import pathlib
 import textwrap
 
 import pytest
 
-from module_graph import Crate, cycles
+from module_graph import Crate, cycles, workspace_crates
 
-CHECKED = ["controllers", "harness"]
+CHECKED = workspace_crates(pathlib.Path(__file__).resolve().parents[2])
+
+
+def test_every_crate_of_the_workspace_is_checked():
+    assert {"controllers", "harness", "mpc", "fmi-import", "xtask"} <= set(CHECKED)
 
 
 @pytest.mark.parametrize("crate", CHECKED)
@@ -63,3 +68,18 @@ def test_facades_comments_and_tests_are_no_edges(tmp_path):
     assert g[("a",)] == {("b",)}
     assert g[("b",)] == set()
     assert cycles(g) == []
+
+
+def test_a_rename_and_a_name_containing_as_resolve_to_the_module_named(tmp_path):
+    # `testcase` contains "as"; `b::f as g` is a rename. Neither may cut the path short (an
+    # earlier version read `crate::testcase::X` as `crate::testc` and drew an edge to the root).
+    write(
+        tmp_path,
+        {
+            "lib.rs": "pub mod b;\npub mod testcase;\npub struct Root;\n",
+            "testcase.rs": "pub struct CaseError;\n",
+            "b.rs": "use crate::testcase::CaseError;\nuse crate::testcase::{CaseError as E};\n",
+        },
+    )
+    g = Crate(tmp_path).edges()
+    assert g[("b",)] == {("testcase",)}
