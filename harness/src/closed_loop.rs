@@ -34,9 +34,19 @@ pub enum RunError {
     /// The controller failed.
     #[error("controller: {0}")]
     Control(#[from] ControlError),
-    /// The settings are unusable.
-    #[error("settings: {0}")]
-    Settings(String),
+    /// A setting outside its range ([`RunSettings::validate`]).
+    #[error("setting {setting} = {value} must be {rule}")]
+    Settings {
+        /// The setting, as its field is named.
+        setting: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What the value must be.
+        rule: &'static str,
+    },
+    /// The run ended before its first communication point was recorded.
+    #[error("no communication point ran")]
+    NothingRecorded,
     /// The FMU returned a value that is not a finite number.
     #[error("the FMU's {variable} is {value}")]
     NonFinite {
@@ -154,6 +164,31 @@ pub struct RunSettings {
     pub step: f64,
 }
 
+impl RunSettings {
+    /// Checks the ranges: the start time finite, the step and the duration finite and above
+    /// zero. [`run_with`] runs only with settings that pass.
+    ///
+    /// # Errors
+    /// [`RunError::Settings`] for the first setting outside its range (NaN included).
+    pub fn validate(&self) -> Result<(), RunError> {
+        let finite = [("t0", self.t0, self.t0.is_finite(), "finite")];
+        let positive = [("step", self.step), ("duration", self.duration)]
+            .map(|(setting, v)| (setting, v, v.is_finite() && v > 0.0, "finite and above 0 s"));
+        match finite
+            .into_iter()
+            .chain(positive)
+            .find(|&(_, _, ok, _)| !ok)
+        {
+            Some((setting, value, _, rule)) => Err(RunError::Settings {
+                setting,
+                value,
+                rule,
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
 impl Default for RunSettings {
     fn default() -> Self {
         Self {
@@ -234,29 +269,48 @@ pub fn storage_correction(
     kwh_e * mean_p_se / 1000.0
 }
 
-/// Runs `controller` on `fmu` over one realization of `scenario`.
+/// What a closed-loop run plays: the plant's FMU, the scenario's day, one realization of it
+/// (the real-time curves) and the day-ahead plan.
+#[derive(Debug, Clone, Copy)]
+pub struct RunInputs<'a> {
+    /// The plant.
+    pub fmu: &'a Fmu,
+    /// The day: prices, comfort band, forecasts.
+    pub scenario: &'a Scenario,
+    /// The disturbances and the grid's regulation factor as they happen.
+    pub realization: &'a Realization,
+    /// The day-ahead plan.
+    pub schedule: &'a Schedule,
+}
+
+impl<'a> RunInputs<'a> {
+    /// The run of `realization` of `scenario` on `fmu` under `schedule`.
+    pub fn new(
+        fmu: &'a Fmu,
+        scenario: &'a Scenario,
+        realization: &'a Realization,
+        schedule: &'a Schedule,
+    ) -> Self {
+        Self {
+            fmu,
+            scenario,
+            realization,
+            schedule,
+        }
+    }
+}
+
+/// Runs `controller` on the inputs' FMU over their realization of the scenario.
 pub fn run(
-    fmu: &Fmu,
-    scenario: &Scenario,
-    realization: &Realization,
-    schedule: &Schedule,
+    inputs: RunInputs<'_>,
     controller: &mut dyn Controller,
     settings: &RunSettings,
     mut progress: impl FnMut(u64, u64, &Kpis),
 ) -> Result<RunOutput, RunError> {
-    let (out, end) = run_with(
-        fmu,
-        scenario,
-        realization,
-        schedule,
-        controller,
-        settings,
-        None,
-        |k, steps, kpis| {
-            progress(k, steps, kpis);
-            ControlFlow::Continue(())
-        },
-    )?;
+    let (out, end) = run_with(inputs, controller, settings, None, |k, steps, kpis| {
+        progress(k, steps, kpis);
+        ControlFlow::Continue(())
+    })?;
     match end {
         RunEnd::Failed { error, .. } => Err(error),
         RunEnd::Complete | RunEnd::Stopped { .. } => Ok(out),
@@ -271,21 +325,19 @@ pub fn run(
 /// at its time ([`fmi_import::Instance::do_step_within`]: the instance is abandoned, and the
 /// program should end as [`fmi_import::abandoned_instances`] says).
 pub fn run_with(
-    fmu: &Fmu,
-    scenario: &Scenario,
-    realization: &Realization,
-    schedule: &Schedule,
+    inputs: RunInputs<'_>,
     controller: &mut dyn Controller,
     settings: &RunSettings,
     step_limit: Option<std::time::Duration>,
     mut progress: impl FnMut(u64, u64, &Kpis) -> ControlFlow<()>,
 ) -> Result<(RunOutput, RunEnd), RunError> {
-    if !(settings.step > 0.0 && settings.duration > 0.0) {
-        return Err(RunError::Settings(format!(
-            "step {} s and duration {} s must be positive",
-            settings.step, settings.duration
-        )));
-    }
+    settings.validate()?;
+    let RunInputs {
+        fmu,
+        scenario,
+        realization,
+        schedule,
+    } = inputs;
     let io = PlantIo::resolve(fmu.model_description())?;
     let grid = CommunicationGrid::new(settings.t0, settings.step)?;
     let t_end = settings.t0 + settings.duration;
@@ -402,7 +454,7 @@ pub fn run_with(
         // Failed before the first record: nothing to keep.
         return match end {
             RunEnd::Failed { error, .. } => Err(error),
-            _ => Err(RunError::Settings("no communication point ran".into())),
+            _ => Err(RunError::NothingRecorded),
         };
     }
     // x(t0) first, the last measured state last.
@@ -422,4 +474,37 @@ pub fn run_with(
         fallbacks,
     };
     Ok((out, end))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_run_settings_are_valid_and_each_bad_one_is_named() {
+        assert!(RunSettings::default().validate().is_ok());
+        let refused = |change: fn(&mut RunSettings)| {
+            let mut s = RunSettings::default();
+            change(&mut s);
+            match s.validate() {
+                Err(RunError::Settings { setting, .. }) => setting,
+                other => panic!("{other:?}"),
+            }
+        };
+        assert_eq!(refused(|s| s.t0 = f64::NAN), "t0");
+        assert_eq!(refused(|s| s.step = 0.0), "step");
+        assert_eq!(refused(|s| s.step = f64::INFINITY), "step");
+        assert_eq!(refused(|s| s.duration = -5.0), "duration");
+        assert_eq!(refused(|s| s.duration = f64::NAN), "duration");
+        let e = RunSettings {
+            step: -1.0,
+            ..RunSettings::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "setting step = -1 must be finite and above 0 s"
+        );
+    }
 }

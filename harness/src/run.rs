@@ -34,7 +34,7 @@ use schedule::{plan_day, Schedule, ScheduleSettings};
 
 use crate::aggregate::{aggregate, Aggregate};
 use crate::closed_loop::injected::{FailingController, FailureWindow};
-use crate::closed_loop::{self, RunEnd, RunOutput, RunSettings};
+use crate::closed_loop::{self, RunEnd, RunInputs, RunOutput, RunSettings};
 use crate::interrupt::Interrupt;
 use crate::layout::{
     csv_path, read_run_file, read_study, run_file_path, RunFile, RunId, Shard, StudyDef,
@@ -595,11 +595,9 @@ fn run_one(
     let mut controller = factory(kind, setup)?;
     let mut last = Instant::now();
     let mut stall = None;
+    let inputs = RunInputs::new(&fmu, &setup.scenario, &setup.realization, &setup.schedule);
     let (out, end) = closed_loop::run_with(
-        &fmu,
-        &setup.scenario,
-        &setup.realization,
-        &setup.schedule,
+        inputs,
         controller.as_mut(),
         settings,
         // A step that does not return at all is cut at the limit too (the check below sees

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use controllers::closed_loop::SchedulePlayback;
 use fmi_import::Fmu;
-use harness::closed_loop::{run, RunOutput, RunSettings};
+use harness::closed_loop::{run, RunInputs, RunOutput, RunSettings};
 use plant_model::{Integrator, Plant};
 use scenario::Scenario;
 use schedule::Schedule;
@@ -49,10 +49,7 @@ fn play_plan(capacity: f64, t0: f64, duration: f64) -> (Fmu, Schedule, RunOutput
     };
     let mut calls = 0;
     let out = run(
-        &fmu,
-        &day,
-        &realization,
-        &plan,
+        RunInputs::new(&fmu, &day, &realization, &plan),
         &mut controller,
         &settings,
         |_, _, _| calls += 1,

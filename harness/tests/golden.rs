@@ -16,7 +16,7 @@ use std::path::PathBuf;
 
 use controllers::problems::{build, Problem, Setup};
 use fmi_import::Fmu;
-use harness::closed_loop::{run, RunOutput, RunSettings};
+use harness::closed_loop::{run, RunInputs, RunOutput, RunSettings};
 use harness::locate::locate_fmu;
 use plant_model::index::{u, x};
 use plant_model::Plant;
@@ -51,10 +51,7 @@ fn closed_loop(fmu: &Fmu, problem: Problem) -> RunOutput {
         step: 5.0,
     };
     run(
-        fmu,
-        &day,
-        &realization,
-        &plan,
+        RunInputs::new(fmu, &day, &realization, &plan),
         controller.as_mut(),
         &settings,
         |_, _, _| {},

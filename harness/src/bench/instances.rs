@@ -26,7 +26,7 @@ use super::args::{Args, DEFAULT_KINDS, RUN_LEAD_S};
 use super::error::BenchError;
 use super::ipopt::IpoptHessian;
 use super::ours::{time_ours, OursFigures};
-use crate::closed_loop::{run as run_closed_loop, RunSettings};
+use crate::closed_loop::{run as run_closed_loop, RunInputs, RunSettings};
 
 /// SQP iteration limit of our converged solves of the upper layer and the slow EMPC: from the
 /// cold guess the engine's line search takes steps of 1/64 to 1/256 on these flat whole-plant
@@ -353,10 +353,7 @@ fn run_to(
         step: 5.0,
     };
     let out = run_closed_loop(
-        fmu,
-        at.scenario,
-        at.realization,
-        at.schedule,
+        RunInputs::new(fmu, at.scenario, at.realization, at.schedule),
         controller,
         &settings,
         |_, _, _| {},

@@ -12,7 +12,7 @@ use scenario::{Realization, Scenario};
 use schedule::{plan_day, ScheduleSettings};
 
 use super::args::CASE1_CAPACITY;
-use crate::closed_loop::{run as run_closed_loop, RunError, RunSettings};
+use crate::closed_loop::{run as run_closed_loop, RunError, RunInputs, RunSettings};
 
 /// The whole-run figures of the report (`None`: missing, the reason in the notes).
 #[derive(Debug, Clone, Copy, Default)]
@@ -135,10 +135,7 @@ fn closed_loop_walls(
         let mut controller = build(problem, &setup).map_err(|e| e.to_string())?;
         let start = Instant::now();
         run_closed_loop(
-            &fmu,
-            scenario,
-            &realization,
-            &schedule,
+            RunInputs::new(&fmu, scenario, &realization, &schedule),
             controller.as_mut(),
             &RunSettings::default(),
             |_, _, _| {},

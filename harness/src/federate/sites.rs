@@ -22,7 +22,7 @@ use schedule::Schedule;
 use serde::Serialize;
 
 use super::{ready, FederateCliError};
-use crate::closed_loop::{run_with, RunEnd, RunSettings};
+use crate::closed_loop::{run_with, RunEnd, RunInputs, RunSettings};
 use crate::kpi::FinalKpis;
 use crate::outdir::{create_dir, write_atomic, write_atomic_with, write_json};
 use crate::report::write_csv;
@@ -80,16 +80,10 @@ pub fn site_plant(
             duration: clock.samples as f64 * clock.step,
             step: STEP_S,
         };
-        let (run, end) = run_with(
-            &fmu,
-            &setup.scenario,
-            &realization,
-            &setup.schedule,
-            &mut remote,
-            &settings,
-            None,
-            |_, _, _| ControlFlow::Continue(()),
-        )
+        let inputs = RunInputs::new(&fmu, &setup.scenario, &realization, &setup.schedule);
+        let (run, end) = run_with(inputs, &mut remote, &settings, None, |_, _, _| {
+            ControlFlow::Continue(())
+        })
         .map_err(|e| fail(format!("site {}: {e}", site.index)))?;
         if let RunEnd::Failed { time, error } = end {
             return Err(fail(format!(

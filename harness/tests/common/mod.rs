@@ -86,10 +86,7 @@ pub fn p2_case1(
         step: 5.0,
     };
     harness::closed_loop::run(
-        &fmu,
-        &scenario,
-        &realization,
-        &schedule,
+        harness::closed_loop::RunInputs::new(&fmu, &scenario, &realization, &schedule),
         &mut p2,
         &run,
         |_, _, _| {},
