@@ -24,6 +24,7 @@
 //! the convex combination is the other known cure. `cargo test -p controllers dempc --
 //! --nocapture` prints how both behave on the plant.
 
+mod call;
 pub mod fast;
 pub mod settings;
 pub mod slow;
@@ -36,6 +37,7 @@ use rayon::prelude::*;
 use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement, SLOW_AGENT};
 use crate::prediction::{EconomicData, PlantSubsystem, PowerObjective, PowerStage};
 use crate::shared::{gated_bounds, input_range, plant_indices, power_stage, Setup};
+use call::{stages, CallBuilder, Stage};
 use fast::{fast_ocp, fast_sqp_settings, fast_subsystems};
 use fast::{stage_bounds, FastObjective};
 use mpc::problem::{ProblemError, Rk4, StageInput};
@@ -171,6 +173,15 @@ impl Dempc {
         )
     }
 
+    /// A solve call of `n` input stages at `m`, after the integer inputs last applied (the
+    /// plan's at `m.t` before the first action).
+    fn new_call(&self, m: &Measurement, n: usize) -> CallBuilder {
+        CallBuilder::new(
+            n,
+            self.last_z.unwrap_or_else(|| self.setup.schedule.z_at(m.t)),
+        )
+    }
+
     /// The slow EMPC's solve call at `m` (eq. 11) and the fast-state guesses of its stages.
     fn slow_call(&self, m: &Measurement) -> (StageInput, Vec<[f64; NX]>) {
         let n = self.settings.slow_horizon;
@@ -189,29 +200,16 @@ impl Dempc {
         for k in 1..=n {
             guesses.push(self.slow_guess[(k + 1).min(n)]);
         }
-        let mut params = Vec::with_capacity(n + 1);
-        let mut lo = Vec::with_capacity(n);
-        let mut hi = Vec::with_capacity(n);
-        let mut bypass = Vec::with_capacity(n);
-        let mut z_prev = self.last_z.unwrap_or_else(|| self.setup.schedule.z_at(m.t));
-        let now = m.now();
-        for (k, guess) in guesses.iter().enumerate() {
-            let t = m.t + k as f64 * dt;
-            let z = self.setup.schedule.z_at(t);
-            let w: [f64; NW] = if k == 0 {
-                m.w
-            } else {
-                self.setup.predictor.disturbance(&now, t)
-            };
-            let u_plan = self.setup.schedule.inputs_at(t);
-            let xi = self.setup.predictor.xi(&now, t);
+        let mut call = self.new_call(m, n);
+        for (stage, guess) in stages(&self.setup, m, n, dt).zip(&guesses) {
+            let Stage { k, t, z, w, xi } = stage;
             let data = EconomicData {
                 stage: self.power_stage(t, xi),
                 soc_ref: self.setup.schedule.soc_ref_at(t),
                 sot_ref: self.setup.schedule.sot_ref_at(t),
-                u_day: u_plan,
+                u_day: self.setup.schedule.inputs_at(t),
             };
-            params.push(slow_stage_params(guess, &z, &w, &data.pack()));
+            call.params(slow_stage_params(guess, &z, &w, &data.pack()));
             if k < n {
                 let (l, h) = gated_bounds(&z);
                 let [b_lo, b_hi] = self.setup.scenario.comfort.band(t);
@@ -219,17 +217,10 @@ impl Dempc {
                 let mut h = h.to_vec();
                 l.push(b_lo);
                 h.push(b_hi);
-                lo.push(l);
-                hi.push(h);
-                bypass.push(z != z_prev);
-                z_prev = z;
+                call.bounds(z, l, h);
             }
         }
-        let mut input = StageInput::new(x0, u_prev, params);
-        input.u_min = Some(lo);
-        input.u_max = Some(hi);
-        input.bypass_rate = bypass;
-        (input, guesses)
+        (call.finish(x0, u_prev), guesses)
     }
 
     /// The slow EMPC's solver (its problem and settings).
@@ -308,20 +299,8 @@ impl Dempc {
         let model = &a.sqp.ocp().objective.power.model;
         let x_ref = model.own_states(&slow.x);
         let u_ref = model.own_inputs(&slow.u);
-        let mut params = Vec::with_capacity(n + 1);
-        let mut lo = Vec::with_capacity(n);
-        let mut hi = Vec::with_capacity(n);
-        let mut bypass = Vec::with_capacity(n);
-        let mut z_prev = self.last_z.unwrap_or_else(|| self.setup.schedule.z_at(m.t));
-        let now = m.now();
-        for k in 0..=n {
-            let t = m.t + k as f64 * dt;
-            let z = self.setup.schedule.z_at(t);
-            let w: [f64; NW] = if k == 0 {
-                m.w
-            } else {
-                self.setup.predictor.disturbance(&now, t)
-            };
+        let mut call = self.new_call(m, n);
+        for Stage { k, t, z, w, xi } in stages(&self.setup, m, n, dt) {
             // Held slow variables, then the other agents' latest trajectories (cut off or
             // extended by zero-order extrapolation to this agent's horizon).
             let mut x = slow.x;
@@ -340,9 +319,8 @@ impl Dempc {
                     u[i] = plan.u[ku][s];
                 }
             }
-            let xi = self.setup.predictor.xi(&now, t);
             let extra = PowerObjective::stage_data(&self.power_stage(t, xi), &x_ref, &u_ref);
-            params.push(
+            call.params(
                 model
                     .stage_params(&x, &u, &z, &w, &extra)
                     .map_err(problem_error(&a.name))?,
@@ -359,19 +337,12 @@ impl Dempc {
                     .map(|p| p[(k + 1).min(p.len() - 1)].as_slice());
                 let prev_iter = (iteration > 0).then(|| plans[j].u[k].as_slice());
                 let (l, h) = stage_bounds((&pl, &ph), prev_iter, prediction, &a.du_c, &a.du_p);
-                lo.push(l);
-                hi.push(h);
-                bypass.push(z != z_prev);
-                z_prev = z;
+                call.bounds(z, l, h);
             }
         }
         let x0 = model.own_states(&m.x);
         let u_prev = model.own_inputs(&self.last_u.unwrap_or(slow.u));
-        let mut input = StageInput::new(x0, u_prev, params);
-        input.u_min = Some(lo);
-        input.u_max = Some(hi);
-        input.bypass_rate = bypass;
-        Ok(input)
+        Ok(call.finish(x0, u_prev))
     }
 
     /// The agents' initial trajectories of a sample: their shifted previous plans, or the
