@@ -3,9 +3,8 @@
 //! destructor runs) can remove them all first with [`remove_extraction_folders`].
 
 use std::collections::BTreeSet;
-use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 /// The extraction folders of the FMUs open in this process.
 static OPEN_FOLDERS: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());

@@ -20,12 +20,13 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::ffi::{
-    self, CallbackFunctions, Component, FmuStatePtr, Status, FMI2_CO_SIMULATION,
-    FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED,
+    self, CallbackFunctions, Component, FmuStatePtr, FMI2_CO_SIMULATION, FMI2_LAST_SUCCESSFUL_TIME,
+    FMI2_TERMINATED,
 };
 use crate::logging::{self, LogEnv};
 use crate::model_description::ModelDescription;
 use crate::shared::Shared;
+use crate::status::Status;
 use crate::watchdog;
 
 pub use grid::CommunicationGrid;

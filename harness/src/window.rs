@@ -33,7 +33,7 @@ impl WindowArgs {
                 STEP_S / 3600.0
             ));
         }
-        if !(start_hour >= 0.0 && start_hour < 24.0) {
+        if !(0.0..24.0).contains(&start_hour) {
             return Err(format!("--start-hour {start_hour} must be in [0, 24)"));
         }
         if start_hour + hours > 24.0 {

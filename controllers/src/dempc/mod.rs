@@ -31,7 +31,7 @@ pub mod slow;
 pub mod steps;
 
 use decomposition::NodeKind;
-use plant_model::{Plant, NU, NW, NX, NZ};
+use plant_model::{Plant, NU, NX, NZ};
 use rayon::prelude::*;
 
 use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement, SLOW_AGENT};

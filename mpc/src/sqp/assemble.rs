@@ -1,7 +1,6 @@
 //! The sparse QP of one iteration: its structure recorded once, its values rewritten each
 //! iteration, and its solution by the sparse backend (scaled to the problem's magnitudes).
 
-use super::entries::Entries;
 use super::linearize::Linearization;
 use super::Sqp;
 use crate::problem::{DiscreteDynamics, Objective, StageInput};

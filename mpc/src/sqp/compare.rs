@@ -2,7 +2,7 @@
 //! reports per instance kind (speed-up, largest difference of the solutions, SQP iterations).
 
 use super::report::{SolveReport, SolveStatus};
-use crate::qp::{ClarabelQp, QpData, QpSolution, QpStatus, ENGINE_QP_TOL};
+use crate::qp::{ClarabelQp, QpData, QpSolution, QpStatus};
 
 /// What [`compare_qp_paths`](super::compare_qp_paths) measured.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,9 +22,9 @@ pub struct QpComparison {
     pub sparse_time: f64,
     /// Largest difference of the two steps over the QPs, `||d_c - d_s||_inf / (1 +
     /// ||d_s||_inf)` in the problem's typical magnitudes. The differences are taken against
-    /// clarabel at the engine's tolerance [`ENGINE_QP_TOL`] (or the SQP's, if tighter), the
-    /// oracle, and against the timed solve at the SQP's own tolerance where the oracle does not
-    /// solve a QP. Along the nearly flat directions of the Gauss-Newton Hessians (an input with
+    /// clarabel at the engine's tolerance [`ENGINE_QP_TOL`](crate::qp::ENGINE_QP_TOL) (or the
+    /// SQP's, if tighter), the oracle, and against the timed solve at the SQP's own tolerance
+    /// where the oracle does not solve a QP. Along the nearly flat directions of the Gauss-Newton Hessians (an input with
     /// curvature from the regularization only) an interior point stopped at 1e-9 leaves step
     /// errors far above its tolerance, at the same objective to 1e-10.
     pub max_rel_diff: f64,

@@ -6,7 +6,7 @@ use super::condensed::{CondensedFailure, CondensedQp, QpStart, Shape, StageData}
 use super::linearize::Linearization;
 use super::Sqp;
 use crate::problem::{DiscreteDynamics, Objective, StageInput};
-use crate::qp::{QpData, QpError, QpSolution, QpSolver};
+use crate::qp::{QpError, QpSolution, QpSolver};
 
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// The QP of the iteration at `w` (linearization `lin`, already assembled): on the condensed
