@@ -12,8 +12,12 @@ use crate::{ModelError, VarSpec};
 
 use crate::units::{
     battery::BatteryParams, building::BuildingParams, chiller::ChillerParams, mtab::MtAbParams,
-    pump::PumpParams, pv::PvParams, sofc::SofcParams, storage::StorageParams, C_W,
+    pump::PumpParams, pv::PvParams, sofc::SofcParams, storage::StorageParams,
 };
+
+/// Specific heat capacity of water c_w, kJ/(kg K): [`crate::units::C_W`], also here beside the
+/// parameters that use it.
+pub use crate::units::C_W;
 
 /// The nominal operating point's free choices: inputs, disturbances and the integrating
 /// states, whose equilibrium value is not fixed by f = 0 (spec section 1).
