@@ -8,8 +8,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use axum::body::Bytes;
-use axum::extract::{Path, State};
-use axum::http::{header, HeaderMap, StatusCode};
+use axum::extract::{FromRequest, Path, Request, State};
+use axum::http::{header, StatusCode};
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post, put};
 use axum::{Json, Router};
@@ -45,6 +45,36 @@ fn id(p: Option<Path<String>>) -> String {
     p.map_or_else(|| DEFAULT_ID.to_string(), |Path(id)| id)
 }
 
+/// A request's body as every test-case PUT and POST reads it: a JSON object (an empty body is
+/// an empty object), refused as [`body::object`] says.
+struct Fields(Map<String, Value>);
+
+impl<S: Send + Sync> FromRequest<S> for Fields {
+    type Rejection = Response;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, Response> {
+        let headers = req.headers().clone();
+        let bytes = Bytes::from_request(req, state)
+            .await
+            .map_err(IntoResponse::into_response)?;
+        body::object(&headers, &bytes)
+            .map(Self)
+            .map_err(IntoResponse::into_response)
+    }
+}
+
+/// Answers a GET with what `read` reads from the test case: "Queried the `what`
+/// successfully.".
+async fn query<T: serde::Serialize + Send + 'static>(
+    app: &App,
+    p: Option<Path<String>>,
+    what: &str,
+    read: impl FnOnce(&mut dyn TestCase) -> Result<T, ApiError> + Send + 'static,
+) -> Reply {
+    let v = with_case(app, &id(p), read).await?;
+    Ok(ok(format!("Queried the {what} successfully."), v))
+}
+
 /// Runs `op` on session `id`'s test case on the blocking pool.
 async fn with_case<T: Send + 'static>(
     app: &App,
@@ -64,11 +94,10 @@ async fn with_case<T: Send + 'static>(
 }
 
 async fn name(State(app): State<App>, p: Option<Path<String>>) -> Reply {
-    let name = with_case(&app, &id(p), |c| Ok(c.name().to_string())).await?;
-    Ok(ok(
-        "Queried the name of the test case successfully.",
-        json!({ "name": name }),
-    ))
+    query(&app, p, "name of the test case", |c| {
+        Ok(json!({ "name": c.name() }))
+    })
+    .await
 }
 
 async fn version(State(app): State<App>, p: Option<Path<String>>) -> Reply {
@@ -80,32 +109,25 @@ async fn version(State(app): State<App>, p: Option<Path<String>>) -> Reply {
 }
 
 async fn inputs_meta(State(app): State<App>, p: Option<Path<String>>) -> Reply {
-    let v = with_case(&app, &id(p), |c| Ok(c.inputs().clone())).await?;
-    Ok(ok("Queried the inputs successfully.", v))
+    query(&app, p, "inputs", |c| Ok(c.inputs().clone())).await
 }
 
 async fn measurements(State(app): State<App>, p: Option<Path<String>>) -> Reply {
-    let v = with_case(&app, &id(p), |c| Ok(c.measurements().clone())).await?;
-    Ok(ok("Queried the measurements successfully.", v))
+    query(&app, p, "measurements", |c| Ok(c.measurements().clone())).await
 }
 
 async fn forecast_points(State(app): State<App>, p: Option<Path<String>>) -> Reply {
-    let v = with_case(&app, &id(p), |c| Ok(c.forecast_points().clone())).await?;
-    Ok(ok("Queried the forecast points successfully.", v))
+    query(&app, p, "forecast points", |c| {
+        Ok(c.forecast_points().clone())
+    })
+    .await
 }
 
 async fn get_step(State(app): State<App>, p: Option<Path<String>>) -> Reply {
-    let v = with_case(&app, &id(p), |c| Ok(c.step())).await?;
-    Ok(ok("Queried the control step successfully.", v))
+    query(&app, p, "control step", |c| Ok(c.step())).await
 }
 
-async fn put_step(
-    State(app): State<App>,
-    p: Option<Path<String>>,
-    headers: HeaderMap,
-    bytes: Bytes,
-) -> Reply {
-    let b = body::object(&headers, &bytes)?;
+async fn put_step(State(app): State<App>, p: Option<Path<String>>, Fields(b): Fields) -> Reply {
     body::only(&b, &["step"])?;
     let step = body::required(&b, "step", true)?;
     with_case(&app, &id(p), move |c| Ok(c.set_step(step)?)).await?;
@@ -115,13 +137,7 @@ async fn put_step(
     ))
 }
 
-async fn initialize(
-    State(app): State<App>,
-    p: Option<Path<String>>,
-    headers: HeaderMap,
-    bytes: Bytes,
-) -> Reply {
-    let b = body::object(&headers, &bytes)?;
+async fn initialize(State(app): State<App>, p: Option<Path<String>>, Fields(b): Fields) -> Reply {
     body::only(&b, &["start_time", "warmup_period"])?;
     let start = body::required(&b, "start_time", true)?;
     let warmup = body::optional(&b, "warmup_period", true)?.unwrap_or(0.0);
@@ -134,13 +150,7 @@ async fn initialize(
     ))
 }
 
-async fn advance(
-    State(app): State<App>,
-    p: Option<Path<String>>,
-    headers: HeaderMap,
-    bytes: Bytes,
-) -> Reply {
-    let b = body::object(&headers, &bytes)?;
+async fn advance(State(app): State<App>, p: Option<Path<String>>, Fields(b): Fields) -> Reply {
     let stats = Arc::clone(&app.stats);
     with_case(&app, &id(p), move |c| {
         let start = Instant::now();
@@ -163,58 +173,39 @@ async fn advance(
     .await
 }
 
-async fn forecast(
-    State(app): State<App>,
-    p: Option<Path<String>>,
-    headers: HeaderMap,
-    bytes: Bytes,
-) -> Reply {
-    let b = body::object(&headers, &bytes)?;
+async fn forecast(State(app): State<App>, p: Option<Path<String>>, Fields(b): Fields) -> Reply {
     body::only(&b, &["point_names", "horizon", "interval"])?;
     let points = body::names(&b, "point_names")?;
     let horizon = body::required(&b, "horizon", true)?;
     let interval = body::required(&b, "interval", true)?;
-    let v = with_case(&app, &id(p), move |c| {
+    query(&app, p, "forecast", move |c| {
         Ok(c.forecast(&points, horizon, interval)?)
     })
-    .await?;
-    Ok(ok("Queried the forecast successfully.", v))
+    .await
 }
 
 async fn get_scenario(State(app): State<App>, p: Option<Path<String>>) -> Reply {
-    let v = with_case(&app, &id(p), |c| Ok(c.scenario())).await?;
-    Ok(ok("Queried the scenario successfully.", v))
+    query(&app, p, "scenario", |c| Ok(c.scenario())).await
 }
 
-async fn put_scenario(
-    State(app): State<App>,
-    p: Option<Path<String>>,
-    headers: HeaderMap,
-    bytes: Bytes,
-) -> Reply {
-    let b = body::object(&headers, &bytes)?;
+async fn put_scenario(State(app): State<App>, p: Option<Path<String>>, Fields(b): Fields) -> Reply {
     let v = with_case(&app, &id(p), move |c| Ok(c.set_scenario(&b)?)).await?;
     Ok(ok("Set the scenario successfully.", v))
 }
 
-async fn results(
-    State(app): State<App>,
-    p: Option<Path<String>>,
-    headers: HeaderMap,
-    bytes: Bytes,
-) -> Reply {
-    let b = body::object(&headers, &bytes)?;
+async fn results(State(app): State<App>, p: Option<Path<String>>, Fields(b): Fields) -> Reply {
     body::only(&b, &["point_names", "start_time", "final_time"])?;
     let points = body::names(&b, "point_names")?;
     let start = body::optional(&b, "start_time", false)?.unwrap_or(f64::NEG_INFINITY);
     let end = body::optional(&b, "final_time", false)?.unwrap_or(f64::INFINITY);
-    let v = with_case(&app, &id(p), move |c| Ok(c.results(&points, start, end)?)).await?;
-    Ok(ok("Queried the results successfully.", v))
+    query(&app, p, "results", move |c| {
+        Ok(c.results(&points, start, end)?)
+    })
+    .await
 }
 
 async fn kpi(State(app): State<App>, p: Option<Path<String>>) -> Reply {
-    let v = with_case(&app, &id(p), |c| Ok(c.kpis()?)).await?;
-    Ok(ok("Queried the KPIs successfully.", v))
+    query(&app, p, "KPIs", |c| Ok(c.kpis()?)).await
 }
 
 async fn page(State(app): State<App>, p: Option<Path<String>>) -> Result<Html<String>, ApiError> {
@@ -225,13 +216,7 @@ async fn testcases(State(app): State<App>) -> Response {
     Json(json!([{ "testcaseid": app.sessions.case_name() }])).into_response()
 }
 
-async fn select(
-    State(app): State<App>,
-    Path(testcase): Path<String>,
-    headers: HeaderMap,
-    bytes: Bytes,
-) -> Reply {
-    let b: Map<String, Value> = body::object(&headers, &bytes)?;
+async fn select(State(app): State<App>, Path(testcase): Path<String>, Fields(b): Fields) -> Reply {
     if testcase != app.sessions.case_name() {
         return Err(ApiError::not_found(format!(
             "no test case {testcase:?}: this server runs {:?}",
