@@ -1,5 +1,6 @@
 //! `ies federate --local`: a broker on 127.0.0.1 in this process and every federate as its own
-//! child process, watched until all have exited. When one fails, the others get the
+//! child process, watched until all have exited; for a study of several controllers, one
+//! federation after the other around the same plant process ([`run_staged`]). When one fails, the others get the
 //! federation's timeout (plus a margin) to notice and exit on their own, then the ones left are
 //! killed: nothing outlives the command.
 
@@ -103,6 +104,19 @@ pub struct LocalRun {
     pub wall: Duration,
 }
 
+/// One federation of a local run: its broker's port and the federates it starts besides the
+/// lead (the plant, which joins every federation of the run in turn).
+#[derive(Debug, Clone)]
+pub struct Stage {
+    /// What the lead's ready line names when it is about to join this federation (`READY
+    /// NAME`; the first stage also answers a bare [`READY`]).
+    pub name: String,
+    /// The broker's port on 127.0.0.1 (and the next one).
+    pub port: u16,
+    /// The federates of this federation besides the lead.
+    pub children: Vec<ChildSpec>,
+}
+
 /// Starts a zmq broker for `children.len()` federates on 127.0.0.1:`port`, runs every child
 /// and waits for all, starting each once the one before is [`READY`] (at most
 /// `ready_timeout`). After the first failure the others have `grace` to exit before they are
@@ -114,72 +128,154 @@ pub fn run_local(
     grace: Duration,
     ready_timeout: Duration,
 ) -> Result<LocalRun, LaunchError> {
-    let broker = helics.broker(
-        "zmq",
-        &format!("ies_broker_{port}"),
-        &format!(
-            "--federates={} --localinterface=127.0.0.1 --port={port} --loglevel=error",
-            children.len()
-        ),
-    )?;
+    let Some((lead, rest)) = children.split_first() else {
+        return Err(LaunchError::Failed(vec!["no federate to run".into()]));
+    };
+    let stage = Stage {
+        name: String::new(),
+        port,
+        children: rest.to_vec(),
+    };
+    run_staged(helics, lead, &[stage], grace, ready_timeout)
+}
+
+/// A started child and the ready lines it prints (the text after [`READY`]).
+fn spawn(c: &ChildSpec) -> std::io::Result<(Child, mpsc::Receiver<String>)> {
+    let mut child = Command::new(&c.program)
+        .args(&c.args)
+        .stdout(Stdio::piped())
+        .spawn()?;
+    let out = child
+        .stdout
+        .take()
+        .ok_or_else(|| std::io::Error::other("no stdout"))?;
+    let (tx, rx) = mpsc::channel();
+    // Passes the child's stdout through, but for its ready lines.
+    std::thread::spawn(move || {
+        for line in BufReader::new(out).lines().map_while(Result::ok) {
+            match line.strip_prefix(READY) {
+                Some(rest) if rest.is_empty() || rest.starts_with(' ') => {
+                    let _ = tx.send(rest.trim().to_string());
+                }
+                _ => println!("{line}"),
+            }
+        }
+    });
+    Ok((child, rx))
+}
+
+/// [`run_local`] for a lead federate that joins several federations one after the other (the
+/// plant of a study of several controllers): each stage's broker and federates start when the
+/// lead says it is about to join that stage (its ready line names the stage), each federate
+/// once the one before is [`READY`] (at most `ready_timeout`). After the first failure the
+/// others have `grace` to exit before they are killed; stages not started by then never are.
+pub fn run_staged(
+    helics: &Helics,
+    lead: &ChildSpec,
+    stages: &[Stage],
+    grace: Duration,
+    ready_timeout: Duration,
+) -> Result<LocalRun, LaunchError> {
+    let federates = |s: &Stage| s.children.len() + 1;
+    let broker_of = |s: &Stage| {
+        helics.broker(
+            "zmq",
+            &format!("ies_broker_{}", s.port),
+            &format!(
+                "--federates={} --localinterface=127.0.0.1 --port={} --loglevel=error",
+                federates(s),
+                s.port
+            ),
+        )
+    };
+    let mut brokers = Vec::with_capacity(stages.len());
+    // The first stage's broker before the lead, which usually joins it first.
+    if let Some(s) = stages.first() {
+        brokers.push((0, broker_of(s)?));
+    }
     let start = Instant::now();
-    let mut running: Vec<(usize, Child)> = Vec::new();
-    let mut reports: Vec<ChildReport> = children
+    let mut labels = vec![lead.label.clone()];
+    let mut first_child = Vec::with_capacity(stages.len());
+    for s in stages {
+        first_child.push(labels.len());
+        labels.extend(s.children.iter().map(|c| c.label.clone()));
+    }
+    let mut reports: Vec<ChildReport> = labels
         .iter()
-        .map(|c| ChildReport {
-            label: c.label.clone(),
+        .map(|label| ChildReport {
+            label: label.clone(),
             status: None,
             peak_rss_kb: 0,
             wall: Duration::ZERO,
         })
         .collect();
-    for (i, c) in children.iter().enumerate() {
-        let started = Command::new(&c.program)
-            .args(&c.args)
-            .stdout(Stdio::piped())
-            .spawn()
-            .and_then(|mut child| {
-                let out = child
-                    .stdout
-                    .take()
-                    .ok_or_else(|| std::io::Error::other("no stdout"))?;
-                let (tx, rx) = mpsc::channel();
-                // Waits for the ready line, then passes the child's stdout through.
-                std::thread::spawn(move || {
-                    let mut tx = Some(tx);
-                    for line in BufReader::new(out).lines().map_while(Result::ok) {
-                        if line == READY {
-                            if let Some(tx) = tx.take() {
-                                let _ = tx.send(());
-                            }
-                        } else {
-                            println!("{line}");
-                        }
-                    }
-                });
-                Ok((child, rx))
-            });
-        match started {
-            Ok((child, rx)) => {
-                running.push((i, child));
-                // A child that fails before it is ready is seen by the watchdog below.
-                let _ = rx.recv_timeout(ready_timeout);
-            }
-            Err(source) => {
-                for (_, mut ch) in running {
-                    let _ = ch.kill();
-                    let _ = ch.wait();
-                }
-                return Err(LaunchError::Spawn {
-                    label: c.label.clone(),
-                    source,
-                });
-            }
+    let mut started = vec![false; labels.len()];
+    let mut running: Vec<(usize, Child)> = Vec::new();
+    let kill_all = |running: Vec<(usize, Child)>| {
+        for (_, mut ch) in running {
+            let _ = ch.kill();
+            let _ = ch.wait();
         }
-    }
+    };
+    let lead_ready = match spawn(lead) {
+        Ok((child, rx)) => {
+            running.push((0, child));
+            started[0] = true;
+            rx
+        }
+        Err(source) => {
+            return Err(LaunchError::Spawn {
+                label: lead.label.clone(),
+                source,
+            })
+        }
+    };
+    let mut stage_started = vec![false; stages.len()];
     let mut first_failure: Option<Instant> = None;
     let mut peak_tree_rss_kb = 0;
     while !running.is_empty() {
+        // The lead is about to join a stage: its broker and federates.
+        while first_failure.is_none() {
+            let Ok(name) = lead_ready.try_recv() else {
+                break;
+            };
+            let stage = if name.is_empty() {
+                Some(0)
+            } else {
+                stages.iter().position(|s| s.name == name)
+            };
+            let Some(s) = stage.filter(|&s| s < stages.len() && !stage_started[s]) else {
+                continue;
+            };
+            stage_started[s] = true;
+            if !brokers.iter().any(|(b, _)| *b == s) {
+                match broker_of(&stages[s]) {
+                    Ok(b) => brokers.push((s, b)),
+                    Err(e) => {
+                        kill_all(running);
+                        return Err(e.into());
+                    }
+                }
+            }
+            for (j, c) in stages[s].children.iter().enumerate() {
+                match spawn(c) {
+                    Ok((child, rx)) => {
+                        let i = first_child[s] + j;
+                        running.push((i, child));
+                        started[i] = true;
+                        // A child that fails before it is ready is seen by the watchdog below.
+                        let _ = rx.recv_timeout(ready_timeout);
+                    }
+                    Err(source) => {
+                        kill_all(running);
+                        return Err(LaunchError::Spawn {
+                            label: c.label.clone(),
+                            source,
+                        });
+                    }
+                }
+            }
+        }
         let tree: u64 = running
             .iter()
             .filter_map(|(_, c)| status_kb(&c.id().to_string(), "VmRSS:"))
@@ -219,15 +315,18 @@ pub fn run_local(
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    // The federates are gone; the broker leaves with them.
-    let _ = broker.wait_for_disconnect(Duration::from_secs(5));
-    drop(broker);
+    // The federates are gone; the brokers leave with them.
+    for (_, broker) in brokers {
+        let _ = broker.wait_for_disconnect(Duration::from_secs(5));
+    }
     let failed: Vec<String> = reports
         .iter()
-        .filter(|r| !r.status.is_some_and(|s| s.success()))
-        .map(|r| match r.status {
+        .zip(&started)
+        .filter(|(r, _)| !r.status.is_some_and(|s| s.success()))
+        .map(|(r, &started)| match r.status {
             Some(s) => format!("{} exited with {s}", r.label),
-            None => format!("{} was killed after the federation failed", r.label),
+            None if started => format!("{} was killed after the federation failed", r.label),
+            None => format!("{} was never started", r.label),
         })
         .collect();
     if failed.is_empty() {

@@ -55,16 +55,16 @@ fn rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
-/// Runs `problem` federated and in-process over the test's window and checks that the two
+/// Runs `problems` federated and in-process over the test's window and checks that the
 /// per-step CSVs are equal as text in every column but the solve times (bit for bit: the CSV
-/// writes shortest round-trip f64); returns the CSV's header and the federated rows.
-fn federated_equals_in_process(problem: &str) -> (Vec<String>, Vec<Vec<String>>) {
+/// writes shortest round-trip f64); returns the first one's header and federated rows.
+fn federated_equals_in_process(problems: &str) -> (Vec<String>, Vec<Vec<String>>) {
     let fed_dir = tempfile::tempdir().unwrap();
-    let out = federate_problem(problem, fed_dir.path(), &[]);
+    let out = federate_problem(problems, fed_dir.path(), &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         out.status.success(),
-        "ies federate --local --problems {problem} failed:\n{stderr}"
+        "ies federate --local --problems {problems} failed:\n{stderr}"
     );
 
     let local_dir = tempfile::tempdir().unwrap();
@@ -74,7 +74,7 @@ fn federated_equals_in_process(problem: &str) -> (Vec<String>, Vec<Vec<String>>)
         start_s: START_HOUR * 3600.0,
         ..Study::new(
             Case::One,
-            parse_kinds(problem).unwrap(),
+            parse_kinds(problems).unwrap(),
             vec![seed],
             HOURS * 3600.0,
             harness::run::locate_fmu(None).unwrap(),
@@ -86,37 +86,41 @@ fn federated_equals_in_process(problem: &str) -> (Vec<String>, Vec<Vec<String>>)
     let fed_path = fed_dir.path().join(format!("seed_{seed}"));
     let local_path = local_dir.path().join(format!("seed_{seed}"));
 
-    // The same results folder.
-    for f in [
-        "summary.json",
-        "settings.json",
-        "tables.md",
-        &format!("{problem}.csv"),
-        "power.png",
-    ] {
-        assert!(fed_path.join(f).exists(), "federated run lacks {f}");
-    }
-    let (h_fed, r_fed) = rows(&fed_path.join(format!("{problem}.csv")));
-    let (h_in, r_in) = rows(&local_path.join(format!("{problem}.csv")));
-    assert_eq!(h_fed, h_in);
-    assert_eq!(r_fed.len(), r_in.len());
-    assert_eq!(r_in.len(), 73);
-    let timed: Vec<bool> = h_in
-        .iter()
-        .map(|h| h.starts_with("solve_time_s:"))
-        .collect();
-    assert!(timed.iter().filter(|&&t| t).count() >= 4, "{h_in:?}");
-    let mut compared = 0;
-    for (k, (a, b)) in r_fed.iter().zip(&r_in).enumerate() {
-        for (c, (x, y)) in a.iter().zip(b).enumerate() {
-            if !timed[c] {
-                assert_eq!(x, y, "row {k}, column {}", h_in[c]);
-                compared += 1;
+    // The same results folder, and every controller's CSV the same.
+    let mut first = None;
+    for problem in problems.split(',') {
+        for f in [
+            "summary.json",
+            "settings.json",
+            "tables.md",
+            &format!("{problem}.csv"),
+            "power.png",
+        ] {
+            assert!(fed_path.join(f).exists(), "federated run lacks {f}");
+        }
+        let (h_fed, r_fed) = rows(&fed_path.join(format!("{problem}.csv")));
+        let (h_in, r_in) = rows(&local_path.join(format!("{problem}.csv")));
+        assert_eq!(h_fed, h_in);
+        assert_eq!(r_fed.len(), r_in.len());
+        assert_eq!(r_in.len(), 73);
+        let timed: Vec<bool> = h_in
+            .iter()
+            .map(|h| h.starts_with("solve_time_s:"))
+            .collect();
+        assert!(timed.iter().filter(|&&t| t).count() >= 4, "{h_in:?}");
+        let mut compared = 0;
+        for (k, (a, b)) in r_fed.iter().zip(&r_in).enumerate() {
+            for (c, (x, y)) in a.iter().zip(b).enumerate() {
+                if !timed[c] {
+                    assert_eq!(x, y, "row {k}, column {}", h_in[c]);
+                    compared += 1;
+                }
             }
         }
+        assert!(compared > 73 * 40, "{compared} values compared");
+        first.get_or_insert((h_fed, r_fed));
     }
-    assert!(compared > 73 * 40, "{compared} values compared");
-    (h_fed, r_fed)
+    first.unwrap()
 }
 
 #[test]
@@ -148,6 +152,13 @@ fn the_upper_layer_and_the_lower_trackers_of_p2_give_the_in_process_csv() {
         h.iter().filter(|c| c.starts_with("track_err ")).count() >= 2,
         "{h:?}"
     );
+}
+
+#[test]
+fn a_study_of_two_baselines_runs_one_federation_after_the_other() {
+    // One plant process, the P3 federation then the P4 one: both CSVs as in-process.
+    let (h, _) = federated_equals_in_process("P3,P4");
+    assert!(h.iter().any(|c| c.starts_with("track_err ")), "{h:?}");
 }
 
 #[test]

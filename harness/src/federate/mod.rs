@@ -27,7 +27,9 @@ use federation::agents::{rounds, run_agent, FederateError, Run};
 use federation::clock::{Clock, ClockError};
 use federation::fault::{BadFault, Fault};
 use federation::helics::{FederateConfig, Helics, HelicsError};
-use federation::launch::{free_port, run_local, ChildSpec, LaunchError, LocalRun};
+use federation::launch::{
+    free_port, run_local, run_staged, ChildSpec, LaunchError, LocalRun, Stage,
+};
 use federation::plant::RemoteController;
 use federation::role::{Role, UnknownRole};
 use federation::site::{Site, SiteError};
@@ -192,9 +194,13 @@ fn dispatch(args: &Args) -> Result<(), FederateCliError> {
     let fault = args.fault.as_deref().map(str::parse::<Fault>).transpose()?;
     let helics = Helics::load()?;
     let site = site(args)?;
-    let connect = connect(args)?;
     let (t0, duration) = window(args)?;
-    let problem = federated_problem(args)?;
+    let problems = federated_problems(args)?;
+    if role == Role::Plant && args.sites.is_none() {
+        return plant(args, &helics, site, &problems, (t0, duration));
+    }
+    let problem = one_problem(args, &problems)?;
+    let connect = connect(args)?;
     let clock = Clock::new(t0, duration, STEP_S, rounds(problem))?;
     let plan = args.plan.as_deref().map(read_plan).transpose()?;
     match (role, args.sites) {
@@ -221,7 +227,6 @@ fn dispatch(args: &Args) -> Result<(), FederateCliError> {
                 &sites::fleet_out(args.out.as_deref(), args.case, n),
             )
         }
-        (Role::Plant, None) => plant(args, &helics, site, connect, (t0, duration), clock),
         _ => {
             let run = Run {
                 site,
@@ -241,9 +246,19 @@ fn dispatch(args: &Args) -> Result<(), FederateCliError> {
 
 /// Tells `--local`'s launcher that this federate's set-up is built.
 fn ready() {
+    ready_for("");
+}
+
+/// Tells `--local`'s launcher that the plant of several controllers' federations is about to
+/// join the federation `stage` (the controller's name; empty: its only one).
+fn ready_for(stage: &str) {
     use std::io::Write;
     let mut out = std::io::stdout();
-    let _ = writeln!(out, "{}", federation::launch::READY);
+    let _ = if stage.is_empty() {
+        writeln!(out, "{}", federation::launch::READY)
+    } else {
+        writeln!(out, "{} {stage}", federation::launch::READY)
+    };
     let _ = out.flush();
 }
 
@@ -326,15 +341,35 @@ fn site(args: &Args) -> Result<Site, FederateCliError> {
     Ok(fleet(args, n)?.swap_remove(args.site))
 }
 
-/// The one controller of `--problems` that the federation runs.
-fn federated_problem(args: &Args) -> Result<Problem, FederateCliError> {
-    match run::parse_kinds(&args.problems)?.as_slice() {
-        [Kind::Problem(p @ (Problem::P1 | Problem::P2 | Problem::P3 | Problem::P4))] => Ok(*p),
+/// The controllers of `--problems`, each run by a federation of its own (P1, P2, P3, P4).
+fn federated_problems(args: &Args) -> Result<Vec<Problem>, FederateCliError> {
+    run::parse_kinds(&args.problems)?
+        .into_iter()
+        .map(|k| match k {
+            Kind::Problem(p @ (Problem::P1 | Problem::P2 | Problem::P3 | Problem::P4)) => Ok(p),
+            other => Err(FederateCliError::Usage(format!(
+                "--problems {}: {other:?} does not run as federates (P1, P2, P3, P4 do)",
+                args.problems
+            ))),
+        })
+        .collect()
+}
+
+/// The one controller of an agent's (or an aggregator's, or a benchmark's) federation.
+fn one_problem(args: &Args, problems: &[Problem]) -> Result<Problem, FederateCliError> {
+    match problems {
+        [p] => Ok(*p),
         _ => Err(FederateCliError::Usage(format!(
-            "--problems {}: a federation runs one controller, P1, P2, P3 or P4",
+            "--problems {}: only the plant federate (and --local) takes several controllers; \
+             an agent belongs to the federation of one",
             args.problems
         ))),
     }
+}
+
+/// The one controller of `--problems` that the federation runs.
+fn federated_problem(args: &Args) -> Result<Problem, FederateCliError> {
+    one_problem(args, &federated_problems(args)?)
 }
 
 /// Many sites run the DEMPC (P1).
@@ -361,14 +396,18 @@ fn seconds(what: &str, s: f64) -> Result<Duration, FederateCliError> {
 
 /// The zmq core's options for `--broker` and `--interface`.
 fn connect(args: &Args) -> Result<FederateConfig, FederateCliError> {
-    let (host, port) = match args.broker.rsplit_once(':') {
+    connect_to(args, &args.broker)
+}
+
+/// The zmq core's options for the broker `broker` (HOST[:PORT]) and `--interface`.
+fn connect_to(args: &Args, broker: &str) -> Result<FederateConfig, FederateCliError> {
+    let (host, port) = match broker.rsplit_once(':') {
         Some((h, p)) => (
             h.to_string(),
-            p.parse::<u16>().map_err(|_| {
-                FederateCliError::Usage(format!("--broker {}: bad port", args.broker))
-            })?,
+            p.parse::<u16>()
+                .map_err(|_| FederateCliError::Usage(format!("--broker {broker}: bad port")))?,
         ),
-        None => (args.broker.clone(), DEFAULT_PORT),
+        None => (broker.to_string(), DEFAULT_PORT),
     };
     let interface = args.interface.clone().unwrap_or_else(|| {
         if host == "127.0.0.1" || host == "localhost" {
@@ -387,19 +426,40 @@ fn connect(args: &Args) -> Result<FederateConfig, FederateCliError> {
     })
 }
 
+/// The plant federate: `ies run`'s study of `problems`, one run after the other, each
+/// controller behind a HELICS proxy joining that controller's federation (`--broker` has one
+/// broker per controller, comma-separated, in the order of `--problems`).
 fn plant(
     args: &Args,
     helics: &Helics,
     site: Site,
-    connect: FederateConfig,
+    problems: &[Problem],
     (t0, duration): (f64, f64),
-    clock: Clock,
 ) -> Result<(), FederateCliError> {
-    let problem = federated_problem(args)?;
+    let brokers: Vec<&str> = args.broker.split(',').map(str::trim).collect();
+    if brokers.len() != problems.len() {
+        return Err(FederateCliError::Usage(format!(
+            "--broker {}: one broker per controller of --problems {} ({}), comma-separated",
+            args.broker,
+            args.problems,
+            problems.len()
+        )));
+    }
+    let links = problems
+        .iter()
+        .zip(&brokers)
+        .map(|(&p, b)| {
+            Ok((
+                p,
+                connect_to(args, b)?,
+                Clock::new(t0, duration, STEP_S, rounds(p))?,
+            ))
+        })
+        .collect::<Result<Vec<_>, FederateCliError>>()?;
     let case = Case::from_number(args.case).map_err(SiteError::from)?;
     let study = Study {
         case,
-        kinds: vec![Kind::Problem(problem)],
+        kinds: problems.iter().map(|&p| Kind::Problem(p)).collect(),
         seeds: vec![site.seed],
         start_s: t0,
         duration_s: duration,
@@ -417,13 +477,24 @@ fn plant(
         scenario: scenario::DEFAULT_SCENARIO.into(),
     };
     let helics = helics.clone();
-    let label = format!("{} (federated)", problem.name());
-    let factory = move |_: Kind, _: &Setup| -> Result<Box<dyn Controller>, ControlError> {
-        ready();
-        RemoteController::connect(&helics, problem, &site, clock, &connect)
+    let several = problems.len() > 1;
+    let factory = move |kind: Kind, _: &Setup| -> Result<Box<dyn Controller>, ControlError> {
+        let link = links.iter().find(|(p, _, _)| kind == Kind::Problem(*p));
+        let Some((problem, connect, clock)) = link else {
+            return Err(ControlError::Failed {
+                controller: format!("{kind:?}"),
+                message: "not a controller of this federation".into(),
+            });
+        };
+        if several {
+            ready_for(problem.name());
+        } else {
+            ready();
+        }
+        RemoteController::connect(&helics, *problem, &site, *clock, connect)
             .map(|c| Box::new(c) as Box<dyn Controller>)
             .map_err(|e| ControlError::Failed {
-                controller: label.clone(),
+                controller: format!("{} (federated)", problem.name()),
                 message: e.to_string(),
             })
     };
@@ -433,11 +504,11 @@ fn plant(
 }
 
 /// The arguments every federate of a local run shares.
-fn shared_args(args: &Args, seed: u64, port: u16) -> Vec<String> {
+fn shared_args(args: &Args, seed: u64, broker: &str, problems: &str) -> Vec<String> {
     let mut a: Vec<String> = vec![
         "federate".into(),
         "--broker".into(),
-        format!("127.0.0.1:{port}"),
+        broker.into(),
         "--case".into(),
         args.case.to_string(),
         "--seed".into(),
@@ -451,7 +522,7 @@ fn shared_args(args: &Args, seed: u64, port: u16) -> Vec<String> {
         "--join-timeout".into(),
         args.join_timeout.to_string(),
         "--problems".into(),
-        args.problems.clone(),
+        problems.into(),
     ];
     if let Some(n) = args.sites {
         a.extend(["--sites".into(), n.to_string()]);
@@ -496,16 +567,17 @@ fn local_fault(f: &str, sites: usize) -> Result<LocalFault, FederateCliError> {
 }
 
 /// `--local`: a broker and every federate (of every site, and the aggregator with --sites) as
-/// child processes.
+/// child processes; with several controllers in --problems, one federation per controller
+/// after the other around one plant process, which writes `ies run`'s study of them all.
 fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
     let seed = base_seed(args)?;
     let n = args.sites.unwrap_or(1);
     fleet(args, n)?;
     window(args)?;
     connect(args)?;
-    let problem = federated_problem(args)?;
+    let problems = federated_problems(args)?;
     if args.sites.is_some() {
-        only_p1_with_sites(problem)?;
+        only_p1_with_sites(one_problem(args, &problems)?)?;
     }
     let faults = args
         .fault
@@ -513,7 +585,15 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
         .map(|f| local_fault(f, n))
         .transpose()?;
     let helics = Helics::load()?;
-    let port = free_port()?;
+    let mut ports: Vec<u16> = Vec::with_capacity(problems.len());
+    while ports.len() < problems.len() {
+        let p = free_port()?;
+        // The zmq broker listens on p and p + 1.
+        if !ports.iter().any(|&q| q.abs_diff(p) <= 1) {
+            ports.push(p);
+        }
+    }
+    let brokers: Vec<String> = ports.iter().map(|p| format!("127.0.0.1:{p}")).collect();
     let exe = std::env::current_exe()
         .map_err(|e| FederateCliError::Usage(format!("the path of this executable: {e}")))?;
     let fmu = run::locate_fmu(args.fmu.as_deref())?;
@@ -527,11 +607,16 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
     // The day-ahead plan once for every federate (the single site's plant plans inside
     // `ies run`'s own study).
     let first = site(args)?;
-    let (plan, schedule) = write_plan(&first, port)?;
+    let (plan, schedule) = write_plan(&first, ports[0])?;
     let roles = first
         .setup(Some(&schedule))
         .map_err(FederateCliError::from)
-        .and_then(|setup| Ok(federation::agents::roles(problem, &setup)?));
+        .and_then(|setup| {
+            problems
+                .iter()
+                .map(|&p| Ok(federation::agents::roles(p, &setup)?))
+                .collect::<Result<Vec<_>, FederateCliError>>()
+        });
     let roles = match roles {
         Ok(r) => r,
         Err(e) => {
@@ -539,60 +624,85 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
             return Err(e);
         }
     };
-    let mut children: Vec<ChildSpec> = Vec::new();
-    if args.sites.is_some() {
-        let mut a = shared_args(args, seed, port);
-        a.extend(["--role".into(), Role::Aggregator.to_string()]);
-        if let Some(out) = &out {
-            a.extend(["--out".into(), out.display().to_string()]);
+    let several = problems.len() > 1;
+    // One federate's process: `role` of site `i` in the federation of `controllers` at
+    // `broker`.
+    let child = |role: Role, i: usize, controllers: &str, broker: &str| -> ChildSpec {
+        let mut a = shared_args(args, seed, broker, controllers);
+        a.extend(["--role".into(), role.to_string()]);
+        if args.sites.is_some() {
+            a.extend(["--site".into(), i.to_string()]);
         }
-        children.push(ChildSpec {
-            label: Role::Aggregator.to_string(),
+        if role != Role::Aggregator {
+            a.extend(["--plan".into(), plan.display().to_string()]);
+        }
+        if role == Role::Plant {
+            a.extend(["--fmu".into(), fmu.display().to_string()]);
+        }
+        if matches!(role, Role::Plant | Role::Aggregator) {
+            if let Some(out) = &out {
+                a.extend(["--out".into(), out.display().to_string()]);
+            }
+        }
+        if let Some(LocalFault {
+            site,
+            role: r,
+            fault: f,
+        }) = &faults
+        {
+            if *r == role && *site == i {
+                a.extend([
+                    "--fault".into(),
+                    format!("{:?}@{}", f.kind, f.after_s).to_lowercase(),
+                ]);
+            }
+        }
+        let label = if args.sites.is_some() {
+            format!("site{i}_{role}")
+        } else if several && role != Role::Plant {
+            format!("{controllers} {role}")
+        } else {
+            role.to_string()
+        };
+        ChildSpec {
+            label,
             program: exe.clone(),
             args: a,
-        });
-    }
-    for i in 0..n {
-        for &role in &roles {
-            let mut a = shared_args(args, seed, port);
-            a.extend(["--role".into(), role.to_string()]);
-            if args.sites.is_some() {
-                a.extend(["--site".into(), i.to_string()]);
-            }
-            a.extend(["--plan".into(), plan.display().to_string()]);
-            if role == Role::Plant {
-                a.extend(["--fmu".into(), fmu.display().to_string()]);
-                if let Some(out) = &out {
-                    a.extend(["--out".into(), out.display().to_string()]);
-                }
-            }
-            if let Some(LocalFault {
-                site,
-                role: r,
-                fault: f,
-            }) = &faults
-            {
-                if *r == role && *site == i {
-                    a.extend([
-                        "--fault".into(),
-                        format!("{:?}@{}", f.kind, f.after_s).to_lowercase(),
-                    ]);
-                }
-            }
-            children.push(ChildSpec {
-                label: if args.sites.is_some() {
-                    format!("site{i}_{role}")
-                } else {
-                    role.to_string()
-                },
-                program: exe.clone(),
-                args: a,
-            });
         }
-    }
+    };
     let grace = seconds("--timeout", args.timeout)? + Duration::from_secs(15);
     let join = seconds("--join-timeout", args.join_timeout)?;
-    let run = run_local(&helics, port, &children, grace, join);
+    let run = if several {
+        // The plant joins each controller's federation in turn; each federation's broker and
+        // agents start when the plant says it is about to join it.
+        let lead = child(Role::Plant, 0, &args.problems, &brokers.join(","));
+        let stages: Vec<Stage> = problems
+            .iter()
+            .zip(&roles)
+            .zip(ports.iter().zip(&brokers))
+            .map(|((p, roles), (&port, broker))| Stage {
+                name: p.name().to_string(),
+                port,
+                children: roles
+                    .iter()
+                    .filter(|&&r| r != Role::Plant)
+                    .map(|&r| child(r, 0, p.name(), broker))
+                    .collect(),
+            })
+            .collect();
+        run_staged(&helics, &lead, &stages, grace, join)
+    } else {
+        let mut children: Vec<ChildSpec> = Vec::new();
+        if args.sites.is_some() {
+            children.push(child(Role::Aggregator, 0, &args.problems, &brokers[0]));
+        }
+        for i in 0..n {
+            for &role in &roles[0] {
+                children.push(child(role, i, &args.problems, &brokers[0]));
+            }
+        }
+        run_local(&helics, ports[0], &children, grace, join)
+    };
     let _ = std::fs::remove_file(&plan);
     let run = run?;
     if args.sites.is_none() || n <= 2 {
@@ -607,7 +717,7 @@ fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
     }
     eprintln!(
         "{} federates: {:.1} s, peak memory of the process tree {:.0} MB",
-        children.len(),
+        run.children.len(),
         run.wall.as_secs_f64(),
         run.peak_tree_rss_kb as f64 / 1024.0
     );
