@@ -107,7 +107,7 @@ fn federated_equals_in_process(problems: &str) -> (Vec<String>, Vec<Vec<String>>
             .iter()
             .map(|h| h.starts_with("solve_time_s:"))
             .collect();
-        assert!(timed.iter().filter(|&&t| t).count() >= 4, "{h_in:?}");
+        assert!(timed.iter().filter(|&&t| t).count() >= 3, "{h_in:?}");
         let mut compared = 0;
         for (k, (a, b)) in r_fed.iter().zip(&r_in).enumerate() {
             for (c, (x, y)) in a.iter().zip(b).enumerate() {

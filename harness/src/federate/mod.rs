@@ -6,7 +6,8 @@
 //!   The plant federate is `ies run`'s master with the controller behind a HELICS proxy
 //!   ([`federation::plant::RemoteController`]) and writes `ies run`'s results folder.
 //! - `--local`: a broker on 127.0.0.1 in this process and every federate as a child process of
-//!   this executable.
+//!   this executable; with several controllers in `--problems`, one federation per controller
+//!   after the other around one plant process, which writes `ies run`'s study of them all.
 //!
 //! - `--sites N` ([`sites`]): N sites under one grid instruction, split by an aggregator
 //!   federate (`--role aggregator`; a site's federates take `--site I`).
