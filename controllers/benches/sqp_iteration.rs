@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use controllers::prediction::{power_agent, PowerAgentSpec, PowerObjective, PowerStage};
+use controllers::prediction::{example, power_agent};
 use mpc::{DiscreteDynamics, SolveStats};
 use mpc::{HessianOptions, Mode, Sqp, SqpSettings, StageInput};
 use plant_model::Plant;
@@ -27,22 +27,14 @@ fn main() {
             return;
         }
     };
-    let spec = PowerAgentSpec {
-        states: vec![0, 1, 2, 3, 4, 15, 17],
-        inputs: vec![0, 6],
-        dt: 5.0,
-        horizon: 10,
-        alpha_1: 1.0,
-        alpha_2: 1.0,
-        r_x: 1e-4,
-        r_u: 1e-3,
-        rate_fraction: 0.1,
-        substep_factor: 2,
+    let spec = example::spec(10);
+    let stage = match example::power_step(&plant, &op, 0.0) {
+        Ok(stage) => stage,
+        Err(e) => {
+            eprintln!("no output at the nominal point: {e}");
+            return;
+        }
     };
-    let y_nom = plant
-        .outputs(&op.x, &op.u, &op.z, &op.w)
-        .map(|y| y[0])
-        .unwrap_or(80.0);
     for economic_exact in [true, false] {
         let Ok(ocp) = power_agent(&plant, &op, &spec) else {
             eprintln!("could not build the agent");
@@ -50,17 +42,7 @@ fn main() {
         };
         let sub = ocp.objective.model.clone();
         let rk4 = ocp.dynamics.clone();
-        let stage = PowerStage {
-            p_target: y_nom + 5.0,
-            p_se: 20.0,
-            p_mg: 80.0,
-            p_pn: 30.0,
-            p_f: 0.2,
-            c_cm: 0.0,
-        };
-        let extra =
-            PowerObjective::stage_data(&stage, &sub.own_states(&op.x), &sub.own_inputs(&op.u));
-        let Ok(p) = sub.stage_params(&op.x, &op.u, &op.z, &op.w, &extra) else {
+        let Ok(p) = example::stage_params(&sub, &op, &stage) else {
             return;
         };
         let settings = SqpSettings {

@@ -12,6 +12,7 @@
 //! found once when the stage is built rather than at every evaluation of the integrator and
 //! its sensitivities.
 
+pub mod example;
 pub mod stage_data;
 
 use nalgebra::DMatrix;
@@ -386,10 +387,7 @@ mod tests {
     use mpc::problem::{Rk4, StageInput};
     use mpc::sqp::{SolveStatus, Sqp, SqpSettings};
 
-    /// Fast subsystem 1 of the paper's Table 3 (fuel cell and battery: x1..x5, x16, x18; u1, u7).
-    /// The DEMPC takes its partition from the decomposition tool; the test only needs one.
-    const F1_STATES: [usize; 7] = [0, 1, 2, 3, 4, 15, 17];
-    const F1_INPUTS: [usize; 2] = [0, 6];
+    use example::{INPUTS as F1_INPUTS, STATES as F1_STATES};
 
     #[test]
     fn subsystem_right_hand_side_is_the_plants() {
@@ -418,34 +416,10 @@ mod tests {
     fn fast_agent_1(n: usize) -> (Sqp<Rk4<PlantSubsystem>, PowerObjective>, StageInput, f64) {
         let plant = Plant::default();
         let op = plant.nominal().unwrap();
-        let spec = PowerAgentSpec {
-            states: F1_STATES.to_vec(),
-            inputs: F1_INPUTS.to_vec(),
-            dt: 5.0,
-            horizon: n,
-            alpha_1: 1.0,
-            alpha_2: 1.0,
-            r_x: 1e-4,
-            r_u: 1e-3,
-            rate_fraction: 0.1,
-            substep_factor: 2,
-        };
-        let ocp = power_agent(&plant, &op, &spec).unwrap();
-        let sub = ocp.objective.model.clone();
-        let y_nom = plant.outputs(&op.x, &op.u, &op.z, &op.w).unwrap()[0];
-        let stage = PowerStage {
-            p_target: y_nom + 5.0,
-            p_se: 20.0,
-            p_mg: 80.0,
-            p_pn: 30.0,
-            p_f: 0.2,
-            c_cm: 0.0,
-        };
-        let extra =
-            PowerObjective::stage_data(&stage, &sub.own_states(&op.x), &sub.own_inputs(&op.u));
-        let p = sub
-            .stage_params(&op.x, &op.u, &op.z, &op.w, &extra)
-            .unwrap();
+        let ocp = power_agent(&plant, &op, &example::spec(n)).unwrap();
+        let sub = &ocp.objective.model;
+        let stage = example::power_step(&plant, &op, 0.0).unwrap();
+        let p = example::stage_params(sub, &op, &stage).unwrap();
         let input = StageInput::new(sub.own_states(&op.x), sub.own_inputs(&op.u), vec![p; n + 1]);
         (Sqp::new(ocp, SqpSettings::default()), input, stage.p_target)
     }

@@ -47,6 +47,16 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
+    /// A setting outside its range ([`crate::GeneratorSettings::validate`]).
+    #[error("setting {setting} = {value} must be {rule}")]
+    Settings {
+        /// The setting, as its field is named.
+        setting: &'static str,
+        /// The offending value as written.
+        value: String,
+        /// What the value must be.
+        rule: &'static str,
+    },
     /// A request that does not fit the scenario (a bad capacity, an unknown case...).
     #[error("invalid request: {0}")]
     Request(String),

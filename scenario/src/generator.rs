@@ -126,6 +126,7 @@ pub fn realize(scenario: &Scenario, capacity: f64, seed: u64) -> Result<Realizat
             "regulation capacity must be a fraction in [0, 1], got {capacity}"
         )));
     }
+    scenario.generator.validate()?;
     let g = &scenario.generator;
     let da = &scenario.day_ahead;
     let phi = if g.correlation_min > 0.0 {

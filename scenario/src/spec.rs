@@ -224,6 +224,57 @@ pub struct GeneratorSettings {
     pub xi_hold_min: usize,
 }
 
+impl GeneratorSettings {
+    /// Checks the ranges the generator is defined on: the deviations' sigma and bound in
+    /// `[0, 0.5]`, the correlation time in `[0, 1440]` min, xi's sigma in `[0, 10]` (fractions of
+    /// c), its hold time a whole number of minutes in `1..=1440`. A scenario file's `generator`
+    /// section is read through it, and [`crate::realize`] draws only with settings that pass.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Settings`] for the first setting outside its range (NaN included).
+    pub fn validate(&self) -> Result<()> {
+        let ranges = [
+            (
+                "relative_sigma",
+                self.relative_sigma,
+                0.5,
+                "a number in [0, 0.5]",
+            ),
+            (
+                "relative_bound",
+                self.relative_bound,
+                0.5,
+                "a number in [0, 0.5]",
+            ),
+            (
+                "correlation_min",
+                self.correlation_min,
+                1440.0,
+                "a number in [0, 1440] min",
+            ),
+            ("xi_sigma", self.xi_sigma, 10.0, "a number in [0, 10]"),
+        ];
+        let outside = ranges
+            .into_iter()
+            .find(|&(_, v, hi, _)| !(v.is_finite() && (0.0..=hi).contains(&v)));
+        if let Some((setting, value, _, rule)) = outside {
+            return Err(ScenarioError::Settings {
+                setting,
+                value: value.to_string(),
+                rule,
+            });
+        }
+        if !(1..=1440).contains(&self.xi_hold_min) {
+            return Err(ScenarioError::Settings {
+                setting: "xi_hold_min",
+                value: self.xi_hold_min.to_string(),
+                rule: "a whole number of minutes in 1..=1440",
+            });
+        }
+        Ok(())
+    }
+}
+
 // ------------------------------------------------------------------------------------------
 // The file format.
 
@@ -437,8 +488,23 @@ impl Checker<'_> {
         }
         let d = &f.day_ahead;
         let g = &f.generator;
-        let relative_bound =
-            self.number("generator.relative_bound", g.relative_bound, 0.0, 0.5, "")?;
+        let generator = GeneratorSettings {
+            seed: g.seed,
+            relative_sigma: g.relative_sigma,
+            relative_bound: g.relative_bound,
+            correlation_min: g.correlation_min,
+            xi_sigma: g.xi_sigma,
+            xi_hold_min: g.xi_hold_min,
+        };
+        generator.validate().map_err(|e| match e {
+            ScenarioError::Settings {
+                setting,
+                value,
+                rule,
+            } => self.err(&format!("generator.{setting}"), rule, value),
+            other => other,
+        })?;
+        let relative_bound = generator.relative_bound;
         let disturbance = |j: usize, field: &str, v: &[f64]| {
             let spec = &DISTURBANCES[j];
             let (lo, hi) = day_ahead_range(j, relative_bound);
@@ -495,35 +561,6 @@ impl Checker<'_> {
                 "kW",
             )?,
         };
-        let generator = GeneratorSettings {
-            seed: g.seed,
-            relative_sigma: self.number(
-                "generator.relative_sigma",
-                g.relative_sigma,
-                0.0,
-                0.5,
-                "",
-            )?,
-            relative_bound,
-            correlation_min: self.number(
-                "generator.correlation_min",
-                g.correlation_min,
-                0.0,
-                1440.0,
-                "min",
-            )?,
-            xi_sigma: self.number("generator.xi_sigma", g.xi_sigma, 0.0, 10.0, "")?,
-            xi_hold_min: match g.xi_hold_min {
-                1..=1440 => g.xi_hold_min,
-                n => {
-                    return Err(self.err(
-                        "generator.xi_hold_min",
-                        "a whole number of minutes in 1..=1440",
-                        n.to_string(),
-                    ))
-                }
-            },
-        };
         Ok(Scenario {
             name: f.scenario.name,
             description: f.scenario.description,
@@ -536,5 +573,39 @@ impl Checker<'_> {
             generator,
             contract,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_generator_is_valid_and_each_bad_setting_is_named_and_refused_by_realize() {
+        let day = Scenario::default_day().unwrap();
+        assert!(day.generator.validate().is_ok());
+        let refused = |change: fn(&mut GeneratorSettings)| {
+            let mut s = day.clone();
+            change(&mut s.generator);
+            let Err(ScenarioError::Settings { setting, .. }) = s.generator.validate() else {
+                panic!("{:?} accepted", s.generator);
+            };
+            // A realization draws only with settings that pass.
+            assert!(crate::realize(&s, 0.25, 1).is_err());
+            setting
+        };
+        assert_eq!(refused(|g| g.relative_sigma = -0.1), "relative_sigma");
+        assert_eq!(refused(|g| g.relative_sigma = f64::NAN), "relative_sigma");
+        assert_eq!(refused(|g| g.relative_bound = 0.6), "relative_bound");
+        assert_eq!(refused(|g| g.correlation_min = 2000.0), "correlation_min");
+        assert_eq!(refused(|g| g.xi_sigma = f64::INFINITY), "xi_sigma");
+        assert_eq!(refused(|g| g.xi_hold_min = 0), "xi_hold_min");
+        assert_eq!(refused(|g| g.xi_hold_min = 1441), "xi_hold_min");
+        let mut g = day.generator.clone();
+        g.xi_sigma = 11.0;
+        assert_eq!(
+            g.validate().unwrap_err().to_string(),
+            "setting xi_sigma = 11 must be a number in [0, 10]"
+        );
     }
 }

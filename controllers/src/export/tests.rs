@@ -1,12 +1,11 @@
 //! Checks of the export against the engine's own objective and solve.
 
-use plant_model::index::y::P_SL;
 use plant_model::variables::INPUTS;
 use plant_model::{Plant, NU, NW, NX, NZ};
 
 use super::*;
 use crate::dempc::slow::{SlowModel, SlowObjective};
-use crate::prediction::{power_agent, EconomicData, PowerAgentSpec, PowerStage};
+use crate::prediction::{example, power_agent, EconomicData, PowerStage};
 use crate::prediction::{PlantSubsystem, PowerObjective};
 use mpc::problem::StateBound;
 use mpc::problem::{DiscreteDynamics, Objective, Ocp, Rk4, StageInput};
@@ -18,30 +17,14 @@ use mpc::sqp::SqpSettings;
 fn instance_input(n: usize) -> (Ocp<Rk4<PlantSubsystem>, PowerObjective>, StageInput) {
     let plant = Plant::default();
     let op = plant.nominal().unwrap();
-    let spec = PowerAgentSpec {
-        states: vec![0, 1, 2, 3, 4, 15, 17],
-        inputs: vec![0, 6],
-        dt: 5.0,
-        horizon: n,
-        alpha_1: 1.0,
-        alpha_2: 1.0,
-        r_x: 1e-4,
-        r_u: 1e-3,
-        rate_fraction: 0.1,
-        substep_factor: 2,
-    };
-    let mut ocp = power_agent(&plant, &op, &spec).unwrap();
+    let mut ocp = power_agent(&plant, &op, &example::spec(n)).unwrap();
     ocp.constraints.state_bounds.push(StateBound {
         index: 6,
         min: f64::NEG_INFINITY,
         max: 50.0,
     });
     let sub = ocp.objective.model.clone();
-    let stage = test_stage(&plant, &op);
-    let extra = PowerObjective::stage_data(&stage, &sub.own_states(&op.x), &sub.own_inputs(&op.u));
-    let p = sub
-        .stage_params(&op.x, &op.u, &op.z, &op.w, &extra)
-        .unwrap();
+    let p = example::stage_params(&sub, &op, &test_stage(&plant, &op)).unwrap();
     let mut input = StageInput::new(sub.own_states(&op.x), sub.own_inputs(&op.u), vec![p; n + 1]);
     input.bypass_rate[2] = true;
     (ocp, input)
@@ -188,15 +171,7 @@ fn an_upper_description_without_the_set_point_is_refused() {
 /// The prices and instruction of every test instance: an instruction 5 kW above the power
 /// `P_sl` at `op`.
 fn test_stage(plant: &Plant, op: &plant_model::OperatingPoint) -> PowerStage {
-    let y_nom = plant.outputs(&op.x, &op.u, &op.z, &op.w).unwrap()[P_SL];
-    PowerStage {
-        p_target: y_nom + 5.0,
-        p_se: 20.0,
-        p_mg: 80.0,
-        p_pn: 30.0,
-        p_f: 0.2,
-        c_cm: 1.5,
-    }
+    example::power_step(plant, op, 1.5).unwrap()
 }
 
 /// The economic stage data of the whole-plant instances: [`test_stage`], a C_soc reference

@@ -34,7 +34,7 @@ use crate::run::Kind;
 use columns::Columns;
 use run::{Run, BASE_S};
 use settings::CaseSettings;
-use signals::{Forecasts, FORECAST_POINTS};
+use signals::{forecast_point, Forecasts};
 
 /// The test case's name.
 pub const NAME: &str = "ies";
@@ -341,7 +341,7 @@ impl TestCase for IesCase {
             .iter()
             .filter(|p| *p != "time")
             .map(|p| {
-                FORECAST_POINTS.iter().find(|f| f.name == p).ok_or_else(|| {
+                forecast_point(p).ok_or_else(|| {
                     CaseError::BadRequest(format!(
                         "unknown forecast point {p:?} (GET /forecast_points lists them)"
                     ))
@@ -359,8 +359,8 @@ impl TestCase for IesCase {
         let mut out = TimeSeries::new();
         for p in chosen {
             out.insert(
-                p.name.to_string(),
-                times.iter().map(|&t| (p.at)(&f, t)).collect(),
+                p.name().to_string(),
+                times.iter().map(|&t| p.at(&f, t)).collect(),
             );
         }
         out.insert("time".into(), times);

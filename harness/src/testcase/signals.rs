@@ -110,18 +110,6 @@ pub fn measurements(md: &ModelDescription) -> Signals {
     s
 }
 
-/// One forecast point: its metadata and how it is read at a time.
-pub struct ForecastPoint {
-    /// Its name.
-    pub name: &'static str,
-    /// What it is.
-    pub description: &'static str,
-    /// Its unit.
-    pub unit: &'static str,
-    /// Its day-ahead value at `t` (s since 00:00).
-    pub at: fn(&Forecasts<'_>, f64) -> f64,
-}
-
 /// What the forecasts are read from: the scenario and the day-ahead plan of one capacity.
 pub struct Forecasts<'a> {
     /// The scenario.
@@ -132,75 +120,116 @@ pub struct Forecasts<'a> {
     pub capacity: f64,
 }
 
-/// Every forecast point.
-pub const FORECAST_POINTS: [ForecastPoint; 12] = [
-    ForecastPoint {
-        name: "t_a",
-        description: "Ambient temperature, day-ahead forecast",
-        unit: "degC",
-        at: |f, t| f.scenario.day_ahead.disturbance(t)[0],
+/// One forecast point: its metadata and how it is read at a time.
+#[derive(Debug, Clone, Copy)]
+pub enum ForecastPoint {
+    /// The day-ahead forecast of disturbance `w[i]`, named, described and in the unit of the
+    /// plant's variable table ([`DISTURBANCES`]).
+    Disturbance(usize),
+    /// Any other point.
+    Other {
+        /// Its name.
+        name: &'static str,
+        /// What it is.
+        description: &'static str,
+        /// Its unit.
+        unit: &'static str,
+        /// Its day-ahead value at `t` (s since 00:00).
+        at: fn(&Forecasts<'_>, f64) -> f64,
     },
-    ForecastPoint {
-        name: "S_ra",
-        description: "Solar radiation, day-ahead forecast",
-        unit: "W/m2",
-        at: |f, t| f.scenario.day_ahead.disturbance(t)[1],
-    },
-    ForecastPoint {
-        name: "P_d",
-        description: "Electric loads in microgrid, day-ahead forecast",
-        unit: "kW",
-        at: |f, t| f.scenario.day_ahead.disturbance(t)[2],
-    },
-    ForecastPoint {
-        name: "Q_o",
-        description: "Other cooling loads, day-ahead forecast",
-        unit: "kW",
-        at: |f, t| f.scenario.day_ahead.disturbance(t)[3],
-    },
-    ForecastPoint {
+}
+
+impl ForecastPoint {
+    /// Its name.
+    pub fn name(&self) -> &'static str {
+        match *self {
+            Self::Disturbance(i) => DISTURBANCES[i].name,
+            Self::Other { name, .. } => name,
+        }
+    }
+
+    /// What it is.
+    pub fn description(&self) -> String {
+        match *self {
+            Self::Disturbance(i) => format!("{}, day-ahead forecast", DISTURBANCES[i].description),
+            Self::Other { description, .. } => description.to_string(),
+        }
+    }
+
+    /// Its unit.
+    pub fn unit(&self) -> &'static str {
+        match *self {
+            Self::Disturbance(i) => DISTURBANCES[i].unit,
+            Self::Other { unit, .. } => unit,
+        }
+    }
+
+    /// Its day-ahead value at `t` (s since 00:00).
+    pub fn at(&self, f: &Forecasts<'_>, t: f64) -> f64 {
+        match *self {
+            Self::Disturbance(i) => f.scenario.day_ahead.disturbance(t)[i],
+            Self::Other { at, .. } => at(f, t),
+        }
+    }
+}
+
+/// Every forecast point: the disturbances in the plant's order, then the others.
+pub fn forecast_point_table() -> impl Iterator<Item = ForecastPoint> {
+    (0..DISTURBANCES.len())
+        .map(ForecastPoint::Disturbance)
+        .chain(OTHER_POINTS)
+}
+
+/// The forecast point named `name`.
+pub fn forecast_point(name: &str) -> Option<ForecastPoint> {
+    forecast_point_table().find(|p| p.name() == name)
+}
+
+/// The forecast points besides the disturbances'.
+const OTHER_POINTS: [ForecastPoint; 8] = [
+    ForecastPoint::Other {
         name: "xi",
         description: "Regulation factor, day-ahead forecast (held over the hour)",
         unit: "1",
         at: |f, t| f.scenario.day_ahead.xi(f.capacity, t),
     },
-    ForecastPoint {
+    ForecastPoint::Other {
         name: "baseline",
         description: "Baseline y_e^b of the day-ahead plan (held over the hour)",
         unit: "kW",
         at: |f, t| f.schedule.baseline_at(t),
     },
-    ForecastPoint {
+    ForecastPoint::Other {
         name: "p_se",
         description: "Wholesale electricity price",
         unit: "CAD/MWh",
         at: |f, t| f.scenario.prices.p_se(t),
     },
-    ForecastPoint {
+    ForecastPoint::Other {
         name: "p_cm",
         description: "Compensation for grid response",
         unit: "CAD/MWh",
         at: |f, t| f.scenario.prices.p_cm(t),
     },
-    ForecastPoint {
+    ForecastPoint::Other {
         name: "p_pn",
         description: "Fine for failing the instruction",
         unit: "CAD/MWh",
         at: |f, t| f.scenario.prices.p_pn(t),
     },
-    ForecastPoint {
+    ForecastPoint::Other {
         name: "p_mg",
         description: "Microgrid electricity price",
         unit: "CAD/MWh",
         at: |f, _| f.scenario.prices.p_mg,
     },
-    ForecastPoint {
+    ForecastPoint::Other {
         name: "LowerSetp",
         description: "Lower bound of the comfort band of t_br",
         unit: "degC",
         at: |f, t| f.scenario.comfort.band(t)[0],
     },
-    ForecastPoint {
+    ForecastPoint::Other {
         name: "UpperSetp",
         description: "Upper bound of the comfort band of t_br",
         unit: "degC",
@@ -210,8 +239,10 @@ pub const FORECAST_POINTS: [ForecastPoint; 12] = [
 
 /// `/forecast_points`.
 pub fn forecast_points() -> Signals {
-    FORECAST_POINTS
-        .iter()
-        .map(|p| (p.name.to_string(), meta(p.description, p.unit, None, None)))
+    forecast_point_table()
+        .map(|p| {
+            let m = meta(&p.description(), p.unit(), None, None);
+            (p.name().to_string(), m)
+        })
         .collect()
 }
