@@ -49,9 +49,10 @@ cargo test --workspace "${features[@]}" --no-run --quiet
 export IES_BIN="${CARGO_TARGET_DIR:-$root/target}/debug/ies"
 step "cargo test: run"
 # The federation tests spend most of their time waiting on HELICS timeouts and their brokers
-# (16 s of CPU in 104 s of wall time, measured): they run beside the other tests, not after them.
-# Every test target is named on the command line but those, so nothing is run twice or left out.
-side=(federate)
+# (16 s of CPU in 104 s of wall time, measured): they run beside the other tests, not after them,
+# one federation at a time (federate, then federate_sites). Every test target is named on the
+# command line but those, so nothing is run twice or left out.
+side=(federate federate_sites)
 own_targets=()
 while IFS= read -r name; do
     own_targets+=(--test "$name")
