@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use federation::site::SiteError;
 use scenario::Case;
 
-use super::{local, site, window, Args, FederateCliError};
+use super::local::local;
+use super::{site, window, Args, FederateCliError};
 use crate::interrupt::Interrupt;
 use crate::progress::ProgressMode;
 use crate::run::{self, Kind, Study};

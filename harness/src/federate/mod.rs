@@ -17,6 +17,7 @@
 //! each builds the day-ahead plan and the decomposition itself, deterministically.
 
 pub mod bench;
+mod local;
 pub mod sites;
 
 use std::path::PathBuf;
@@ -28,9 +29,7 @@ use federation::agents::{rounds, run_agent, FederateError, Run};
 use federation::clock::{Clock, ClockError};
 use federation::fault::{BadFault, Fault};
 use federation::helics::{FederateConfig, Helics, HelicsError};
-use federation::launch::{
-    free_port, run_local, run_staged, ChildSpec, LaunchError, LocalRun, Stage,
-};
+use federation::launch::LaunchError;
 use federation::plant::RemoteController;
 use federation::role::{Role, UnknownRole};
 use federation::site::{Site, SiteError};
@@ -179,7 +178,7 @@ fn dispatch(args: &Args) -> Result<(), FederateCliError> {
         return bench::sites(args, list);
     }
     if args.local {
-        local(args)?;
+        local::local(args)?;
         return Ok(());
     }
     if let Some(path) = &args.write_plan {
@@ -504,254 +503,9 @@ fn plant(
     Ok(())
 }
 
-/// The arguments every federate of a local run shares.
-fn shared_args(args: &Args, seed: u64, broker: &str, problems: &str) -> Vec<String> {
-    let mut a: Vec<String> = vec![
-        "federate".into(),
-        "--broker".into(),
-        broker.into(),
-        "--case".into(),
-        args.case.to_string(),
-        "--seed".into(),
-        seed.to_string(),
-        "--hours".into(),
-        args.window.hours.to_string(),
-        "--start-hour".into(),
-        args.window.start_hour.to_string(),
-        "--timeout".into(),
-        args.timeout.to_string(),
-        "--join-timeout".into(),
-        args.join_timeout.to_string(),
-        "--problems".into(),
-        problems.into(),
-    ];
-    if let Some(n) = args.sites {
-        a.extend(["--sites".into(), n.to_string()]);
-    }
-    a
-}
-
-/// A fault of `--local --fault`: which federate commits it, and what.
-#[derive(Debug, Clone, PartialEq)]
-struct LocalFault {
-    site: usize,
-    role: Role,
-    fault: Fault,
-}
-
-/// `ROLE:KIND@SECONDS` (site 0) or `siteI_ROLE:KIND@SECONDS`, for a federation of `sites`.
-fn local_fault(f: &str, sites: usize) -> Result<LocalFault, FederateCliError> {
-    let usage = || {
-        FederateCliError::Usage(format!(
-            "--fault {f}: expected ROLE:KIND@SECONDS or siteI_ROLE:KIND@SECONDS"
-        ))
-    };
-    let (who, fault) = f.split_once(':').ok_or_else(usage)?;
-    let (site, role) = match who.strip_prefix("site") {
-        Some(rest) => {
-            let (i, role) = rest.split_once('_').ok_or_else(usage)?;
-            (i.parse::<usize>().map_err(|_| usage())?, role)
-        }
-        None => (0, who),
-    };
-    if site >= sites {
-        return Err(FederateCliError::Usage(format!(
-            "--fault {f}: site {site} does not exist (sites 0 to {})",
-            sites - 1
-        )));
-    }
-    Ok(LocalFault {
-        site,
-        role: role.parse()?,
-        fault: fault.parse()?,
-    })
-}
-
-/// `--local`: a broker and every federate (of every site, and the aggregator with --sites) as
-/// child processes; with several controllers in --problems, one federation per controller
-/// after the other around one plant process, which writes `ies run`'s study of them all.
-fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
-    let seed = base_seed(args)?;
-    let n = args.sites.unwrap_or(1);
-    fleet(args, n)?;
-    window(args)?;
-    connect(args)?;
-    let problems = federated_problems(args)?;
-    if args.sites.is_some() {
-        only_p1_with_sites(one_problem(args, &problems)?)?;
-    }
-    let faults = args
-        .fault
-        .as_deref()
-        .map(|f| local_fault(f, n))
-        .transpose()?;
-    let helics = Helics::load()?;
-    let mut ports: Vec<u16> = Vec::with_capacity(problems.len());
-    while ports.len() < problems.len() {
-        let p = free_port()?;
-        // The zmq broker listens on p and p + 1.
-        if !ports.iter().any(|&q| q.abs_diff(p) <= 1) {
-            ports.push(p);
-        }
-    }
-    let brokers: Vec<String> = ports.iter().map(|p| format!("127.0.0.1:{p}")).collect();
-    let exe = std::env::current_exe()
-        .map_err(|e| FederateCliError::Usage(format!("the path of this executable: {e}")))?;
-    let fmu = run::locate_fmu(args.fmu.as_deref())?;
-    let fleet_out = args
-        .sites
-        .map(|n| sites::fleet_out(args.out.as_deref(), args.case, n));
-    let out = fleet_out.clone().or_else(|| args.out.clone());
-    if let Some(dir) = &fleet_out {
-        crate::outdir::claim(dir, false)?;
-    }
-    // The day-ahead plan once for every federate (the single site's plant plans inside
-    // `ies run`'s own study).
-    let first = site(args)?;
-    let (plan, schedule) = write_plan(&first, ports[0])?;
-    let roles = first
-        .setup(Some(&schedule))
-        .map_err(FederateCliError::from)
-        .and_then(|setup| {
-            problems
-                .iter()
-                .map(|&p| Ok(federation::agents::roles(p, &setup)?))
-                .collect::<Result<Vec<_>, FederateCliError>>()
-        });
-    let roles = match roles {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = std::fs::remove_file(&plan);
-            return Err(e);
-        }
-    };
-    let several = problems.len() > 1;
-    // One federate's process: `role` of site `i` in the federation of `controllers` at
-    // `broker`.
-    let child = |role: Role, i: usize, controllers: &str, broker: &str| -> ChildSpec {
-        let mut a = shared_args(args, seed, broker, controllers);
-        a.extend(["--role".into(), role.to_string()]);
-        if args.sites.is_some() {
-            a.extend(["--site".into(), i.to_string()]);
-        }
-        if role != Role::Aggregator {
-            a.extend(["--plan".into(), plan.display().to_string()]);
-        }
-        if role == Role::Plant {
-            a.extend(["--fmu".into(), fmu.display().to_string()]);
-        }
-        if matches!(role, Role::Plant | Role::Aggregator) {
-            if let Some(out) = &out {
-                a.extend(["--out".into(), out.display().to_string()]);
-            }
-        }
-        if let Some(LocalFault {
-            site,
-            role: r,
-            fault: f,
-        }) = &faults
-        {
-            if *r == role && *site == i {
-                a.extend([
-                    "--fault".into(),
-                    format!("{:?}@{}", f.kind, f.after_s).to_lowercase(),
-                ]);
-            }
-        }
-        let label = if args.sites.is_some() {
-            format!("site{i}_{role}")
-        } else if several && role != Role::Plant {
-            format!("{controllers} {role}")
-        } else {
-            role.to_string()
-        };
-        ChildSpec {
-            label,
-            program: exe.clone(),
-            args: a,
-        }
-    };
-    let grace = seconds("--timeout", args.timeout)? + Duration::from_secs(15);
-    let join = seconds("--join-timeout", args.join_timeout)?;
-    let run = if several {
-        // The plant joins each controller's federation in turn; each federation's broker and
-        // agents start when the plant says it is about to join it.
-        let lead = child(Role::Plant, 0, &args.problems, &brokers.join(","));
-        let stages: Vec<Stage> = problems
-            .iter()
-            .zip(&roles)
-            .zip(ports.iter().zip(&brokers))
-            .map(|((p, roles), (&port, broker))| Stage {
-                name: p.name().to_string(),
-                port,
-                children: roles
-                    .iter()
-                    .filter(|&&r| r != Role::Plant)
-                    .map(|&r| child(r, 0, p.name(), broker))
-                    .collect(),
-            })
-            .collect();
-        run_staged(&helics, &lead, &stages, grace, join)
-    } else {
-        let mut children: Vec<ChildSpec> = Vec::new();
-        if args.sites.is_some() {
-            children.push(child(Role::Aggregator, 0, &args.problems, &brokers[0]));
-        }
-        for i in 0..n {
-            for &role in &roles[0] {
-                children.push(child(role, i, &args.problems, &brokers[0]));
-            }
-        }
-        run_local(&helics, ports[0], &children, grace, join)
-    };
-    let _ = std::fs::remove_file(&plan);
-    let run = run?;
-    if args.sites.is_none() || n <= 2 {
-        for r in &run.children {
-            eprintln!(
-                "{:>14}: {:.1} s, peak {:.0} MB",
-                r.label,
-                r.wall.as_secs_f64(),
-                r.peak_rss_kb as f64 / 1024.0
-            );
-        }
-    }
-    eprintln!(
-        "{} federates: {:.1} s, peak memory of the process tree {:.0} MB",
-        run.children.len(),
-        run.wall.as_secs_f64(),
-        run.peak_tree_rss_kb as f64 / 1024.0
-    );
-    Ok(run)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_local_fault_names_its_site_or_site_0() {
-        let f = local_fault("fast2:late@30", 1).unwrap();
-        assert_eq!((f.site, f.role), (0, Role::Fast(1)));
-        assert_eq!(f.fault, "late@30".parse().unwrap());
-        let f = local_fault("site3_plant:die@5", 4).unwrap();
-        assert_eq!((f.site, f.role), (3, Role::Plant));
-        assert_eq!(f.fault, "die@5".parse().unwrap());
-    }
-
-    #[test]
-    fn a_local_fault_outside_the_fleet_or_malformed_is_refused() {
-        for (f, sites, says) in [
-            ("site2_fast1:hang@10", 2, "site 2 does not exist"),
-            ("site_fast1:hang@10", 2, "expected ROLE:KIND@SECONDS"),
-            ("sitex_fast1:hang@10", 2, "expected ROLE:KIND@SECONDS"),
-            ("fast1hang@10", 1, "expected ROLE:KIND@SECONDS"),
-        ] {
-            let e = local_fault(f, sites).unwrap_err().to_string();
-            assert!(e.contains(says), "{f}: {e}");
-        }
-        assert!(local_fault("site0_boss:die@1", 1).is_err());
-    }
 
     #[derive(clap::Parser)]
     struct Cli {
