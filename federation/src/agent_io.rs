@@ -2,13 +2,13 @@
 //! [`crate::agents`], the supervisory baselines' in [`crate::supervisory`]): its errors, its run's
 //! arguments and figures, and reading the messages every agent reads.
 
-use controllers::closed_loop::ControlError;
+use controllers::closed_loop::{Action, ControlError, Decision, Measurement};
 use controllers::problems::Problem;
 
-use crate::clock::ClockError;
-use crate::fault::Fault;
-use crate::helics::{Federate, FederateConfig, HelicsError, InputId};
-use crate::messages::MeasurementMsg;
+use crate::clock::{Clock, ClockError};
+use crate::fault::{Fault, FaultKind, GARBAGE};
+use crate::helics::{Federate, FederateConfig, HelicsError, InputId, PublicationId};
+use crate::messages::{ActionMsg, MeasurementMsg};
 use crate::site::{Site, SiteError};
 use crate::wire::WireError;
 
@@ -119,4 +119,84 @@ pub(crate) fn measurement(
         });
     }
     Ok(msg)
+}
+
+/// Whether `run`'s fault turns the message of the sample at `t` into garbage.
+pub(crate) fn garbage(run: &Run, clock: &Clock, t: f64) -> bool {
+    run.fault
+        .is_some_and(|f| f.strikes(FaultKind::Garbage, t - clock.t0, clock.step))
+}
+
+/// A slow-rate agent's solve at `t` on the measurement, encoded as the message it publishes (the
+/// receiving federate names a protocol error).
+pub(crate) type SampleFn<C> =
+    fn(&mut C, &Federate, &Measurement, f64) -> Result<Vec<u8>, FederateError>;
+
+/// An agent that acts at its own samples only, each on the sample's measurement, and publishes
+/// one message then (P1's slow EMPC, the supervisory baselines' upper layer): the controller
+/// and the three things the loop asks of it.
+pub(crate) struct SlowRateAgent<'a, C> {
+    /// The controller.
+    pub controller: &'a mut C,
+    /// Whether it samples at `t`.
+    pub due: fn(&C, f64) -> bool,
+    /// Records the action the plant applied over the last 5 s sample.
+    pub record_applied: fn(&mut C, &Action),
+    /// Its solve and message.
+    pub sample: SampleFn<C>,
+}
+
+/// Runs `agent` as a federate: at each of its samples, the measurement (subscribed at the
+/// site's `measurement` key), the solve and its message (published at the site's `out` key),
+/// at the slow slot of the sample (multi-rate time: no time request between its samples).
+pub(crate) fn slow_rate_loop<C>(
+    fed: &mut Federate,
+    agent: SlowRateAgent<'_, C>,
+    clock: &Clock,
+    run: &Run,
+    out: &str,
+) -> Result<AgentSummary, FederateError> {
+    let meas = fed.subscribe(&run.site.key("measurement"))?;
+    let out = fed.publish(&run.site.key(out))?;
+    fed.enter_executing()?;
+    let mut summary = AgentSummary::default();
+    for k in 0..clock.samples {
+        let t = clock.time(k);
+        if !(agent.due)(agent.controller, t) {
+            continue;
+        }
+        if let Some(f) = &run.fault {
+            f.commit_fatal(t - clock.t0, clock.step);
+        }
+        fed.request_time(clock.slow(k))?;
+        let msg = measurement(fed, meas, t)?;
+        if let Some(a) = &msg.applied {
+            (agent.record_applied)(agent.controller, a);
+        }
+        let bytes = (agent.sample)(agent.controller, fed, &msg.m, t)?;
+        let bytes = if garbage(run, clock, t) {
+            GARBAGE.to_vec()
+        } else {
+            bytes
+        };
+        fed.send(out, &bytes)?;
+        summary.samples += 1;
+    }
+    Ok(summary)
+}
+
+/// Sends the plant the action of the sample at `t` and what the controller reports for it.
+pub(crate) fn send_action(
+    fed: &mut Federate,
+    out: PublicationId,
+    t: f64,
+    action: Action,
+    decision: Decision,
+) -> Result<(), FederateError> {
+    let msg = ActionMsg {
+        t,
+        action,
+        decision,
+    };
+    Ok(fed.send(out, &msg.encode())?)
 }

@@ -15,12 +15,12 @@ use controllers::dempc::{
 use controllers::problems::{Problem, Setup};
 use controllers::supervisory::Supervisory;
 
-use crate::agent_io::{measurement, need, wire};
+use crate::agent_io::{measurement, need, send_action, slow_rate_loop, wire, SlowRateAgent};
 pub use crate::agent_io::{AgentSummary, FederateError, Run};
 use crate::clock::Clock;
 use crate::fault::{FaultKind, GARBAGE};
 use crate::helics::{Federate, Helics, InputId};
-use crate::messages::{ActionMsg, RoundMsg, SlowMsg};
+use crate::messages::{RoundMsg, SlowMsg};
 use crate::role::Role;
 
 /// Runs agent `role` of `run` to the end: the slow EMPC or a fast agent of P1, the upper layer or
@@ -45,7 +45,18 @@ pub fn run_agent(
             let clock = Clock::new(run.t0, run.duration, run.step, dempc.settings().c_max)?;
             joined(helics, &name, run, |fed| match role {
                 Role::Fast(j) => fast_loop(fed, &mut dempc, &clock, run, j),
-                _ => slow_loop(fed, &mut dempc, &clock, run),
+                _ => slow_rate_loop(
+                    fed,
+                    SlowRateAgent {
+                        controller: &mut dempc,
+                        due: Dempc::slow_due,
+                        record_applied: Dempc::record_applied,
+                        sample: slow_message,
+                    },
+                    &clock,
+                    run,
+                    "slow",
+                ),
             })
         }
         (Role::Upper | Role::Lower(_), Problem::P2 | Problem::P3 | Problem::P4) => {
@@ -107,52 +118,26 @@ fn joined(
     }
 }
 
-fn slow_loop(
-    fed: &mut Federate,
+/// The slow EMPC's solve at its sample `t`, as the message of the decision it holds to the fast
+/// agents.
+fn slow_message(
     dempc: &mut Dempc,
-    clock: &Clock,
-    run: &Run,
-) -> Result<AgentSummary, FederateError> {
-    let meas = fed.subscribe(&run.site.key("measurement"))?;
-    let out = fed.publish(&run.site.key("slow"))?;
-    fed.enter_executing()?;
-    let mut summary = AgentSummary::default();
-    for k in 0..clock.samples {
-        let t = clock.time(k);
-        if !dempc.slow_due(t) {
-            continue;
-        }
-        if let Some(f) = &run.fault {
-            f.commit_fatal(t - clock.t0, clock.step);
-        }
-        fed.request_time(clock.slow(k))?;
-        let msg = measurement(fed, meas, t)?;
-        if let Some(a) = &msg.applied {
-            dempc.record_applied(a);
-        }
-        let solve = dempc
-            .slow_sample(&msg.m)?
-            .ok_or_else(|| FederateError::Protocol {
-                federate: fed.name().to_string(),
-                what: format!("the slow EMPC did not sample at t = {t} s"),
-            })?;
-        let bytes = if run
-            .fault
-            .is_some_and(|f| f.strikes(FaultKind::Garbage, t - clock.t0, clock.step))
-        {
-            GARBAGE.to_vec()
-        } else {
-            SlowMsg {
-                t,
-                decision: dempc.held_slow()?,
-                solve,
-            }
-            .encode()
-        };
-        fed.send(out, &bytes)?;
-        summary.samples += 1;
+    fed: &Federate,
+    m: &Measurement,
+    t: f64,
+) -> Result<Vec<u8>, FederateError> {
+    let solve = dempc
+        .slow_sample(m)?
+        .ok_or_else(|| FederateError::Protocol {
+            federate: fed.name().to_string(),
+            what: format!("the slow EMPC did not sample at t = {t} s"),
+        })?;
+    Ok(SlowMsg {
+        t,
+        decision: dempc.held_slow()?,
+        solve,
     }
-    Ok(summary)
+    .encode())
 }
 
 /// The slow decision held at sample `t` and the slow solve's figures if it sampled then.
@@ -288,15 +273,7 @@ fn fast_loop(
         }
         let (action, decision) = dempc.finish_sample(&m, &slow, slow_solve, it);
         if let Some(out) = action_out {
-            fed.send(
-                out,
-                &ActionMsg {
-                    t,
-                    action,
-                    decision,
-                }
-                .encode(),
-            )?;
+            send_action(fed, out, t, action, decision)?;
         }
         summary.samples += 1;
     }

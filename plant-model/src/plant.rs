@@ -5,6 +5,7 @@ use num_dual::{jacobian, DualVec};
 use serde::Serialize;
 
 use crate::error::ModelError;
+use crate::index::x::{C_STC, C_STH};
 use crate::model::{evaluate, Evaluation};
 use crate::params::Params;
 use crate::units::C_W;
@@ -262,8 +263,8 @@ impl Plant {
             250.0, 0.25, 0.1, 2.0, 0.1, 0.0, 0.0, 0.0, 0.0, 40.0, 35.0, 32.0, 5.0, 8.0, 10.0, 0.0,
             n.c_soc, 0.0, n.c_sot, 0.0, 0.0, 14.0, 22.0,
         ];
-        x[19] = C_W * m_st * n.c_sot * n.t_stc;
-        x[20] = C_W * m_st * (1.0 - n.c_sot) * n.t_sth;
+        x[C_STC] = C_W * m_st * n.c_sot * n.t_stc;
+        x[C_STH] = C_W * m_st * (1.0 - n.c_sot) * n.t_sth;
         self.equilibrium(x, n.u, n.z, n.w)
     }
 

@@ -33,6 +33,7 @@ mod plan;
 mod settings;
 pub mod steady;
 
+use plant_model::index::x::T_BR;
 use plant_model::{Plant, NU, NZ};
 use scenario::{Scenario, HOURS};
 
@@ -74,7 +75,7 @@ pub fn steady_profit(
     for h in 0..HOURS {
         let w = scenario.day_ahead.hour(h);
         let mut x = op.x;
-        x[steady::T_BR] = t_br[h];
+        x[T_BR] = t_br[h];
         let s = quasi_steady(plant, x, u[h], z[h], w)?;
         let p_sl = s.ev.y[0];
         let t = h as f64 * 3600.0;

@@ -23,11 +23,13 @@ pub mod messages;
 use controllers::closed_loop::Measurement;
 use controllers::supervisory::{LowerStep, Supervisory, UpperSolve};
 
-use crate::agent_io::{measurement, need, wire, AgentSummary, FederateError, Run};
+use crate::agent_io::{
+    garbage, measurement, need, send_action, slow_rate_loop, wire, AgentSummary, FederateError,
+    Run, SlowRateAgent,
+};
 use crate::clock::Clock;
-use crate::fault::{FaultKind, GARBAGE};
+use crate::fault::GARBAGE;
 use crate::helics::{Federate, InputId};
-use crate::messages::ActionMsg;
 use crate::role::Role;
 
 use messages::{LowerMsg, PlanMsg};
@@ -39,11 +41,6 @@ fn protocol(fed: &Federate, what: String) -> FederateError {
     }
 }
 
-fn garbage(run: &Run, clock: &Clock, t: f64) -> bool {
-    run.fault
-        .is_some_and(|f| f.strikes(FaultKind::Garbage, t - clock.t0, clock.step))
-}
-
 /// The upper layer's federate: at each of its samples, the measurement, the solve and the
 /// plan to the trackers.
 pub fn upper_loop(
@@ -52,36 +49,28 @@ pub fn upper_loop(
     clock: &Clock,
     run: &Run,
 ) -> Result<AgentSummary, FederateError> {
-    let meas = fed.subscribe(&run.site.key("measurement"))?;
-    let out = fed.publish(&run.site.key("plan"))?;
-    fed.enter_executing()?;
-    let mut summary = AgentSummary::default();
-    for k in 0..clock.samples {
-        let t = clock.time(k);
-        if !sup.upper_due(t) {
-            continue;
-        }
-        if let Some(f) = &run.fault {
-            f.commit_fatal(t - clock.t0, clock.step);
-        }
-        fed.request_time(clock.slow(k))?;
-        let msg = measurement(fed, meas, t)?;
-        if let Some(a) = &msg.applied {
-            sup.record_applied(a);
-        }
-        let solve = sup.upper_sample(&msg.m)?;
-        let bytes = if garbage(run, clock, t) {
-            GARBAGE.to_vec()
-        } else {
-            let plan = sup.plan().cloned().ok_or_else(|| {
-                protocol(fed, format!("no upper plan after the solve at t = {t} s"))
-            })?;
-            PlanMsg { t, plan, solve }.encode()
-        };
-        fed.send(out, &bytes)?;
-        summary.samples += 1;
-    }
-    Ok(summary)
+    let agent = SlowRateAgent {
+        controller: sup,
+        due: Supervisory::upper_due,
+        record_applied: Supervisory::record_applied,
+        sample: plan_message,
+    };
+    slow_rate_loop(fed, agent, clock, run, "plan")
+}
+
+/// The upper layer's solve at its sample `t`, as the message of the plan to the trackers.
+fn plan_message(
+    sup: &mut Supervisory,
+    fed: &Federate,
+    m: &Measurement,
+    t: f64,
+) -> Result<Vec<u8>, FederateError> {
+    let solve = sup.upper_sample(m)?;
+    let plan = sup
+        .plan()
+        .cloned()
+        .ok_or_else(|| protocol(fed, format!("no upper plan after the solve at t = {t} s")))?;
+    Ok(PlanMsg { t, plan, solve }.encode())
 }
 
 /// The upper plan of sample `t` when one is due (held for the tracker's solve), with its
@@ -179,15 +168,7 @@ pub fn lower_loop(
                 steps.push(msg.step);
             }
             let (action, decision) = sup.finish_sample(&m, upper, &steps)?;
-            fed.send(
-                out,
-                &ActionMsg {
-                    t,
-                    action,
-                    decision,
-                }
-                .encode(),
-            )?;
+            send_action(fed, out, t, action, decision)?;
         } else if let Some(out) = mine {
             let bytes = if garbage(run, clock, t) {
                 GARBAGE.to_vec()
