@@ -60,7 +60,7 @@ pub struct Args {
     pub problems: String,
     /// Seed of the real-time curves (default: the scenario's own seed); with --seeds N the
     /// first of the N seeds, the others drawn from it.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::count_arg::at_least::<u64>(0))]
     pub seed: Option<u64>,
     /// Independent realizations per case (seeds drawn from --seed, each recorded).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]

@@ -453,6 +453,30 @@ fn whole_number_and_time_options_read_a_sign_and_refuse_it_with_the_range() {
             format!("-1 is not in 0..{range}"),
         ),
         (
+            vec!["run", "--seed", "-1"],
+            format!("-1 is not in 0..{range}"),
+        ),
+        (
+            vec!["federate", "--seed", "-1"],
+            format!("-1 is not in 0..{range}"),
+        ),
+        (
+            vec!["federate", "--sites", "-2"],
+            format!("-2 is not in 1..{range}"),
+        ),
+        (
+            vec!["federate", "--site", "-1"],
+            format!("-1 is not in 0..{range}"),
+        ),
+        (
+            vec!["federate", "--case", "-1"],
+            format!("-1 is not in 1..{range}"),
+        ),
+        (
+            vec!["federate", "--bench", "0"],
+            format!("0 is not in 1..{range}"),
+        ),
+        (
             vec!["serve", "--max-sessions", "0"],
             format!("0 is not in 1..{range}"),
         ),

@@ -35,6 +35,7 @@ use federation::role::{Role, UnknownRole};
 use federation::site::{Site, SiteError};
 use scenario::{Case, Scenario};
 
+use crate::count_arg::at_least;
 use crate::interrupt::Interrupt;
 use crate::progress::ProgressMode;
 use crate::run::{self, Kind, Study, StudyError, STEP_S};
@@ -53,10 +54,10 @@ pub struct Args {
     pub role: Option<String>,
     /// Many sites under one grid operator: N sites (real-time curves from N seeds drawn from
     /// --seed) and an aggregator that splits the grid's instruction among them.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = at_least::<usize>(1))]
     pub sites: Option<usize>,
     /// With --role and --sites: the site (0-based) this federate belongs to.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = at_least::<usize>(0))]
     pub site: usize,
     /// The day-ahead plan computed once for the federation (`federation::plan` bytes; `--local`
     /// writes it and passes it to every federate). Without it each federate plans the day.
@@ -77,14 +78,14 @@ pub struct Args {
     #[arg(long)]
     pub local: bool,
     /// The paper's case: 1 (25 % capacity) or 2 (no grid response).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = at_least::<u32>(1))]
     pub case: u32,
     /// The federated controller: P1 (the DEMPC) or a supervisory baseline, P2, P3 or P4 (one
     /// per federation; --sites runs P1).
     #[arg(long, default_value = "P1")]
     pub problems: String,
     /// Seed of the real-time curves (default: the scenario's own seed).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = at_least::<u64>(0))]
     pub seed: Option<u64>,
     /// Output folder of the plant federate (default: results/case<N>).
     #[arg(long)]
@@ -106,7 +107,7 @@ pub struct Args {
     /// (`--local`), side by side; prints the closed loops' wall time per sample and the
     /// federation's overhead per sample and per coordination round, and each federate's peak
     /// memory.
-    #[arg(long, conflicts_with = "role")]
+    #[arg(long, conflicts_with = "role", allow_negative_numbers = true, value_parser = at_least::<usize>(1))]
     pub bench: Option<usize>,
     /// Benchmark of the cost of a site: `--local --sites N` for each N of the list (e.g.
     /// 1,2,4,8,16) over --hours; prints wall time per simulated hour and the peak memory of
