@@ -75,7 +75,7 @@ status=0
 side_status=0
 wait "$side_pid" || side_status=$?
 echo "-- ${side[*]} (run beside the others):"
-cat "$side_log" | tee -a /tmp/ies-cargo-test.log
+tee -a /tmp/ies-cargo-test.log <"$side_log"
 rm -f "$side_log"
 if (( status != 0 || side_status != 0 )); then
     echo "cargo test failed (the others: exit $status; ${side[*]}: exit $side_status)" >&2

@@ -89,10 +89,33 @@ pub(crate) fn need(
     what: &str,
     t: f64,
 ) -> Result<Vec<u8>, FederateError> {
-    fed.receive(input)?.ok_or_else(|| FederateError::Protocol {
+    fed.receive(input)?
+        .ok_or_else(|| protocol(fed, format!("no {what} for t = {t} s in its slot")))
+}
+
+/// A protocol error of `fed`: what was missing or out of place among its messages.
+pub(crate) fn protocol(fed: &Federate, what: String) -> FederateError {
+    FederateError::Protocol {
         federate: fed.name().to_string(),
-        what: format!("no {what} for t = {t} s in its slot"),
-    })
+        what,
+    }
+}
+
+/// Refuses the `what` of sample `sent` when it came in the slot of sample `t`.
+pub(crate) fn of_sample(
+    fed: &Federate,
+    what: &str,
+    sent: f64,
+    t: f64,
+) -> Result<(), FederateError> {
+    if sent == t {
+        Ok(())
+    } else {
+        Err(protocol(
+            fed,
+            format!("the {what} of t = {sent} s came at t = {t} s"),
+        ))
+    }
 }
 
 pub(crate) fn wire(fed: &Federate, what: &str, t: f64) -> impl FnOnce(WireError) -> FederateError {
@@ -112,12 +135,7 @@ pub(crate) fn measurement(
 ) -> Result<MeasurementMsg, FederateError> {
     let bytes = need(fed, input, "measurement", t)?;
     let msg = MeasurementMsg::decode(&bytes).map_err(wire(fed, "measurement", t))?;
-    if msg.m.t != t {
-        return Err(FederateError::Protocol {
-            federate: fed.name().to_string(),
-            what: format!("the measurement of t = {} s came at t = {t} s", msg.m.t),
-        });
-    }
+    of_sample(fed, "measurement", msg.m.t, t)?;
     Ok(msg)
 }
 

@@ -15,7 +15,9 @@ use controllers::dempc::{
 use controllers::problems::{Problem, Setup};
 use controllers::supervisory::Supervisory;
 
-use crate::agent_io::{measurement, need, send_action, slow_rate_loop, wire, SlowRateAgent};
+use crate::agent_io::{
+    measurement, need, of_sample, protocol, send_action, slow_rate_loop, wire, SlowRateAgent,
+};
 pub use crate::agent_io::{AgentSummary, FederateError, Run};
 use crate::clock::Clock;
 use crate::fault::{FaultKind, GARBAGE};
@@ -128,10 +130,7 @@ fn slow_message(
 ) -> Result<Vec<u8>, FederateError> {
     let solve = dempc
         .slow_sample(m)?
-        .ok_or_else(|| FederateError::Protocol {
-            federate: fed.name().to_string(),
-            what: format!("the slow EMPC did not sample at t = {t} s"),
-        })?;
+        .ok_or_else(|| protocol(fed, format!("the slow EMPC did not sample at t = {t} s")))?;
     Ok(SlowMsg {
         t,
         decision: dempc.held_slow()?,
@@ -152,15 +151,7 @@ fn slow_decision(
     }
     let bytes = need(fed, input, "slow EMPC decision", t)?;
     let msg = SlowMsg::decode(&bytes).map_err(wire(fed, "slow EMPC decision", t))?;
-    if msg.t != t {
-        return Err(FederateError::Protocol {
-            federate: fed.name().to_string(),
-            what: format!(
-                "the slow EMPC's decision of t = {} s came at t = {t} s",
-                msg.t
-            ),
-        });
-    }
+    of_sample(fed, "slow EMPC's decision", msg.t, t)?;
     dempc.hold_slow(t, msg.decision.clone());
     Ok((msg.decision, Some(msg.solve)))
 }
@@ -174,10 +165,10 @@ fn fast_loop(
 ) -> Result<AgentSummary, FederateError> {
     let n = dempc.agent_names().len();
     if j >= n {
-        return Err(FederateError::Protocol {
-            federate: fed.name().to_string(),
-            what: format!("the DEMPC has {n} fast agents, not {}", j + 1),
-        });
+        return Err(protocol(
+            fed,
+            format!("the DEMPC has {n} fast agents, not {}", j + 1),
+        ));
     }
     let shapes: Vec<AgentShape> = (0..n).map(|l| dempc.agent_shape(l)).collect();
     let meas = fed.subscribe(&run.site.key("measurement"))?;
@@ -263,13 +254,13 @@ fn fast_loop(
             c += 1;
         }
         if let Some(&(l, _)) = others.iter().find(|&&(l, _)| heard[l] == 0) {
-            return Err(FederateError::Protocol {
-                federate: fed.name().to_string(),
-                what: format!(
+            return Err(protocol(
+                fed,
+                format!(
                     "no message from {} in any round of the sample at t = {t} s (it died or left the federation)",
                     Role::Fast(l)
                 ),
-            });
+            ));
         }
         let (action, decision) = dempc.finish_sample(&m, &slow, slow_solve, it);
         if let Some(out) = action_out {

@@ -7,7 +7,7 @@ use scenario::Scenario;
 
 use super::messages::{OfferMsg, ReportMsg, SplitMsg};
 use super::{grid_signal, split};
-use crate::agent_io::FederateError;
+use crate::agent_io::{protocol, FederateError};
 use crate::clock::Clock;
 use crate::helics::{Federate, FederateConfig, Helics, InputId, PublicationId};
 use crate::site::Site;
@@ -103,13 +103,6 @@ struct SiteLink {
 /// The aggregator's HELICS name.
 pub const AGGREGATOR: &str = "aggregator";
 
-fn missing(fed: &Federate, what: String) -> FederateError {
-    FederateError::Protocol {
-        federate: fed.name().to_string(),
-        what,
-    }
-}
-
 fn wire_err(fed: &Federate, what: &str, source: crate::wire::WireError) -> FederateError {
     FederateError::Wire {
         federate: fed.name().to_string(),
@@ -169,10 +162,10 @@ fn aggregate(
     for (s, l) in fleet.sites.iter().zip(&links) {
         let bytes = fed
             .receive(l.offer)?
-            .ok_or_else(|| missing(fed, format!("no offer from site {}", s.index)))?;
+            .ok_or_else(|| protocol(fed, format!("no offer from site {}", s.index)))?;
         let offer = OfferMsg::decode(&bytes).map_err(|e| wire_err(fed, "offer", e))?;
         if offer.site as usize != s.index {
-            return Err(missing(
+            return Err(protocol(
                 fed,
                 format!("site {}'s offer names site {}", s.index, offer.site),
             ));
@@ -195,10 +188,10 @@ fn aggregate(
     for (s, l) in fleet.sites.iter().zip(&links) {
         let bytes = fed
             .receive(l.report)?
-            .ok_or_else(|| missing(fed, format!("no report from site {}", s.index)))?;
+            .ok_or_else(|| protocol(fed, format!("no report from site {}", s.index)))?;
         let r = ReportMsg::decode(&bytes).map_err(|e| wire_err(fed, "report", e))?;
         if r.site as usize != s.index {
-            return Err(missing(
+            return Err(protocol(
                 fed,
                 format!("site {}'s report names site {}", s.index, r.site),
             ));

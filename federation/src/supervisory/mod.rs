@@ -24,8 +24,8 @@ use controllers::closed_loop::Measurement;
 use controllers::supervisory::{LowerStep, Supervisory, UpperSolve};
 
 use crate::agent_io::{
-    garbage, measurement, need, send_action, slow_rate_loop, wire, AgentSummary, FederateError,
-    Run, SlowRateAgent,
+    garbage, measurement, need, of_sample, protocol, send_action, slow_rate_loop, wire,
+    AgentSummary, FederateError, Run, SlowRateAgent,
 };
 use crate::clock::Clock;
 use crate::fault::GARBAGE;
@@ -33,13 +33,6 @@ use crate::helics::{Federate, InputId};
 use crate::role::Role;
 
 use messages::{LowerMsg, PlanMsg};
-
-fn protocol(fed: &Federate, what: String) -> FederateError {
-    FederateError::Protocol {
-        federate: fed.name().to_string(),
-        what,
-    }
-}
 
 /// The upper layer's federate: at each of its samples, the measurement, the solve and the
 /// plan to the trackers.
@@ -86,12 +79,7 @@ fn plan_of(
     }
     let bytes = need(fed, input, "upper plan", t)?;
     let msg = PlanMsg::decode(&bytes).map_err(wire(fed, "upper plan", t))?;
-    if msg.t != t {
-        return Err(protocol(
-            fed,
-            format!("the upper plan of t = {} s came at t = {t} s", msg.t),
-        ));
-    }
+    of_sample(fed, "upper plan", msg.t, t)?;
     sup.hold_plan(msg.plan);
     Ok(Some(msg.solve))
 }
@@ -159,12 +147,7 @@ pub fn lower_loop(
                 let what = format!("step of {}", Role::Lower(l));
                 let bytes = need(fed, input, &what, t)?;
                 let msg = LowerMsg::decode(&bytes, l, inputs).map_err(wire(fed, &what, t))?;
-                if msg.t != t {
-                    return Err(protocol(
-                        fed,
-                        format!("the {what} of t = {} s came at t = {t} s", msg.t),
-                    ));
-                }
+                of_sample(fed, &what, msg.t, t)?;
                 steps.push(msg.step);
             }
             let (action, decision) = sup.finish_sample(&m, upper, &steps)?;
