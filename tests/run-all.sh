@@ -48,39 +48,10 @@ cargo test --workspace "${features[@]}" --no-run --quiet
 # The harness's integration tests made the `ies` binary (test profile); pytest uses it as it is.
 export IES_BIN="${CARGO_TARGET_DIR:-$root/target}/debug/ies"
 step "cargo test: run"
-# The federation tests spend most of their time waiting on HELICS timeouts and their brokers
-# (16 s of CPU in 104 s of wall time, measured): they run beside the other tests, not after them,
-# one federation at a time (federate, then federate_sites). Every test target is named on the
-# command line but those, so nothing is run twice or left out.
-side=(federate federate_sites)
-own_targets=()
-while IFS= read -r name; do
-    own_targets+=(--test "$name")
-done < <(cargo metadata --format-version 1 --no-deps --quiet | python3 -c '
-import json, sys
-side = set(sys.argv[1:])
-for package in json.load(sys.stdin)["packages"]:
-    for target in package["targets"]:
-        if "test" in target["kind"] and target["name"] not in side:
-            print(target["name"])' "${side[@]}")
-side_log=$(mktemp)
-side_targets=()
-for name in "${side[@]}"; do side_targets+=(--test "$name"); done
-cargo test --workspace "${features[@]}" --quiet "${side_targets[@]}" >"$side_log" 2>&1 &
-side_pid=$!
-status=0
-{ cargo test --workspace "${features[@]}" --quiet --lib --bins "${own_targets[@]}" \
-    && cargo test --workspace "${features[@]}" --quiet --doc; } 2>&1 | tee /tmp/ies-cargo-test.log \
-    || status=$?
-side_status=0
-wait "$side_pid" || side_status=$?
-echo "-- ${side[*]} (run beside the others):"
-tee -a /tmp/ies-cargo-test.log <"$side_log"
-rm -f "$side_log"
-if (( status != 0 || side_status != 0 )); then
-    echo "cargo test failed (the others: exit $status; ${side[*]}: exit $side_status)" >&2
-    exit 1
-fi
+# One test target after another. With the federation tests in the background beside the others
+# (which include the federation crate's own HELICS tests), a federate once failed to register
+# with its broker ("Unable to connect to broker"), as when two federations share the machine.
+cargo test --workspace "${features[@]}" --quiet 2>&1 | tee /tmp/ies-cargo-test.log
 step "cross-tool tests (pytest)"
 "$venv/bin/python" -m pytest -q tests
 step "done"
