@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ies" guid="{1247b0e7-0008-8760-b7ae-df90a55e3458}" description="Grid-connected integrated energy system plant (PV, SOFC, microturbine + absorption chiller, electric chiller, battery, cold water storage, building): 23 states, after Wu, Yin, Pan, Liu (distributed economic MPC of integrated energy systems)" generationTool="ies xtask fmu (fmu-plant 0.1.0)" version="0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ies" guid="{68ec6178-de3b-8bec-8982-d5116730e664}" description="Grid-connected integrated energy system plant (PV, SOFC, microturbine + absorption chiller, electric chiller, battery, cold water storage, building): 23 states, after Wu, Yin, Pan, Liu (distributed economic MPC of integrated energy systems)" generationTool="ies xtask fmu (fmu-plant 0.1.0)" version="0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="ies" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" completedIntegratorStepNotNeeded="true"/>
   <CoSimulation modelIdentifier="ies" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"/>
   <UnitDefinitions>
@@ -454,99 +454,99 @@
       <Real unit="K/s" derivative="38"/>
     </ScalarVariable>
     <!-- index 91 -->
-    <ScalarVariable name="N0" valueReference="500" description="Number of SOFC cells in the stack" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0" start="154"/>
+    <ScalarVariable name="N0" valueReference="500" description="Number of SOFC cells in the stack (a whole number &gt;= 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="1" start="154"/>
     </ScalarVariable>
     <!-- index 92 -->
-    <ScalarVariable name="T_fc" valueReference="501" description="SOFC stack temperature" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="K" min="0" start="1273"/>
+    <ScalarVariable name="T_fc" valueReference="501" description="SOFC stack temperature (in [773.15, 1373.15])" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="K" min="773.15" max="1373.15" start="1273"/>
     </ScalarVariable>
     <!-- index 93 -->
-    <ScalarVariable name="E0" valueReference="502" description="SOFC ideal standard potential per cell" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V" min="0" start="1.18"/>
+    <ScalarVariable name="E0" valueReference="502" description="SOFC ideal standard potential per cell (in (0, 1.229])" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" min="0" max="1.229" start="1.18"/>
     </ScalarVariable>
     <!-- index 94 -->
-    <ScalarVariable name="U_opt" valueReference="503" description="SOFC optimal fuel utilization" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0" start="0.85"/>
+    <ScalarVariable name="U_opt" valueReference="503" description="SOFC optimal fuel utilization (in (0, 1])" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0" max="1" start="0.85"/>
     </ScalarVariable>
     <!-- index 95 -->
-    <ScalarVariable name="P_mt0" valueReference="504" description="MT design electrical power" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="P_mt0" valueReference="504" description="MT design electrical power (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kW" min="0" start="80"/>
     </ScalarVariable>
     <!-- index 96 -->
-    <ScalarVariable name="K_mt" valueReference="505" description="MT incremental power gain per fuel flow" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_mt" valueReference="505" description="MT incremental power gain per fuel flow (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kJ/kg" min="0" start="17500"/>
     </ScalarVariable>
     <!-- index 97 -->
-    <ScalarVariable name="T_mt" valueReference="506" description="MT power time constant" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="T_mt" valueReference="506" description="MT power time constant (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0" start="20"/>
     </ScalarVariable>
     <!-- index 98 -->
-    <ScalarVariable name="V_d" valueReference="507" description="EC compressor displacement per revolution" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="V_d" valueReference="507" description="EC compressor displacement per revolution (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m3" min="0" start="0.0004651369476"/>
     </ScalarVariable>
     <!-- index 99 -->
-    <ScalarVariable name="eta_cp0" valueReference="508" description="EC design compressor efficiency" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0" start="0.5730996803"/>
+    <ScalarVariable name="eta_cp0" valueReference="508" description="EC design compressor efficiency (in (0, 1])" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0" max="1" start="0.5730996803"/>
     </ScalarVariable>
     <!-- index 100 -->
-    <ScalarVariable name="UA_ew" valueReference="509" description="EC evaporator water-to-shell conductance" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="UA_ew" valueReference="509" description="EC evaporator water-to-shell conductance (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kW/K" min="0" start="15"/>
     </ScalarVariable>
     <!-- index 101 -->
-    <ScalarVariable name="UA_cw" valueReference="510" description="EC condenser shell-to-water conductance" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="UA_cw" valueReference="510" description="EC condenser shell-to-water conductance (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kW/K" min="0" start="25"/>
     </ScalarVariable>
     <!-- index 102 -->
-    <ScalarVariable name="n_sb" valueReference="511" description="Battery cells in series" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0" start="100"/>
+    <ScalarVariable name="n_sb" valueReference="511" description="Battery cells in series (a whole number &gt;= 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="1" start="100"/>
     </ScalarVariable>
     <!-- index 103 -->
-    <ScalarVariable name="n_pb" valueReference="512" description="Battery strings in parallel" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0" start="4"/>
+    <ScalarVariable name="n_pb" valueReference="512" description="Battery strings in parallel (a whole number &gt;= 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="1" start="4"/>
     </ScalarVariable>
     <!-- index 104 -->
-    <ScalarVariable name="Q_cell" valueReference="513" description="Battery cell capacity" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="Q_cell" valueReference="513" description="Battery cell capacity (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A.h" min="0" start="108.5662146"/>
     </ScalarVariable>
     <!-- index 105 -->
-    <ScalarVariable name="R_0b" valueReference="514" description="Battery cell series resistance" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="R_0b" valueReference="514" description="Battery cell series resistance (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Ohm" min="0" start="0.0012"/>
     </ScalarVariable>
     <!-- index 106 -->
-    <ScalarVariable name="M_st" valueReference="515" description="Total water in the cold storage" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="M_st" valueReference="515" description="Total water in the cold storage (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" min="0" start="18000"/>
     </ScalarVariable>
     <!-- index 107 -->
-    <ScalarVariable name="G_stu_max" valueReference="516" description="Maximum cold-storage flow" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="G_stu_max" valueReference="516" description="Maximum cold-storage flow (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg/s" min="0" start="1"/>
     </ScalarVariable>
     <!-- index 108 -->
-    <ScalarVariable name="UA_fc" valueReference="517" description="Fan-coil conductance" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="UA_fc" valueReference="517" description="Fan-coil conductance (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kW/K" min="0" start="10.416666666666666"/>
     </ScalarVariable>
     <!-- index 109 -->
-    <ScalarVariable name="C_fc" valueReference="518" description="Fan-coil heat capacity" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="C_fc" valueReference="518" description="Fan-coil heat capacity (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kJ/K" min="0" start="908.3333334"/>
     </ScalarVariable>
     <!-- index 110 -->
-    <ScalarVariable name="U_br" valueReference="519" description="Building envelope conductance" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="U_br" valueReference="519" description="Building envelope conductance (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kW/K" min="0" start="10"/>
     </ScalarVariable>
     <!-- index 111 -->
-    <ScalarVariable name="C_br" valueReference="520" description="Building heat capacity" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="C_br" valueReference="520" description="Building heat capacity (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kJ/K" min="0" start="126520"/>
     </ScalarVariable>
     <!-- index 112 -->
-    <ScalarVariable name="n_sp" valueReference="521" description="PV modules in series per string" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0" start="17"/>
+    <ScalarVariable name="n_sp" valueReference="521" description="PV modules in series per string (a whole number &gt;= 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="1" start="17"/>
     </ScalarVariable>
     <!-- index 113 -->
-    <ScalarVariable name="n_pp" valueReference="522" description="PV strings in parallel" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0" start="16"/>
+    <ScalarVariable name="n_pp" valueReference="522" description="PV strings in parallel (a whole number &gt;= 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="1" start="16"/>
     </ScalarVariable>
     <!-- index 114 -->
-    <ScalarVariable name="H_0" valueReference="523" description="Pump shut-off head" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="H_0" valueReference="523" description="Pump shut-off head (finite and positive)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="0" start="210"/>
     </ScalarVariable>
   </ModelVariables>

@@ -66,6 +66,9 @@ pub enum SnapshotError {
     /// Corrupt field.
     #[error("serialized FMU state has an invalid {0}")]
     Field(&'static str),
+    /// A parameter outside its physical domain (the message names it and the domain).
+    #[error("serialized FMU state: {0}")]
+    Parameter(String),
 }
 
 impl Snapshot {
@@ -290,9 +293,7 @@ pub fn deserialize(
     let mut params = core.plant.params.clone();
     for p in PARAMETERS {
         let v = r.f64();
-        if !(v.is_finite() && v > 0.0) {
-            return Err(SnapshotError::Field("parameter value"));
-        }
+        p.check(v).map_err(SnapshotError::Parameter)?;
         (p.set)(&mut params, v);
     }
     core.plant = Plant::new(params);

@@ -138,13 +138,7 @@ pub fn check_core(
         return Err(e.to_string());
     }
     for p in PARAMETERS {
-        let value = (p.get)(&core.plant.params);
-        if !(value.is_finite() && value > 0.0) {
-            return Err(format!(
-                "parameter {} = {value} must be finite and positive",
-                p.name
-            ));
-        }
+        p.check((p.get)(&core.plant.params))?;
     }
     core.plant
         .validate(&core.x, &core.u, &core.z, &core.w)

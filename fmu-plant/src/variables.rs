@@ -187,6 +187,91 @@ impl FmuVariable {
     }
 }
 
+/// The values a parameter can physically take.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamDomain {
+    /// Lower bound (declared as the modelDescription's `min`).
+    pub min: f64,
+    /// Whether `min` itself is excluded (a positive quantity: `min` 0, open).
+    pub min_open: bool,
+    /// Upper bound (`max`; infinite where physics sets none).
+    pub max: f64,
+    /// Whether only whole numbers are allowed (counts of cells, modules, strings).
+    pub whole: bool,
+}
+
+impl ParamDomain {
+    /// A positive quantity with no physical upper bound (capacities, conductances, time
+    /// constants, masses, flows).
+    pub const POSITIVE: Self = Self {
+        min: 0.0,
+        min_open: true,
+        max: f64::INFINITY,
+        whole: false,
+    };
+    /// A count of identical elements: a whole number, at least 1.
+    pub const COUNT: Self = Self {
+        min: 1.0,
+        min_open: false,
+        max: f64::INFINITY,
+        whole: true,
+    };
+    /// A fraction of a whole (an efficiency, a utilization): in (0, 1].
+    pub const FRACTION: Self = Self {
+        min: 0.0,
+        min_open: true,
+        max: 1.0,
+        whole: false,
+    };
+
+    /// A positive quantity of at most `max`.
+    #[must_use]
+    pub const fn positive_up_to(max: f64) -> Self {
+        Self {
+            max,
+            ..Self::POSITIVE
+        }
+    }
+
+    /// The closed range `[min, max]`.
+    #[must_use]
+    pub const fn between(min: f64, max: f64) -> Self {
+        Self {
+            min,
+            min_open: false,
+            max,
+            whole: false,
+        }
+    }
+
+    /// Whether `value` is in the domain (NaN never is).
+    #[must_use]
+    pub fn contains(&self, value: f64) -> bool {
+        let above = if self.min_open {
+            value > self.min
+        } else {
+            value >= self.min
+        };
+        above && value <= self.max && value.is_finite() && (!self.whole || value.fract() == 0.0)
+    }
+
+    /// The domain in words, for messages: `a whole number >= 1`, `in (0, 1]`.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        if self.whole {
+            return format!("a whole number >= {}", self.min);
+        }
+        let open = if self.min_open { '(' } else { '[' };
+        if self.max.is_finite() {
+            format!("in {open}{}, {}]", self.min, self.max)
+        } else if self.min_open && self.min == 0.0 {
+            "finite and positive".to_owned()
+        } else {
+            format!("finite and >= {}", self.min)
+        }
+    }
+}
+
 /// One FMU parameter: a field of [`Params`].
 pub struct ParameterSpec {
     /// Name.
@@ -195,21 +280,43 @@ pub struct ParameterSpec {
     pub unit: Option<&'static str>,
     /// Description.
     pub description: &'static str,
+    /// The values it can physically take: declared in the modelDescription and enforced by
+    /// `fmi2SetReal` and on every restored FMU state.
+    pub domain: ParamDomain,
     /// Reads the field.
     pub get: fn(&Params) -> f64,
     /// Writes the field.
     pub set: fn(&mut Params, f64),
 }
 
+impl ParameterSpec {
+    /// `value` checked against the domain; the message names the parameter and the domain.
+    ///
+    /// # Errors
+    /// The message, for a value outside the domain.
+    pub fn check(&self, value: f64) -> Result<(), String> {
+        if self.domain.contains(value) {
+            Ok(())
+        } else {
+            Err(format!(
+                "parameter {} = {value} must be {}",
+                self.name,
+                self.domain.describe()
+            ))
+        }
+    }
+}
+
 macro_rules! parameters {
-    ($( $name:literal, $unit:expr, $desc:literal, $($field:ident).+ ; )*) => {
+    ($( $name:literal, $unit:expr, $domain:expr, $desc:literal, $($field:ident).+ ; )*) => {
         /// The main physical parameters exposed as FMI parameters (`fixed`: settable only
-        /// before `fmi2ExitInitializationMode`). Values must be finite and positive.
+        /// before `fmi2ExitInitializationMode`), each with its physical domain.
         pub const PARAMETERS: &[ParameterSpec] = &[
             $( ParameterSpec {
                 name: $name,
                 unit: $unit,
                 description: $desc,
+                domain: $domain,
                 get: |p: &Params| p.$($field).+,
                 set: |p: &mut Params, v: f64| p.$($field).+ = v,
             }, )*
@@ -217,31 +324,41 @@ macro_rules! parameters {
     };
 }
 
+/// Temperatures solid-oxide cells are operated at, K: 500 to 1100 degC (below about 500 degC
+/// the oxide electrolyte hardly conducts).
+const SOFC_TEMPERATURES: ParamDomain = ParamDomain::between(773.15, 1373.15);
+
+/// The ideal standard potential of hydrogen oxidation at 25 degC, V (Delta G0 / 2F): the
+/// largest a cell's ideal potential can be; it falls with temperature.
+const E0_MAX: f64 = 1.229;
+
+use ParamDomain as D;
+
 parameters! {
-    "N0", None, "Number of SOFC cells in the stack", fc.n0;
-    "T_fc", Some("K"), "SOFC stack temperature", fc.t_stack;
-    "E0", Some("V"), "SOFC ideal standard potential per cell", fc.e0;
-    "U_opt", None, "SOFC optimal fuel utilization", fc.u_opt;
-    "P_mt0", Some("kW"), "MT design electrical power", mt.p_mt0;
-    "K_mt", Some("kJ/kg"), "MT incremental power gain per fuel flow", mt.k_mt;
-    "T_mt", Some("s"), "MT power time constant", mt.t_mt;
-    "V_d", Some("m3"), "EC compressor displacement per revolution", ec.v_d;
-    "eta_cp0", None, "EC design compressor efficiency", ec.eta_cp0;
-    "UA_ew", Some("kW/K"), "EC evaporator water-to-shell conductance", ec.ua_ew;
-    "UA_cw", Some("kW/K"), "EC condenser shell-to-water conductance", ec.ua_cw;
-    "n_sb", None, "Battery cells in series", ba.n_sb;
-    "n_pb", None, "Battery strings in parallel", ba.n_pb;
-    "Q_cell", Some("A.h"), "Battery cell capacity", ba.q_cell;
-    "R_0b", Some("Ohm"), "Battery cell series resistance", ba.r_0b;
-    "M_st", Some("kg"), "Total water in the cold storage", st.m_st;
-    "G_stu_max", Some("kg/s"), "Maximum cold-storage flow", st.g_stu_max;
-    "UA_fc", Some("kW/K"), "Fan-coil conductance", bld.ua_fc;
-    "C_fc", Some("kJ/K"), "Fan-coil heat capacity", bld.c_fc;
-    "U_br", Some("kW/K"), "Building envelope conductance", bld.u_br;
-    "C_br", Some("kJ/K"), "Building heat capacity", bld.c_br;
-    "n_sp", None, "PV modules in series per string", pv.n_sp;
-    "n_pp", None, "PV strings in parallel", pv.n_pp;
-    "H_0", Some("m"), "Pump shut-off head", pump.h_0;
+    "N0", None, D::COUNT, "Number of SOFC cells in the stack", fc.n0;
+    "T_fc", Some("K"), SOFC_TEMPERATURES, "SOFC stack temperature", fc.t_stack;
+    "E0", Some("V"), D::positive_up_to(E0_MAX), "SOFC ideal standard potential per cell", fc.e0;
+    "U_opt", None, D::FRACTION, "SOFC optimal fuel utilization", fc.u_opt;
+    "P_mt0", Some("kW"), D::POSITIVE, "MT design electrical power", mt.p_mt0;
+    "K_mt", Some("kJ/kg"), D::POSITIVE, "MT incremental power gain per fuel flow", mt.k_mt;
+    "T_mt", Some("s"), D::POSITIVE, "MT power time constant", mt.t_mt;
+    "V_d", Some("m3"), D::POSITIVE, "EC compressor displacement per revolution", ec.v_d;
+    "eta_cp0", None, D::FRACTION, "EC design compressor efficiency", ec.eta_cp0;
+    "UA_ew", Some("kW/K"), D::POSITIVE, "EC evaporator water-to-shell conductance", ec.ua_ew;
+    "UA_cw", Some("kW/K"), D::POSITIVE, "EC condenser shell-to-water conductance", ec.ua_cw;
+    "n_sb", None, D::COUNT, "Battery cells in series", ba.n_sb;
+    "n_pb", None, D::COUNT, "Battery strings in parallel", ba.n_pb;
+    "Q_cell", Some("A.h"), D::POSITIVE, "Battery cell capacity", ba.q_cell;
+    "R_0b", Some("Ohm"), D::POSITIVE, "Battery cell series resistance", ba.r_0b;
+    "M_st", Some("kg"), D::POSITIVE, "Total water in the cold storage", st.m_st;
+    "G_stu_max", Some("kg/s"), D::POSITIVE, "Maximum cold-storage flow", st.g_stu_max;
+    "UA_fc", Some("kW/K"), D::POSITIVE, "Fan-coil conductance", bld.ua_fc;
+    "C_fc", Some("kJ/K"), D::POSITIVE, "Fan-coil heat capacity", bld.c_fc;
+    "U_br", Some("kW/K"), D::POSITIVE, "Building envelope conductance", bld.u_br;
+    "C_br", Some("kJ/K"), D::POSITIVE, "Building heat capacity", bld.c_br;
+    "n_sp", None, D::COUNT, "PV modules in series per string", pv.n_sp;
+    "n_pp", None, D::COUNT, "PV strings in parallel", pv.n_pp;
+    "H_0", Some("m"), D::POSITIVE, "Pump shut-off head", pump.h_0;
 }
 
 fn unit_of(spec: &VarSpec) -> Option<&'static str> {
@@ -425,14 +542,15 @@ pub fn table(op: &OperatingPoint, params: &Params) -> Vec<FmuVariable> {
             causality: Causality::Parameter,
             variability: Variability::Fixed,
             initial: Some(Initial::Exact),
-            min: 0.0,
+            min: spec.domain.min,
+            max: spec.domain.max,
             start: Some(Start::Real((spec.get)(params))),
             ..calculated(
                 spec.name.to_owned(),
                 offset(vr::PARAMETER, i),
                 role,
                 spec.unit,
-                spec.description.to_owned(),
+                format!("{} ({})", spec.description, spec.domain.describe()),
             )
         });
     }
@@ -503,6 +621,36 @@ pub fn name_of(role: Role) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn parameter_domains_hold_the_defaults_and_are_declared() {
+        let params = Params::default();
+        for spec in PARAMETERS {
+            let value = (spec.get)(&params);
+            assert!(spec.check(value).is_ok(), "{}", spec.name);
+        }
+        let op = plant_model::Plant::default().nominal().unwrap();
+        let t = table(&op, &params);
+        for (i, spec) in PARAMETERS.iter().enumerate() {
+            let v = t.iter().find(|v| v.role == Role::Parameter(i)).unwrap();
+            assert_eq!(
+                (v.min, v.max),
+                (spec.domain.min, spec.domain.max),
+                "{}",
+                spec.name
+            );
+            assert!(v
+                .description
+                .ends_with(&format!("({})", spec.domain.describe())));
+        }
+        let count = ParamDomain::COUNT;
+        assert!(count.contains(3.0) && !count.contains(2.5) && !count.contains(0.0));
+        let fraction = ParamDomain::FRACTION;
+        assert!(fraction.contains(1.0) && !fraction.contains(0.0) && !fraction.contains(f64::NAN));
+        assert!(!ParamDomain::POSITIVE.contains(f64::INFINITY));
+        assert_eq!(fraction.describe(), "in (0, 1]");
+        assert_eq!(ParamDomain::between(1.0, 2.0).describe(), "in [1, 2]");
+    }
 
     #[test]
     fn roles_match_the_table_and_names_are_unique() {

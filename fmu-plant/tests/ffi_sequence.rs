@@ -276,9 +276,27 @@ fn states_and_parameters_are_settable_before_initialization() {
     inst.initialize(None);
     let (_, v) = inst.get(&[vr::T_BR, vr::PARAM0 + 20]);
     assert_eq!(v, vec![25.0, 2.0e5]);
-    // Parameters must be positive; a cold-tank fraction outside (0, 1) fails at init.
+    // Parameters must lie in their physical domains (positive; counts whole numbers; fractions
+    // at most 1; the SOFC's temperature in its operating window); a cold-tank fraction outside
+    // (0, 1) fails at init.
+    let refused = [
+        (3, -1.0, "parameter U_opt = -1 must be in (0, 1]"),
+        (3, 1.2, "parameter U_opt = 1.2 must be in (0, 1]"),
+        (0, 154.5, "parameter N0 = 154.5 must be a whole number >= 1"),
+        (
+            1,
+            300.0,
+            "parameter T_fc = 300 must be in [773.15, 1373.15]",
+        ),
+        (20, 0.0, "parameter C_br = 0 must be finite and positive"),
+    ];
+    for (i, value, message) in refused {
+        let inst = Instance::cs(&fmu);
+        assert_eq!(inst.set(&[vr::PARAM0 + i], &[value]), ERROR, "{message}");
+        assert!(inst.log.contains(ERROR, message), "{}", inst.log.dump());
+    }
     let inst = Instance::cs(&fmu);
-    assert_eq!(inst.set(&[vr::PARAM0 + 3], &[-1.0]), ERROR);
+    assert_eq!(inst.set(&[vr::PARAM0 + 3, vr::PARAM0], &[1.0, 200.0]), OK);
     // A state outside its physical range is refused when set; at its edge it is accepted,
     // and the model's stricter domain 0 < C_sot < 1 fails at init.
     let inst = Instance::cs(&fmu);

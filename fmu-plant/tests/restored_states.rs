@@ -24,6 +24,8 @@ mod at {
     pub const X: usize = HEADER + 8 * 8 + 8 * 3;
     pub const U: usize = X + 8 * super::NX;
     pub const W: usize = U + 8 * super::NU + 4 * super::NZ;
+    /// The parameters, in `PARAMETERS` order (N0, T_fc, E0, U_opt, ...).
+    pub const P: usize = W + 8 * 4;
 }
 
 /// A serialized state of an instance that stepped 10 s from the nominal point.
@@ -80,7 +82,7 @@ fn an_unedited_state_still_restores_and_steps() {
 fn crafted_states_that_used_to_hang_or_bypass_bounds_are_refused() {
     let fmu = Fmu::load();
     let good = serialized(&fmu);
-    let cases: [(&str, usize, f64, &str); 7] = [
+    let cases: [(&str, usize, f64, &str); 9] = [
         ("tolerance 0", at::TOLERANCE, 0.0, "tolerance"),
         ("negative tolerance", at::TOLERANCE, -1e-3, "tolerance"),
         ("step-size memory 0", at::STEP_HINT, 0.0, "step-size memory"),
@@ -88,6 +90,18 @@ fn crafted_states_that_used_to_hang_or_bypass_bounds_are_refused() {
         ("t_a = -1000", at::W, -1000.0, "t_a = -1000"),
         ("Q_o = -1e6", at::W + 3 * 8, -1e6, "Q_o = -1000000"),
         ("t_br = -2154", at::X + 22 * 8, -2154.0, "t_br = -2154"),
+        (
+            "U_opt = 1.5",
+            at::P + 3 * 8,
+            1.5,
+            "parameter U_opt = 1.5 must be in (0, 1]",
+        ),
+        (
+            "N0 = 154.5",
+            at::P,
+            154.5,
+            "parameter N0 = 154.5 must be a whole number >= 1",
+        ),
     ];
     for (what, offset, value, needle) in cases {
         let mut bytes = good.clone();

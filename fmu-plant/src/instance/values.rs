@@ -184,11 +184,8 @@ impl PlantInstance {
                             spec.name
                         ));
                     }
-                    if !(value.is_finite() && value > 0.0) {
-                        return self.error(&format!(
-                            "{F}: parameter {} = {value} must be finite and positive; value rejected",
-                            spec.name
-                        ));
+                    if let Err(e) = PARAMETERS[i].check(value) {
+                        return self.error(&format!("{F}: {e}; value rejected"));
                     }
                     (PARAMETERS[i].set)(&mut self.core.plant.params, value);
                 }

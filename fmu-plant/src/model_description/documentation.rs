@@ -61,9 +61,12 @@ magnitude): <b>fmi2Discard</b> naming the state, and the state stays at the comm
 their unit at the default parameters (what the unit can give with its inputs and disturbances in their physical
 ranges). They are functions of the checked states and inputs and are not checked again: a value outside it is
 returned as computed (a changed parameter, such as more PV modules, moves the range).</li>
+<li>The time derivatives der(x) (locals) declare no range: how fast a state may change has no physical bound of its
+own; what a step may reach is bounded by the states' ranges above.</li>
 <li>States (settable before <code>fmi2ExitInitializationMode</code>; in Model Exchange also in event and
 continuous-time mode, like <code>fmi2SetContinuousStates</code>) and parameters (fixed: settable before
-<code>fmi2ExitInitializationMode</code> only, finite and positive): otherwise <b>fmi2Error</b>, value rejected.
+<code>fmi2ExitInitializationMode</code> only, each in its physical domain: the table's [min, max], positive where
+min is 0, whole numbers for counts, fractions at most 1): otherwise <b>fmi2Error</b>, value rejected.
 The initial point must satisfy 0 &lt; C_sot &lt; 1 (checked at <code>fmi2ExitInitializationMode</code>).</li>
 <li>Unknown value references, a value reference of the wrong type, setting a calculated variable: <b>fmi2Error</b>.</li>
 <li>A call not allowed in the current state (FMI 2.0 state machine, as in the Reference FMUs), a function of the
@@ -77,7 +80,7 @@ cause and the state stays at the communication point (<code>fmi2GetRealStatus(fm
 where).</li>
 <li>An FMU state restored by <code>fmi2SetFMUstate</code> or <code>fmi2DeSerializeFMUstate</code> passes the same
 checks as the live calls (inputs and disturbances within [min, max], states within their physical range, z in {{0, 1}},
-tolerance in (0, 1), ordered finite times, parameters finite and positive); the serialized form stores no
+tolerance in (0, 1), ordered finite times, parameters in their physical domains); the serialized form stores no
 integrator settings: tolerances and step limits are re-derived from the tolerance and the parameters. Otherwise
 <b>fmi2Error</b> naming the field.</li>
 <li>An FMU state belongs to the instance that created it (another instance's, a freed or a foreign pointer:
