@@ -350,7 +350,10 @@ fn execute_in_pool(study: &Study, factory: &ControllerFactory) -> Result<StudyOu
     drop(fmu);
     let def = definition(study, &md.guid);
     match read_study(&study.out)? {
-        Some(existing) if existing == def => {}
+        // The same shard again: what a killed earlier writer left is completed or removed.
+        Some(existing) if existing == def => {
+            outdir::recover_tree(&study.out)?;
+        }
         Some(_) => {
             return Err(StudyError::Usage(format!(
                 "{} holds another study (its study.json differs): choose another --out",

@@ -439,6 +439,15 @@ fn a_result_killed_mid_write_keeps_the_previous_complete_file() {
             result_text("v3", 10)
         );
         assert_eq!(std::fs::read_to_string(&temporary).unwrap(), left);
+        // Before a folder is written again (a rerun shard, an aggregation), the temporaries of
+        // writers no longer running are removed; the results stay.
+        let done = harness::outdir::recover(dir.path()).unwrap();
+        assert_eq!(done.temporaries, 1);
+        assert!(!temporary.exists());
+        assert_eq!(
+            std::fs::read_to_string(&result).unwrap(),
+            result_text("v3", 10)
+        );
     }
 }
 
