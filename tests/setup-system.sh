@@ -19,9 +19,20 @@ if (( ${#missing[@]} )); then
     DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq "${missing[@]}"
 fi
 
-# The results page's plotly.js and its browser test's playwright-core (web/package.json).
-(cd "$(dirname "$0")/../web" && npm install --silent --no-audit --no-fund)
+# The results page's plotly.js and its browser test's playwright-core (web/package.json),
+# downloaded while HiGHS compiles.
+npm_log=$(mktemp)
+(cd "$(dirname "$0")/../web" && npm install --silent --no-audit --no-fund) >"$npm_log" 2>&1 &
+npm_pid=$!
 
 # HiGHS as a shared library under /usr/local (built once from highs-sys's vendored source), so
 # cargo does not compile its C++ sources again in every profile.
 bash "$(dirname "$0")/install-highs.sh"
+
+if ! wait "$npm_pid"; then
+    cat "$npm_log" >&2
+    echo "setup-system: npm install in web/ failed" >&2
+    exit 1
+fi
+cat "$npm_log"
+rm -f "$npm_log"
