@@ -78,7 +78,7 @@ pub struct AgentSummary {
     pub samples: u64,
     /// Coordination rounds run (fast agents).
     pub rounds: u64,
-    /// Fallbacks counted for late neighbours' messages.
+    /// Fallbacks counted for late messages ([`crate::late`]).
     pub late: u64,
 }
 
@@ -197,6 +197,9 @@ pub(crate) fn slow_rate_loop<C>(
         } else {
             bytes
         };
+        if crate::late::late(run, clock, t) {
+            fed.request_time(crate::late::late_slot(clock, k))?;
+        }
         fed.send(out, &bytes)?;
         summary.samples += 1;
     }

@@ -3,10 +3,10 @@
 //! (the public steps of [`Dempc`]), at the slots of [`Clock`]; the supervisory baselines' upper
 //! layer and lower trackers likewise ([`crate::supervisory`]).
 //!
-//! A fast agent whose neighbour's round message is missing in its slot (late) keeps that
-//! neighbour's previous trajectory (at round 0 its shifted previous plan) and counts a
-//! fallback; a malformed message, a missing measurement or slow decision, or a HELICS timeout
-//! is an error that is reported to the whole federation and ends it.
+//! A message missing in its slot (a neighbour's round trajectory, the slow EMPC's decision) is
+//! late: a counted fallback ([`crate::late`]); a malformed message, a missing measurement, a
+//! sender taken as gone, or a HELICS timeout is an error that is reported to the whole
+//! federation and ends it.
 
 use controllers::closed_loop::{ControlError, Measurement};
 use controllers::dempc::{
@@ -15,13 +15,12 @@ use controllers::dempc::{
 use controllers::problems::{Problem, Setup};
 use controllers::supervisory::Supervisory;
 
-use crate::agent_io::{
-    measurement, need, of_sample, protocol, send_action, slow_rate_loop, wire, SlowRateAgent,
-};
+use crate::agent_io::{measurement, protocol, send_action, slow_rate_loop, wire, SlowRateAgent};
 pub use crate::agent_io::{AgentSummary, FederateError, Run};
 use crate::clock::Clock;
 use crate::fault::{FaultKind, GARBAGE};
-use crate::helics::{Federate, Helics, InputId};
+use crate::helics::{Federate, Helics};
+use crate::late::SlowRateInput;
 use crate::messages::{RoundMsg, SlowMsg};
 use crate::role::Role;
 
@@ -67,7 +66,9 @@ pub fn run_agent(
             ready();
             let clock = Clock::new(run.t0, run.duration, run.step, rounds(run.problem))?;
             joined(helics, &name, run, |fed| match role {
-                Role::Lower(i) => crate::supervisory::lower_loop(fed, &mut sup, &clock, run, i),
+                Role::Lower(i) => {
+                    crate::supervisory::lower_loop(fed, &mut sup, &setup.schedule, &clock, run, i)
+                }
                 _ => crate::supervisory::upper_loop(fed, &mut sup, &clock, run),
             })
         }
@@ -139,21 +140,48 @@ fn slow_message(
     .encode())
 }
 
-/// The slow decision held at sample `t` and the slow solve's figures if it sampled then.
+/// The slow EMPC's decisions as a fast agent reads them, and the figures of its last solve.
+struct SlowInput {
+    input: SlowRateInput<SlowMsg>,
+    last: Option<SlowSolve>,
+}
+
+/// The slow decision held at sample `t`, the slow solve's figures if it sampled then, and
+/// whether its decision came late: then the decision held so far is kept over this sample and
+/// the figures are a fallback's ([`crate::late`]).
 fn slow_decision(
     fed: &mut Federate,
     dempc: &mut Dempc,
-    input: InputId,
+    slow: &mut SlowInput,
     t: f64,
-) -> Result<(SlowDecision, Option<SlowSolve>), FederateError> {
-    if !dempc.slow_due(t) {
-        return Ok((dempc.held_slow()?, None));
+) -> Result<(SlowDecision, Option<SlowSolve>, bool), FederateError> {
+    if let Some(msg) = slow.input.overdue(fed, t)? {
+        // Late, not lost: held from now on, as the slow EMPC holds it.
+        dempc.hold_slow(msg.t, msg.decision);
+        slow.last = Some(msg.solve);
     }
-    let bytes = need(fed, input, "slow EMPC decision", t)?;
-    let msg = SlowMsg::decode(&bytes).map_err(wire(fed, "slow EMPC decision", t))?;
-    of_sample(fed, "slow EMPC's decision", msg.t, t)?;
-    dempc.hold_slow(t, msg.decision.clone());
-    Ok((msg.decision, Some(msg.solve)))
+    if !dempc.slow_due(t) {
+        return Ok((dempc.held_slow()?, None, false));
+    }
+    if let Some(msg) = slow.input.due(fed, t)? {
+        dempc.hold_slow(t, msg.decision.clone());
+        slow.last = Some(msg.solve);
+        return Ok((msg.decision, Some(msg.solve), false));
+    }
+    let held = dempc.held_slow().map_err(|_| {
+        protocol(
+            fed,
+            format!(
+                "no slow EMPC decision for t = {t} s in its slot, and none held to fall back on"
+            ),
+        )
+    })?;
+    let fallback = SlowSolve {
+        solve_time: 0.0,
+        fallback: true,
+        cost: slow.last.map_or(f64::NAN, |s| s.cost),
+    };
+    Ok((held, Some(fallback), true))
 }
 
 fn fast_loop(
@@ -172,7 +200,15 @@ fn fast_loop(
     }
     let shapes: Vec<AgentShape> = (0..n).map(|l| dempc.agent_shape(l)).collect();
     let meas = fed.subscribe(&run.site.key("measurement"))?;
-    let slow_in = fed.subscribe(&run.site.key("slow"))?;
+    let mut slow_in = SlowInput {
+        input: SlowRateInput::new(
+            fed.subscribe(&run.site.key("slow"))?,
+            "slow EMPC decision",
+            SlowMsg::decode,
+            |m| m.t,
+        ),
+        last: None,
+    };
     let mut others = Vec::new();
     for l in (0..n).filter(|&l| l != j) {
         others.push((l, fed.subscribe(&run.site.key(&Role::Fast(l).to_string()))?));
@@ -194,7 +230,8 @@ fn fast_loop(
         }
         fed.request_time(clock.round(k, 0))?;
         let m: Measurement = measurement(fed, meas, t)?.m;
-        let (slow, slow_solve) = slow_decision(fed, dempc, slow_in, t)?;
+        let (slow, slow_solve, slow_late) = slow_decision(fed, dempc, &mut slow_in, t)?;
+        summary.late += u64::from(slow_late);
         let mut it = dempc.start_iterate(&m, &slow);
         // Rounds of this sample with a message of each agent: a neighbour silent for a whole
         // sample has died or left (a late one misses a round, not all).

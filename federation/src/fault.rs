@@ -1,8 +1,9 @@
 //! Faults a federate can be told to commit, to test that the others notice (`--fault
 //! KIND@SECONDS`, seconds after the run's start): `die` (the process exits at once, without
 //! leaving the federation), `hang` (it stops answering), `garbage` (it publishes bytes that are
-//! no message), `late` (a fast agent skips its round-0 message: the others fall back to its
-//! shifted previous plan and count the fallback).
+//! no message), `late` (one message after its slot: a fast agent skips its round-0 message, the
+//! slow EMPC, the upper layer or a lower tracker sends its message of that sample one slot
+//! late; the receivers fall back and count the fallback, [`crate::late`]).
 
 use std::str::FromStr;
 
@@ -15,7 +16,7 @@ pub enum FaultKind {
     Hang,
     /// Publish bytes that are no message.
     Garbage,
-    /// Skip one round's message.
+    /// Send one message after its slot.
     Late,
 }
 

@@ -5,13 +5,13 @@
 //! killed: nothing outlives the command.
 
 use std::io::{BufRead, BufReader};
-use std::net::TcpListener;
 use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use crate::helics::{Helics, HelicsError};
+use crate::ports::{PortBlock, PortError};
 
 /// Errors of a local federation.
 #[derive(Debug, thiserror::Error)]
@@ -19,9 +19,23 @@ pub enum LaunchError {
     /// The broker.
     #[error("broker: {0}")]
     Broker(#[from] HelicsError),
-    /// No free port pair on 127.0.0.1.
-    #[error("no free port on 127.0.0.1: {0}")]
-    Port(#[source] std::io::Error),
+    /// The federation's ports.
+    #[error("ports: {0}")]
+    Port(#[from] PortError),
+    /// A federation has more federates than its block has ports for.
+    #[error(
+        "the federation {name:?} has {federates} federates, its ports {ports:?} are for {fit}"
+    )]
+    Crowded {
+        /// The federation.
+        name: String,
+        /// Its federates.
+        federates: usize,
+        /// Its ports.
+        ports: std::ops::RangeInclusive<u16>,
+        /// Federates the ports are for.
+        fit: usize,
+    },
     /// A child could not be started.
     #[error("starting {label}: {source}")]
     Spawn {
@@ -65,20 +79,6 @@ pub struct ChildReport {
     pub wall: Duration,
 }
 
-/// A free port `p` on 127.0.0.1 with `p + 1` free too (the zmq broker listens on both).
-pub fn free_port() -> Result<u16, LaunchError> {
-    for _ in 0..20 {
-        let l = TcpListener::bind("127.0.0.1:0").map_err(LaunchError::Port)?;
-        let p = l.local_addr().map_err(LaunchError::Port)?.port();
-        if p < u16::MAX && TcpListener::bind(("127.0.0.1", p + 1)).is_ok() {
-            return Ok(p);
-        }
-    }
-    Err(LaunchError::Port(std::io::Error::other(
-        "no pair of consecutive free ports",
-    )))
-}
-
 /// A `/proc/<pid>/status` field in kB (`VmHWM`: peak resident memory; `VmRSS`: now).
 fn status_kb(pid: &str, field: &str) -> Option<u64> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
@@ -104,26 +104,26 @@ pub struct LocalRun {
     pub wall: Duration,
 }
 
-/// One federation of a local run: its broker's port and the federates it starts besides the
-/// lead (the plant, which joins every federation of the run in turn).
-#[derive(Debug, Clone)]
+/// One federation of a local run: its ports and the federates it starts besides the lead (the
+/// plant, which joins every federation of the run in turn).
+#[derive(Debug)]
 pub struct Stage {
     /// What the lead's ready line names when it is about to join this federation (`READY
     /// NAME`; the first stage also answers a bare [`READY`]).
     pub name: String,
-    /// The broker's port on 127.0.0.1 (and the next one).
-    pub port: u16,
+    /// The federation's ports on 127.0.0.1: its broker's and its federates'.
+    pub ports: PortBlock,
     /// The federates of this federation besides the lead.
     pub children: Vec<ChildSpec>,
 }
 
-/// Starts a zmq broker for `children.len()` federates on 127.0.0.1:`port`, runs every child
-/// and waits for all, starting each once the one before is [`READY`] (at most
+/// Starts a zmq broker for `children.len()` federates on 127.0.0.1 inside `ports`, runs every
+/// child and waits for all, starting each once the one before is [`READY`] (at most
 /// `ready_timeout`). After the first failure the others have `grace` to exit before they are
 /// killed.
 pub fn run_local(
     helics: &Helics,
-    port: u16,
+    ports: PortBlock,
     children: &[ChildSpec],
     grace: Duration,
     ready_timeout: Duration,
@@ -133,7 +133,7 @@ pub fn run_local(
     };
     let stage = Stage {
         name: String::new(),
-        port,
+        ports,
         children: rest.to_vec(),
     };
     run_staged(helics, lead, &[stage], grace, ready_timeout)
@@ -177,15 +177,21 @@ pub fn run_staged(
     ready_timeout: Duration,
 ) -> Result<LocalRun, LaunchError> {
     let federates = |s: &Stage| s.children.len() + 1;
+    for s in stages {
+        if federates(s) > s.ports.federates() {
+            return Err(LaunchError::Crowded {
+                name: s.name.clone(),
+                federates: federates(s),
+                ports: s.ports.range(),
+                fit: s.ports.federates(),
+            });
+        }
+    }
     let broker_of = |s: &Stage| {
         helics.broker(
             "zmq",
-            &format!("ies_broker_{}", s.port),
-            &format!(
-                "--federates={} --localinterface=127.0.0.1 --port={} --loglevel=error",
-                federates(s),
-                s.port
-            ),
+            &format!("ies_broker_{}", s.ports.broker_port()),
+            &s.ports.broker_options(federates(s)),
         )
     };
     let mut brokers = Vec::with_capacity(stages.len());

@@ -21,7 +21,10 @@
 //!   with the supervisory controller's own steps;
 //! - [`plan`]: the day-ahead plan as bytes, computed once for every federate;
 //! - [`plant`]: the plant side, a controller for the harness's closed-loop master;
+//! - [`late`]: what an agent does with a message that missed its slot (a counted fallback);
 //! - [`launch`]: a broker and every federate as its own process on one machine;
+//! - [`ports`]: the ports of one federation, reserved so that federations side by side never
+//!   share one;
 //! - [`grid`]: many sites under one grid operator, the aggregator federate;
 //! - [`site`], [`role`], [`fault`], [`agent_io`]: what every federate builds alike, the roles,
 //!   test faults, what every agent federate shares.
@@ -34,10 +37,12 @@ pub mod clock;
 pub mod fault;
 pub mod grid;
 pub mod helics;
+pub mod late;
 pub mod launch;
 pub mod messages;
 pub mod plan;
 pub mod plant;
+pub mod ports;
 pub mod role;
 pub mod site;
 pub mod supervisory;

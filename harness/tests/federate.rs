@@ -15,8 +15,9 @@ use std::time::{Duration, Instant};
 use harness::run::{execute, parse_kinds, Study};
 use scenario::{Case, Scenario};
 
-/// The federations of these tests run one at a time: HELICS's zmq brokers hand their
-/// federates ports near their own, and two brokers started together can hand out the same.
+/// The federations of these tests run one at a time, for the machine's cores (the fault tests'
+/// timeouts are short), not for their ports: every federation has ports of its own
+/// (`federation::ports`), as [`two_federations_at_once_keep_to_their_own_ports`] checks.
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 const START_HOUR: f64 = 13.0;
@@ -35,14 +36,20 @@ fn federate(out: &Path, extra: &[&str]) -> std::process::Output {
 
 fn federate_problem(problem: &str, out: &Path, extra: &[&str]) -> std::process::Output {
     let _one_at_a_time = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    ies()
-        .args(["federate", "--local", "--case", "1", "--problems", problem])
-        .args(["--start-hour", &START_HOUR.to_string()])
-        .args(["--hours", &HOURS.to_string()])
-        .args(["--out", out.to_str().unwrap()])
-        .args(extra)
+    local_federation(problem, HOURS, out, extra)
         .output()
         .expect("ies runs")
+}
+
+/// `ies federate --local` of `problem` over `hours` from the test's start into `out`.
+fn local_federation(problem: &str, hours: f64, out: &Path, extra: &[&str]) -> Command {
+    let mut c = ies();
+    c.args(["federate", "--local", "--case", "1", "--problems", problem])
+        .args(["--start-hour", &START_HOUR.to_string()])
+        .args(["--hours", &hours.to_string()])
+        .args(["--out", out.to_str().unwrap()])
+        .args(extra);
+    c
 }
 
 fn rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
@@ -216,37 +223,116 @@ fn a_hanging_fast_agent_times_the_others_out_and_is_killed() {
     );
 }
 
-#[test]
-fn a_late_round_message_is_a_counted_fallback_and_the_run_goes_on() {
+/// Runs `problem` federated with `fault` (`ROLE:late@SECONDS`), which must succeed, and returns
+/// the CSV's header, rows and the row of the late sample; the late sample counts more
+/// fallbacks than any sample before it, where every message came in its slot.
+fn late_run(problem: &str, fault: &str) -> (Vec<String>, Vec<Vec<String>>, usize) {
     let dir = tempfile::tempdir().unwrap();
-    let out = federate(dir.path(), &["--fault", "fast2:late@30"]);
+    let out = federate_problem(problem, dir.path(), &["--timeout", "60", "--fault", fault]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         out.status.success(),
-        "late: the federation failed:\n{stderr}"
+        "{fault}: the federation failed:\n{stderr}"
     );
     let seed = Scenario::default_day().unwrap().generator.seed;
-    let (h, r) = rows(&dir.path().join(format!("seed_{seed}")).join("P1.csv"));
+    let (h, r) = rows(
+        &dir.path()
+            .join(format!("seed_{seed}"))
+            .join(format!("{problem}.csv")),
+    );
     assert_eq!(r.len(), 73);
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();
     let (time, fallbacks) = (col("time"), col("fallbacks"));
-    let late_t = START_HOUR * 3600.0 + 30.0;
+    let after: f64 = fault.rsplit_once('@').unwrap().1.parse().unwrap();
+    let late_t = START_HOUR * 3600.0 + after;
     let count = |row: &Vec<String>| row[fallbacks].parse::<u32>().unwrap();
     let late_row = r
         .iter()
-        .find(|row| row[time].parse::<f64>().unwrap() == late_t)
+        .position(|row| row[time].parse::<f64>().unwrap() == late_t)
         .expect("a row at the late sample");
-    // fast1 (which publishes the action) missed fast2's round-0 trajectory: one fallback more
-    // than the samples before it, where every message came.
-    let before = r
-        .iter()
-        .filter(|row| row[time].parse::<f64>().unwrap() < late_t)
-        .map(count)
-        .max()
-        .unwrap();
+    let before = r[..late_row].iter().map(count).max().unwrap();
     assert!(
-        count(late_row) > before,
-        "fallbacks at the late sample {} vs {before} before",
-        count(late_row)
+        count(&r[late_row]) > before,
+        "{fault}: fallbacks at the late sample {} vs {before} before",
+        count(&r[late_row])
     );
+    (h, r, late_row)
+}
+
+#[test]
+fn a_late_round_message_is_a_counted_fallback_and_the_run_goes_on() {
+    // fast1 (which publishes the action) missed fast2's round-0 trajectory.
+    late_run("P1", "fast2:late@30");
+}
+
+#[test]
+fn a_late_slow_decision_is_a_counted_fallback_and_the_run_goes_on() {
+    // The fast agents kept the slow decision of 13:00 over the sample of 13:01 and took the
+    // late one from the next sample on.
+    late_run("P1", "slow:late@60");
+}
+
+#[test]
+fn a_late_tracker_step_and_a_late_upper_plan_are_counted_fallbacks() {
+    // Tracker 1 held lower2's inputs of the sample before.
+    let (h, r, k) = late_run("P2", "lower2:late@30");
+    let flag = |row: &Vec<String>, name: &str| {
+        let c = h.iter().position(|c| c.starts_with(name)).unwrap();
+        row[c].parse::<f64>().unwrap()
+    };
+    let lower2 = h
+        .iter()
+        .filter(|c| c.starts_with("fallback ") && *c != "fallback upper")
+        .nth(1)
+        .expect("a fallback column of the second tracker")
+        .clone();
+    assert_eq!(flag(&r[k], &lower2), 1.0, "{lower2}");
+    // The trackers kept the plan of 13:00 over the sample of 13:01 (a fallback of the upper
+    // layer) and took the late one from the next sample on.
+    let (h, r, k) = late_run("P2", "upper:late@60");
+    let flag = |row: &Vec<String>, name: &str| {
+        let c = h.iter().position(|c| c == name).unwrap();
+        row[c].parse::<f64>().unwrap()
+    };
+    assert_eq!(flag(&r[k], "fallback upper"), 1.0);
+    assert_eq!(flag(&r[k], "upper sqp_iterations"), 0.0);
+}
+
+#[test]
+fn two_federations_at_once_keep_to_their_own_ports() {
+    // Two local federations side by side, each a broker and five federates: every port of one
+    // is its own (federation::ports), so both run to the end, and alike.
+    let _one_at_a_time = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dirs = [tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap()];
+    let hours = 0.02;
+    let children: Vec<_> = dirs
+        .iter()
+        .map(|d| {
+            local_federation("P1", hours, d.path(), &[])
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .expect("ies runs")
+        })
+        .collect();
+    let outs: Vec<_> = children
+        .into_iter()
+        .map(|c| c.wait_with_output().unwrap())
+        .collect();
+    for o in &outs {
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "a federation failed:\n{stderr}");
+    }
+    let seed = Scenario::default_day().unwrap().generator.seed;
+    let csv = |d: &tempfile::TempDir| rows(&d.path().join(format!("seed_{seed}")).join("P1.csv"));
+    let ((h, a), (_, b)) = (csv(&dirs[0]), csv(&dirs[1]));
+    assert_eq!(a.len(), b.len());
+    assert!(a.len() > 10, "{} rows", a.len());
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        for (c, (u, v)) in x.iter().zip(y).enumerate() {
+            if !h[c].starts_with("solve_time_s:") {
+                assert_eq!(u, v, "row {k}, column {}", h[c]);
+            }
+        }
+    }
 }

@@ -3,7 +3,7 @@
 //! requests time gets a timeout error, not a hang.
 
 use super::*;
-use crate::launch::free_port;
+use crate::ports::{ports_for, PortBlock};
 
 fn helics() -> Helics {
     Helics::load().expect("libhelics.so (pip install helics into the venv of $IES_PYTHON)")
@@ -29,13 +29,10 @@ fn the_library_reports_a_3x_version() {
 #[test]
 fn two_federates_exchange_bytes_at_granted_times() {
     let h = helics();
-    let port = free_port().unwrap();
+    let ports = PortBlock::reserve(ports_for(2)).unwrap();
+    let port = ports.broker_port();
     let broker = h
-        .broker(
-            "zmq",
-            "test_exchange",
-            &format!("--federates=2 --localinterface=127.0.0.1 --port={port} --loglevel=error"),
-        )
+        .broker("zmq", "test_exchange", &ports.broker_options(2))
         .unwrap();
     assert!(broker.is_connected());
     let h2 = h.clone();
@@ -87,13 +84,10 @@ fn two_federates_exchange_bytes_at_granted_times() {
 #[test]
 fn a_silent_peer_is_a_timeout_error() {
     let h = helics();
-    let port = free_port().unwrap();
+    let ports = PortBlock::reserve(ports_for(2)).unwrap();
+    let port = ports.broker_port();
     let _broker = h
-        .broker(
-            "zmq",
-            "test_timeout",
-            &format!("--federates=2 --localinterface=127.0.0.1 --port={port} --loglevel=error"),
-        )
+        .broker("zmq", "test_timeout", &ports.broker_options(2))
         .unwrap();
     let h2 = h.clone();
     let (tx, rx) = std::sync::mpsc::channel::<()>();
@@ -129,17 +123,17 @@ fn two_federations_in_one_process_do_not_mix() {
     // core (HELICS's default without a core name), the first broker would see two federates
     // and the second none, and the second federate could not enter executing mode.
     let h = helics();
-    let ports = [free_port().unwrap(), free_port().unwrap()];
-    let brokers: Vec<_> = ports
+    let blocks = [
+        PortBlock::reserve(ports_for(1)).unwrap(),
+        PortBlock::reserve(ports_for(1)).unwrap(),
+    ];
+    let ports = [blocks[0].broker_port(), blocks[1].broker_port()];
+    let brokers: Vec<_> = blocks
         .iter()
         .enumerate()
-        .map(|(i, port)| {
-            h.broker(
-                "zmq",
-                &format!("test_apart_{i}"),
-                &format!("--federates=1 --localinterface=127.0.0.1 --port={port} --loglevel=error"),
-            )
-            .unwrap()
+        .map(|(i, b)| {
+            h.broker("zmq", &format!("test_apart_{i}"), &b.broker_options(1))
+                .unwrap()
         })
         .collect();
     let config_short = |port| {

@@ -15,21 +15,26 @@
 //!
 //! The trackers do not communicate with each other (section 5.1): the only exchange between
 //! them is the first tracker gathering their inputs into the plant's action, which the
-//! in-process controller does in the same call. A missing or malformed message, or a HELICS
-//! timeout, is an error that is reported to the whole federation and ends it.
+//! in-process controller does in the same call. A plan or a tracker's step missing in its slot
+//! is late: a counted fallback ([`crate::late`]); a malformed message, a missing measurement, a
+//! sender taken as gone, or a HELICS timeout is an error that is reported to the whole
+//! federation and ends it.
 
 pub mod messages;
 
 use controllers::closed_loop::Measurement;
+use controllers::shared::input_bounds;
 use controllers::supervisory::{LowerStep, Supervisory, UpperSolve};
+use schedule::Schedule;
 
 use crate::agent_io::{
-    garbage, measurement, need, of_sample, protocol, send_action, slow_rate_loop, wire,
-    AgentSummary, FederateError, Run, SlowRateAgent,
+    garbage, measurement, protocol, send_action, slow_rate_loop, wire, AgentSummary, FederateError,
+    Run, SlowRateAgent,
 };
 use crate::clock::Clock;
 use crate::fault::GARBAGE;
 use crate::helics::{Federate, InputId};
+use crate::late::{late, late_slot, SlowRateInput};
 use crate::role::Role;
 
 use messages::{LowerMsg, PlanMsg};
@@ -67,21 +72,112 @@ fn plan_message(
 }
 
 /// The upper plan of sample `t` when one is due (held for the tracker's solve), with its
-/// solve's figures.
+/// solve's figures; when it came late, the plan held so far stays (read at `t`: the shifted
+/// previous plan) and the figures are a fallback's ([`crate::late`]). The third value tells
+/// whether it was late.
 fn plan_of(
     fed: &mut Federate,
     sup: &mut Supervisory,
-    input: InputId,
+    input: &mut SlowRateInput<PlanMsg>,
     t: f64,
-) -> Result<Option<UpperSolve>, FederateError> {
-    if !sup.upper_due(t) {
-        return Ok(None);
+) -> Result<(Option<UpperSolve>, bool), FederateError> {
+    if let Some(msg) = input.overdue(fed, t)? {
+        // Late, not lost: held from now on, as the upper layer holds it.
+        sup.hold_plan(msg.plan);
     }
-    let bytes = need(fed, input, "upper plan", t)?;
-    let msg = PlanMsg::decode(&bytes).map_err(wire(fed, "upper plan", t))?;
-    of_sample(fed, "upper plan", msg.t, t)?;
-    sup.hold_plan(msg.plan);
-    Ok(Some(msg.solve))
+    if !sup.upper_due(t) {
+        return Ok((None, false));
+    }
+    if let Some(msg) = input.due(fed, t)? {
+        sup.hold_plan(msg.plan);
+        return Ok((Some(msg.solve), false));
+    }
+    if sup.plan().is_none() {
+        return Err(protocol(
+            fed,
+            format!("no upper plan for t = {t} s in its slot, and none held to fall back on"),
+        ));
+    }
+    let fallback = UpperSolve {
+        solve_time: 0.0,
+        fallback: true,
+        iterations: 0,
+        converged: false,
+        refined: true,
+    };
+    Ok((Some(fallback), true))
+}
+
+/// The other trackers as the first one hears them: each one's subscription, input count, the
+/// plant inputs it sets, its last step's inputs and the samples in a row it has been silent.
+struct Tracker {
+    index: usize,
+    inputs: usize,
+    input: InputId,
+    plant_inputs: Vec<usize>,
+    last: Option<Vec<f64>>,
+    silent: u32,
+}
+
+/// Tracker `tr`'s step of sample `t`; when it is late, its last step's inputs within the
+/// bounds of the modes at `t`, a counted fallback (the second value is true).
+fn step_of(
+    fed: &mut Federate,
+    tr: &mut Tracker,
+    schedule: &Schedule,
+    t: f64,
+) -> Result<(LowerStep, bool), FederateError> {
+    let role = Role::Lower(tr.index);
+    let what = format!("step of {role}");
+    let mut heard = false;
+    if let Some(bytes) = fed.receive(tr.input)? {
+        let msg = LowerMsg::decode(&bytes, tr.index, tr.inputs).map_err(wire(fed, &what, t))?;
+        heard = true;
+        tr.silent = 0;
+        if msg.t == t {
+            tr.last = Some(msg.step.inputs.clone());
+            return Ok((msg.step, false));
+        }
+        if msg.t > t {
+            return Err(protocol(
+                fed,
+                format!("the {what} of t = {} s came at t = {t} s", msg.t),
+            ));
+        }
+        // A step of an earlier sample, sent late: a sign of life, not this sample's step.
+    }
+    if !heard {
+        tr.silent += 1;
+        if tr.silent >= 2 {
+            return Err(protocol(
+                fed,
+                format!(
+                    "no step from {role} at two samples in a row, the last at t = {t} s (it died or left the federation)"
+                ),
+            ));
+        }
+    }
+    let Some(last) = &tr.last else {
+        return Err(protocol(
+            fed,
+            format!("no {what} for t = {t} s in its slot, and none before to fall back on"),
+        ));
+    };
+    let bounds = input_bounds(&schedule.z_at(t));
+    let inputs = tr
+        .plant_inputs
+        .iter()
+        .zip(last)
+        .map(|(&i, &v)| v.clamp(bounds[i][0], bounds[i][1]))
+        .collect();
+    Ok((
+        LowerStep {
+            inputs,
+            solve_time: 0.0,
+            fallback: true,
+        },
+        true,
+    ))
 }
 
 /// Lower tracker `i`'s federate: at every sample, the measurement, the plan when one is due and
@@ -89,6 +185,7 @@ fn plan_of(
 pub fn lower_loop(
     fed: &mut Federate,
     sup: &mut Supervisory,
+    schedule: &Schedule,
     clock: &Clock,
     run: &Run,
     i: usize,
@@ -105,19 +202,27 @@ pub fn lower_loop(
         ));
     }
     let meas = fed.subscribe(&run.site.key("measurement"))?;
-    let plan_in = fed.subscribe(&run.site.key("plan"))?;
+    let mut plan_in = SlowRateInput::new(
+        fed.subscribe(&run.site.key("plan"))?,
+        "upper plan",
+        PlanMsg::decode,
+        |m| m.t,
+    );
     // Tracker 1 hears every other tracker; the others publish to it.
     let mut others = Vec::new();
     let mut mine = None;
     let mut action_out = None;
     if i == 0 {
-        for l in 1..n {
-            let inputs = sup.lower_inputs(l).unwrap_or(0);
-            others.push((
-                l,
-                inputs,
-                fed.subscribe(&run.site.key(&Role::Lower(l).to_string()))?,
-            ));
+        let specs: Vec<Vec<usize>> = sup.subsystems().map(|s| s.inputs.clone()).collect();
+        for (l, plant_inputs) in specs.into_iter().enumerate().skip(1) {
+            others.push(Tracker {
+                index: l,
+                inputs: plant_inputs.len(),
+                input: fed.subscribe(&run.site.key(&Role::Lower(l).to_string()))?,
+                plant_inputs,
+                last: None,
+                silent: 0,
+            });
         }
         action_out = Some(fed.publish(&run.site.key("action"))?);
     } else {
@@ -136,23 +241,25 @@ pub fn lower_loop(
         if let Some(a) = &msg.applied {
             sup.record_applied(a);
         }
-        let upper = plan_of(fed, sup, plan_in, t)?;
+        let (upper, upper_late) = plan_of(fed, sup, &mut plan_in, t)?;
+        summary.late += u64::from(upper_late);
         let step = sup.lower_sample(i, &m)?;
         summary.rounds += 1;
         if let Some(out) = action_out {
             fed.request_time(clock.round(k, 1))?;
             let mut steps: Vec<LowerStep> = Vec::with_capacity(n);
             steps.push(step);
-            for &(l, inputs, input) in &others {
-                let what = format!("step of {}", Role::Lower(l));
-                let bytes = need(fed, input, &what, t)?;
-                let msg = LowerMsg::decode(&bytes, l, inputs).map_err(wire(fed, &what, t))?;
-                of_sample(fed, &what, msg.t, t)?;
-                steps.push(msg.step);
+            for tr in &mut others {
+                let (step, was_late) = step_of(fed, tr, schedule, t)?;
+                summary.late += u64::from(was_late);
+                steps.push(step);
             }
             let (action, decision) = sup.finish_sample(&m, upper, &steps)?;
             send_action(fed, out, t, action, decision)?;
         } else if let Some(out) = mine {
+            if late(run, clock, t) {
+                fed.request_time(late_slot(clock, k))?;
+            }
             let bytes = if garbage(run, clock, t) {
                 GARBAGE.to_vec()
             } else {

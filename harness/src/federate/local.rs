@@ -6,7 +6,8 @@ use std::time::Duration;
 
 use federation::fault::Fault;
 use federation::helics::Helics;
-use federation::launch::{free_port, run_local, run_staged, ChildSpec, LocalRun, Stage};
+use federation::launch::{run_local, run_staged, ChildSpec, LocalRun, Stage};
+use federation::ports::{ports_for, PortBlock};
 use federation::role::Role;
 
 use super::{
@@ -97,15 +98,6 @@ pub(super) fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
         .map(|f| local_fault(f, n))
         .transpose()?;
     let helics = Helics::load()?;
-    let mut ports: Vec<u16> = Vec::with_capacity(problems.len());
-    while ports.len() < problems.len() {
-        let p = free_port()?;
-        // The zmq broker listens on p and p + 1.
-        if !ports.iter().any(|&q| q.abs_diff(p) <= 1) {
-            ports.push(p);
-        }
-    }
-    let brokers: Vec<String> = ports.iter().map(|p| format!("127.0.0.1:{p}")).collect();
     let exe = std::env::current_exe()
         .map_err(|e| FederateCliError::Usage(format!("the path of this executable: {e}")))?;
     let fmu = run::locate_fmu(args.fmu.as_deref())?;
@@ -119,7 +111,7 @@ pub(super) fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
     // The day-ahead plan once for every federate (the single site's plant plans inside
     // `ies run`'s own study).
     let first = site(args)?;
-    let (plan, schedule) = write_plan(&first, ports[0])?;
+    let (plan, schedule) = write_plan(&first)?;
     let roles = first
         .setup(Some(&schedule))
         .map_err(FederateCliError::from)
@@ -129,13 +121,26 @@ pub(super) fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
                 .map(|&p| Ok(federation::agents::roles(p, &setup)?))
                 .collect::<Result<Vec<_>, FederateCliError>>()
         });
-    let roles = match roles {
+    // Each federation's ports: its broker and its federates (the aggregator and every site's
+    // with --sites), apart from every other federation of this machine.
+    let blocks = roles.and_then(|roles| {
+        let federates: Vec<usize> = roles
+            .iter()
+            .map(|r| r.len() * n + usize::from(args.sites.is_some()))
+            .collect();
+        Ok((roles, port_blocks(args.port_start, &federates)?))
+    });
+    let (roles, blocks) = match blocks {
         Ok(r) => r,
         Err(e) => {
             let _ = std::fs::remove_file(&plan);
             return Err(e);
         }
     };
+    let brokers: Vec<String> = blocks
+        .iter()
+        .map(|b| format!("127.0.0.1:{}", b.broker_port()))
+        .collect();
     let several = problems.len() > 1;
     // One federate's process: `role` of site `i` in the federation of `controllers` at
     // `broker`.
@@ -191,10 +196,10 @@ pub(super) fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
         let stages: Vec<Stage> = problems
             .iter()
             .zip(&roles)
-            .zip(ports.iter().zip(&brokers))
-            .map(|((p, roles), (&port, broker))| Stage {
+            .zip(blocks.into_iter().zip(&brokers))
+            .map(|((p, roles), (ports, broker))| Stage {
                 name: p.name().to_string(),
-                port,
+                ports,
                 children: roles
                     .iter()
                     .filter(|&&r| r != Role::Plant)
@@ -213,7 +218,11 @@ pub(super) fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
                 children.push(child(role, i, &args.problems, &brokers[0]));
             }
         }
-        run_local(&helics, ports[0], &children, grace, join)
+        let ports = blocks
+            .into_iter()
+            .next()
+            .ok_or_else(|| FederateCliError::Usage("no federation to run".into()))?;
+        run_local(&helics, ports, &children, grace, join)
     };
     let _ = std::fs::remove_file(&plan);
     let run = run?;
@@ -234,6 +243,37 @@ pub(super) fn local(args: &Args) -> Result<LocalRun, FederateCliError> {
         run.peak_tree_rss_kb as f64 / 1024.0
     );
     Ok(run)
+}
+
+/// The ports of each federation of a local run (`federates[s]` federates in federation s): from
+/// `--port-start P` one block after the other (P, P + 1 the first broker's, its federates' next,
+/// then the second federation's), else free blocks chosen anywhere outside the ephemeral range.
+fn port_blocks(
+    start: Option<u16>,
+    federates: &[usize],
+) -> Result<Vec<PortBlock>, FederateCliError> {
+    let mut blocks: Vec<PortBlock> = Vec::with_capacity(federates.len());
+    for &f in federates {
+        let block = match start {
+            Some(p) => {
+                let at = blocks
+                    .last()
+                    .map_or(u32::from(p), |b| u32::from(*b.range().end()) + 1);
+                let at = u16::try_from(at).map_err(|_| {
+                    FederateCliError::Usage(format!(
+                        "--port-start {p}: the federations' ports run past 65535"
+                    ))
+                })?;
+                PortBlock::at(at, ports_for(f))
+            }
+            None => PortBlock::reserve(ports_for(f)),
+        };
+        blocks.push(block.map_err(|e| {
+            let given = start.map_or(String::new(), |p| format!("--port-start {p}: "));
+            FederateCliError::Usage(format!("{given}{e}"))
+        })?);
+    }
+    Ok(blocks)
 }
 
 #[cfg(test)]

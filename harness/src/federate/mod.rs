@@ -74,9 +74,21 @@ pub struct Args {
     /// 127.0.0.1, else every interface).
     #[arg(long)]
     pub interface: Option<String>,
+    /// This federate's own port (HELICS's --localport), where the broker reaches its core: open
+    /// it on a firewalled machine. The plant of several controllers joins the i-th federation
+    /// on PORT + i. Default: the broker hands one out (from its --portstart).
+    #[arg(long, conflicts_with = "local", allow_negative_numbers = true, value_parser = clap::value_parser!(u16).range(1024..))]
+    pub local_port: Option<u16>,
     /// A broker on 127.0.0.1 and every federate as its own process, on this machine.
     #[arg(long)]
     pub local: bool,
+    /// With --local: the ports of the federation, PORT and PORT + 1 the broker's, the next
+    /// ones (two per federate) its federates'; with several controllers the next federation's
+    /// follow. Refused when one is in use or in the ephemeral range. Default: a free block of
+    /// its own outside the ephemeral range, apart from every other federation of this
+    /// machine.
+    #[arg(long, requires = "local", allow_negative_numbers = true, value_parser = clap::value_parser!(u16).range(1024..))]
+    pub port_start: Option<u16>,
     /// The paper's case: 1 (25 % capacity) or 2 (no grid response).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = at_least::<u32>(1))]
     pub case: u32,
@@ -305,12 +317,9 @@ fn read_plan(path: &std::path::Path) -> Result<schedule::Schedule, FederateCliEr
 
 /// Plans the day once for a local federation and writes it to a file of its own (removed by
 /// the caller); returns the file and the plan.
-fn write_plan(site: &Site, port: u16) -> Result<(PathBuf, schedule::Schedule), FederateCliError> {
+fn write_plan(site: &Site) -> Result<(PathBuf, schedule::Schedule), FederateCliError> {
     let plan = site.plan()?;
-    let path = std::env::temp_dir().join(format!(
-        "ies-federate-plan-{}-{port}.bin",
-        std::process::id()
-    ));
+    let path = std::env::temp_dir().join(format!("ies-federate-plan-{}.bin", std::process::id()));
     crate::outdir::write_atomic(&path, &federation::plan::encode(&plan))?;
     Ok((path, plan))
 }
@@ -395,13 +404,18 @@ fn seconds(what: &str, s: f64) -> Result<Duration, FederateCliError> {
         .ok_or_else(|| FederateCliError::Usage(format!("{what} {s} s must be positive")))
 }
 
-/// The zmq core's options for `--broker` and `--interface`.
+/// The zmq core's options for `--broker`, `--interface` and `--local-port`.
 fn connect(args: &Args) -> Result<FederateConfig, FederateCliError> {
-    connect_to(args, &args.broker)
+    connect_to(args, &args.broker, 0)
 }
 
-/// The zmq core's options for the broker `broker` (HOST[:PORT]) and `--interface`.
-fn connect_to(args: &Args, broker: &str) -> Result<FederateConfig, FederateCliError> {
+/// The zmq core's options for the broker `broker` (HOST[:PORT]), `--interface` and the
+/// `federation`-th port from `--local-port`.
+fn connect_to(
+    args: &Args,
+    broker: &str,
+    federation: usize,
+) -> Result<FederateConfig, FederateCliError> {
     let (host, port) = match broker.rsplit_once(':') {
         Some((h, p)) => (
             h.to_string(),
@@ -417,10 +431,23 @@ fn connect_to(args: &Args, broker: &str) -> Result<FederateConfig, FederateCliEr
             "*".into()
         }
     });
+    let local_port = match args.local_port {
+        Some(p) => {
+            let q = u32::from(p) + federation as u32;
+            let q = u16::try_from(q).map_err(|_| {
+                FederateCliError::Usage(format!(
+                    "--local-port {p}: federation {} would take port {q}",
+                    federation + 1
+                ))
+            })?;
+            format!(" --localport={q}")
+        }
+        None => String::new(),
+    };
     Ok(FederateConfig {
         core_type: "zmq".into(),
         core_init: format!(
-            "--broker_address=tcp://{host} --brokerport={port} --localinterface={interface} --loglevel=error"
+            "--broker_address=tcp://{host} --brokerport={port} --localinterface={interface}{local_port} --loglevel=error"
         ),
         timeout: seconds("--timeout", args.timeout)?,
         join_timeout: seconds("--join-timeout", args.join_timeout)?,
@@ -449,10 +476,11 @@ fn plant(
     let links = problems
         .iter()
         .zip(&brokers)
-        .map(|(&p, b)| {
+        .enumerate()
+        .map(|(i, (&p, b))| {
             Ok((
                 p,
-                connect_to(args, b)?,
+                connect_to(args, b, i)?,
                 Clock::new(t0, duration, STEP_S, rounds(p))?,
             ))
         })
