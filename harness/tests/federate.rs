@@ -67,7 +67,9 @@ fn rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
 /// writes shortest round-trip f64); returns the first one's header and federated rows.
 fn federated_equals_in_process(problems: &str) -> (Vec<String>, Vec<Vec<String>>) {
     let fed_dir = tempfile::tempdir().unwrap();
-    let out = federate_problem(problems, fed_dir.path(), &[]);
+    // A timeout far above the upper layer's cold first solve: on a machine shared with other
+    // builds (load 10 to 20 on 2 cores) it took over 30 s, HELICS's wait in the default.
+    let out = federate_problem(problems, fed_dir.path(), &["--timeout", "180"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         out.status.success(),
@@ -228,7 +230,7 @@ fn a_hanging_fast_agent_times_the_others_out_and_is_killed() {
 /// fallbacks than any sample before it, where every message came in its slot.
 fn late_run(problem: &str, fault: &str) -> (Vec<String>, Vec<Vec<String>>, usize) {
     let dir = tempfile::tempdir().unwrap();
-    let out = federate_problem(problem, dir.path(), &["--timeout", "60", "--fault", fault]);
+    let out = federate_problem(problem, dir.path(), &["--timeout", "180", "--fault", fault]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         out.status.success(),
@@ -308,7 +310,7 @@ fn two_federations_at_once_keep_to_their_own_ports() {
     let children: Vec<_> = dirs
         .iter()
         .map(|d| {
-            local_federation("P1", hours, d.path(), &[])
+            local_federation("P1", hours, d.path(), &["--timeout", "180"])
                 .stdout(std::process::Stdio::piped())
                 .stderr(std::process::Stdio::piped())
                 .spawn()
