@@ -550,6 +550,39 @@ mod tests {
     }
 
     #[test]
+    fn the_federates_port_and_the_federations_ports_are_validated() {
+        use clap::Parser;
+        let c = connect(&parse(&["--role", "upper", "--local-port", "23411"])).unwrap();
+        assert!(c.core_init.contains("--localport=23411"), "{}", c.core_init);
+        let args = parse(&["--role", "plant", "--local-port", "23410"]);
+        let second = connect_to(&args, "10.0.0.1:23407", 1).unwrap();
+        assert!(
+            second.core_init.contains("--localport=23411"),
+            "{}",
+            second.core_init
+        );
+        assert!(!connect(&parse(&[]))
+            .unwrap()
+            .core_init
+            .contains("localport"));
+        for argv in [
+            &["--role", "upper", "--local-port", "80"][..],
+            &["--role", "upper", "--local-port", "70000"][..],
+            &["--role", "upper", "--local-port", "-1"][..],
+            &["--port-start", "24000"][..],
+            &["--local", "--port-start", "1000"][..],
+            &["--local", "--local-port", "24000"][..],
+        ] {
+            let cli = Cli::try_parse_from(std::iter::once("federate").chain(argv.iter().copied()));
+            assert!(cli.is_err(), "{argv:?} accepted");
+        }
+        assert_eq!(
+            parse(&["--local", "--port-start", "24000"]).port_start,
+            Some(24000)
+        );
+    }
+
+    #[test]
     fn the_window_and_the_timeouts_are_refused_out_of_range() {
         // The window's ranges are window.rs's; here, that federate passes them through.
         let e = window(&parse(&["--start-hour", "23.5", "--hours", "1"])).unwrap_err();
