@@ -6,16 +6,37 @@
 
 pub use crate::shared::setup::{paper_decomposition, Problem, Setup, UnknownProblem};
 
+pub use mpc::QpPath;
+
 use crate::closed_loop::{ControlError, Controller};
 
-/// Builds the controller of `problem`.
+/// Builds the controller of `problem` with its default settings.
 pub fn build(problem: Problem, setup: &Setup) -> Result<Box<dyn Controller>, ControlError> {
-    match problem {
-        Problem::P2 | Problem::P3 | Problem::P4 => crate::supervisory::build(problem, setup),
-        Problem::P1 => Ok(Box::new(crate::dempc::Dempc::new(setup)?)),
-        Problem::P1Paper => Ok(Box::new(crate::dempc::Dempc::with_settings(
+    build_on(problem, setup, QpPath::default())
+}
+
+/// Builds the controller of `problem` with every one of its MPCs on the QP path `qp_path` (P1:
+/// the slow EMPC and the fast agents; P2 to P4: the upper layer and the lower trackers).
+pub fn build_on(
+    problem: Problem,
+    setup: &Setup,
+    qp_path: QpPath,
+) -> Result<Box<dyn Controller>, ControlError> {
+    use crate::dempc::{Dempc, DempcSettings};
+    let dempc = |settings: DempcSettings| -> Result<Box<dyn Controller>, ControlError> {
+        Ok(Box::new(Dempc::with_settings(
             setup,
-            crate::dempc::DempcSettings::paper(),
-        )?)),
+            DempcSettings {
+                qp_path,
+                ..settings
+            },
+        )?))
+    };
+    match problem {
+        Problem::P2 | Problem::P3 | Problem::P4 => {
+            crate::supervisory::build(problem, setup, qp_path)
+        }
+        Problem::P1 => dempc(DempcSettings::default()),
+        Problem::P1Paper => dempc(DempcSettings::paper()),
     }
 }

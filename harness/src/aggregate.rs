@@ -55,6 +55,8 @@ struct RunEntry {
     end: String,
     /// Controller calls that failed and were replaced by the held input.
     controller_fallbacks: u64,
+    /// QPs the condensed path did not solve and sent to clarabel.
+    qp_fallbacks: u64,
 }
 
 /// The study's `summary.json`.
@@ -64,6 +66,8 @@ struct StudySummary<'a> {
     seeds: &'a [u64],
     controllers: &'a [String],
     preview: &'a str,
+    /// The QP path of the controllers' MPCs.
+    qp_path: &'a str,
     start_h: f64,
     hours: f64,
     step_s: f64,
@@ -131,6 +135,7 @@ fn realization(
                 complete: false,
                 end: "did not run".into(),
                 controller_fallbacks: 0,
+                qp_fallbacks: 0,
             });
             continue;
         };
@@ -142,6 +147,7 @@ fn realization(
             complete: file.complete,
             end: file.end.clone(),
             controller_fallbacks: file.controller_fallbacks,
+            qp_fallbacks: file.qp_fallbacks,
         });
         let Some(kpis) = file.kpis else {
             errors.insert(name, file.end);
@@ -315,6 +321,7 @@ pub fn aggregate(out: &Path, def: &StudyDef, scenario: &Scenario) -> Result<Aggr
             seeds: &def.seeds,
             controllers: &def.controllers,
             preview: &def.preview,
+            qp_path: &def.qp_path,
             start_h: def.start_h,
             hours: def.hours,
             step_s: def.step_s,

@@ -77,6 +77,10 @@ pub struct StudyDef {
     /// The scenario: a name of `scenarios/` or a file.
     #[serde(default = "default_scenario")]
     pub scenario: String,
+    /// The QP path of the controllers' MPCs (`sparse` or `condensed`; absent before it was
+    /// selectable: `sparse`).
+    #[serde(default = "default_qp_path")]
+    pub qp_path: String,
     /// GUID of the FMU.
     pub fmu_guid: String,
     /// The slice a shard runs (absent for a whole study).
@@ -86,6 +90,10 @@ pub struct StudyDef {
 
 fn default_scenario() -> String {
     scenario::DEFAULT_SCENARIO.to_string()
+}
+
+fn default_qp_path() -> String {
+    controllers::problems::QpPath::default().name().to_string()
 }
 
 /// One run of a study.
@@ -204,6 +212,10 @@ pub struct RunFile {
     /// Controller calls that failed and were replaced (`closed_loop::fallback`).
     #[serde(default)]
     pub controller_fallbacks: u64,
+    /// QPs of the controller's MPCs that the condensed path did not solve and sent to clarabel
+    /// (the `qp_fallbacks` metric summed over the run; 0 on the sparse path).
+    #[serde(default)]
+    pub qp_fallbacks: u64,
     /// The first of them: `at <time> s: <error>`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub first_controller_failure: Option<String>,
@@ -259,6 +271,7 @@ mod tests {
             step_s: 5.0,
             preview: "perfect".into(),
             scenario: "hot-summer-day".into(),
+            qp_path: "sparse".into(),
             fmu_guid: "g".into(),
             shard,
         }

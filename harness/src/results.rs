@@ -12,7 +12,8 @@ use std::fmt;
 use std::str::FromStr;
 
 use controllers::closed_loop::{
-    plans_at_slow_sample, UPPER_CONVERGED_METRIC, UPPER_ITERATIONS_METRIC, UPPER_PLAN_METRIC,
+    plans_at_slow_sample, QP_FALLBACKS_METRIC, UPPER_CONVERGED_METRIC, UPPER_ITERATIONS_METRIC,
+    UPPER_PLAN_METRIC,
 };
 use controllers::problems::Problem;
 use serde::{Deserialize, Serialize};
@@ -190,6 +191,17 @@ fn calls(out: &RunOutput) -> &[Record] {
     &out.records[..out.records.len().saturating_sub(1)]
 }
 
+/// QPs of `out`'s controller calls that the condensed path sent to clarabel (its
+/// [`QP_FALLBACKS_METRIC`] summed; 0 when the controller does not report it).
+pub fn qp_fallbacks(out: &RunOutput) -> u64 {
+    calls(out)
+        .iter()
+        .flat_map(|r| &r.decision.metrics)
+        .filter(|(name, _)| name == QP_FALLBACKS_METRIC)
+        .map(|&(_, v)| v as u64)
+        .sum()
+}
+
 /// The results of one controller at one capacity.
 #[derive(Debug, Clone, Serialize)]
 pub struct ProblemSummary {
@@ -205,6 +217,8 @@ pub struct ProblemSummary {
     pub upper_layer: Option<UpperLayerStats>,
     /// Fallbacks to the shifted previous plan, summed over the run.
     pub fallbacks: u64,
+    /// QPs the condensed path did not solve and sent to clarabel, summed over the run.
+    pub qp_fallbacks: u64,
     /// E_p split at the upper layer's plan (supervisory controllers only).
     pub power_split: Option<PowerSplit>,
     /// Control steps.
@@ -236,6 +250,7 @@ impl ProblemSummary {
             iterations,
             upper_layer: UpperLayerStats::of(calls),
             fallbacks: calls.iter().map(|r| u64::from(r.decision.fallbacks)).sum(),
+            qp_fallbacks: qp_fallbacks(out),
             power_split: PowerSplit::of(&out.records),
             steps: calls.len() as u64,
         }

@@ -23,7 +23,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use controllers::closed_loop::{ControlError, Controller, SchedulePlayback};
-use controllers::problems::{self, Setup};
+use controllers::problems::{self, QpPath, Setup};
 use fmi_import::Fmu;
 use plant_model::Plant;
 use rand::{Rng, SeedableRng};
@@ -105,6 +105,12 @@ pub struct Args {
     /// hot-summer-day-merchant, the same day without the contract) or a TOML file.
     #[arg(long, default_value = scenario::DEFAULT_SCENARIO)]
     pub scenario: String,
+    /// The QP path of every MPC of the controllers (P1's slow EMPC and fast agents, P2 to P4's
+    /// upper layer and lower trackers): `sparse` (clarabel) or `condensed` (the dense dual
+    /// active-set solver, clarabel when it fails: counted as `qp_fallbacks` in run.json and
+    /// summary.json).
+    #[arg(long, default_value_t = QpPath::default())]
+    pub qp_path: QpPath,
 }
 
 /// A whole study, as the library runs it.
@@ -138,6 +144,8 @@ pub struct Study {
     pub preview: Preview,
     /// The scenario: a name of `scenarios/` or a TOML file ([`Scenario::named_or_load`]).
     pub scenario: String,
+    /// The QP path of every MPC of the controllers built in this process.
+    pub qp_path: QpPath,
 }
 
 impl Study {
@@ -167,6 +175,7 @@ impl Study {
             step_timeout_s: 600.0,
             preview: Preview::Forecast,
             scenario: scenario::DEFAULT_SCENARIO.to_string(),
+            qp_path: QpPath::default(),
         }
     }
 }
@@ -249,6 +258,7 @@ pub fn main(args: &Args) -> Result<(), StudyError> {
         step_timeout_s: args.step_timeout,
         preview: args.preview,
         scenario: args.scenario.clone(),
+        qp_path: args.qp_path,
     };
     let result = match args.inject_controller_failure {
         None => execute(&study)?,
@@ -258,8 +268,9 @@ pub fn main(args: &Args) -> Result<(), StudyError> {
                  (a test fixture)",
                 window.from_s, window.to_s
             );
+            let qp_path = study.qp_path;
             execute_with(&study, &move |kind: Kind, setup: &Setup| {
-                let inner = build_controller(kind, setup)?;
+                let inner = build_controller(kind, setup, qp_path)?;
                 Ok(Box::new(FailingController::new(inner, window)) as Box<dyn Controller>)
             })?
         }
@@ -298,6 +309,7 @@ fn definition(study: &Study, guid: &str) -> StudyDef {
         step_s: STEP_S,
         preview: study.preview.name().to_string(),
         scenario: study.scenario.clone(),
+        qp_path: study.qp_path.name().to_string(),
         fmu_guid: guid.to_string(),
         shard: study.shard,
     }
@@ -308,17 +320,24 @@ fn definition(study: &Study, guid: &str) -> StudyDef {
 pub type ControllerFactory =
     dyn Fn(Kind, &Setup) -> Result<Box<dyn Controller>, ControlError> + Sync;
 
-/// The controller of `kind` built in this process.
-pub fn build_controller(kind: Kind, setup: &Setup) -> Result<Box<dyn Controller>, ControlError> {
+/// The controller of `kind` built in this process, its MPCs on `qp_path`.
+pub fn build_controller(
+    kind: Kind,
+    setup: &Setup,
+    qp_path: QpPath,
+) -> Result<Box<dyn Controller>, ControlError> {
     Ok(match kind {
         Kind::Schedule => Box::new(SchedulePlayback::new((*setup.schedule).clone())),
-        Kind::Problem(p) => problems::build(p, setup)?,
+        Kind::Problem(p) => problems::build_on(p, setup, qp_path)?,
     })
 }
 
 /// Runs `study` and writes its results.
 pub fn execute(study: &Study) -> Result<StudyOutput, StudyError> {
-    execute_with(study, &build_controller)
+    let qp_path = study.qp_path;
+    execute_with(study, &move |kind, setup| {
+        build_controller(kind, setup, qp_path)
+    })
 }
 
 /// [`execute`] with the controllers built by `factory`.
@@ -575,6 +594,7 @@ fn run_file(
         kpis: run.map(|r| r.kpis),
         wall_time_s,
         controller_fallbacks: run.map_or(0, |r| r.fallbacks.count),
+        qp_fallbacks: run.map_or(0, crate::results::qp_fallbacks),
         first_controller_failure: run
             .and_then(|r| r.fallbacks.first.as_ref())
             .map(|(t, e)| format!("at {t} s: {e}")),

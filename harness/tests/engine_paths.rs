@@ -17,7 +17,7 @@ use harness::bench::instances::{collect_instances, BenchInstance};
 use harness::bench::{default_time, Args, CASE1_CAPACITY};
 use harness::closed_loop::RunOutput;
 use harness::locate::locate_fmu;
-use mpc::{QpComparison, SolveReport, SolveStatus, SqpSettings};
+use mpc::{QpComparison, QpPath, SolveReport, SolveStatus, SqpSettings};
 use plant_model::Plant;
 use scenario::Scenario;
 
@@ -122,20 +122,20 @@ fn every_kinds_solve_is_the_same_on_both_paths_and_warm_equals_cold() {
     for inst in instances() {
         let warm = inst
             .solve_with(|s| SqpSettings {
-                condensed: true,
+                qp_path: QpPath::Condensed,
                 ..s
             })
             .unwrap();
         let cold = inst
             .solve_with(|s| SqpSettings {
-                condensed: true,
+                qp_path: QpPath::Condensed,
                 condensed_warm_start: false,
                 ..s
             })
             .unwrap();
         let sparse = inst
             .solve_with(|s| SqpSettings {
-                condensed: false,
+                qp_path: QpPath::Sparse,
                 ..s
             })
             .unwrap();
@@ -184,14 +184,14 @@ fn a_forced_failure_falls_back_to_clarabel_and_is_counted() {
     for inst in instances() {
         let sparse = inst
             .solve_with(|s| SqpSettings {
-                condensed: false,
+                qp_path: QpPath::Sparse,
                 ..s
             })
             .unwrap();
         // One working-set change cannot solve these QPs: each one goes to clarabel.
         let starved = inst
             .solve_with(|s| SqpSettings {
-                condensed: true,
+                qp_path: QpPath::Condensed,
                 condensed_max_iter: 1,
                 ..s
             })
@@ -208,19 +208,8 @@ fn a_forced_failure_falls_back_to_clarabel_and_is_counted() {
 
 /// P2 of Case 1 with its default settings on one QP path, through the FMU for `duration` s
 /// from `t0`.
-fn supervisory_loop(condensed: bool, t0: f64, duration: f64) -> RunOutput {
-    let defaults = SupervisorySettings::default();
-    let settings = SupervisorySettings {
-        upper_sqp: SqpSettings {
-            condensed,
-            ..defaults.upper_sqp
-        },
-        lower_sqp: SqpSettings {
-            condensed,
-            ..defaults.lower_sqp
-        },
-        ..defaults
-    };
+fn supervisory_loop(qp_path: QpPath, t0: f64, duration: f64) -> RunOutput {
+    let settings = SupervisorySettings::default().on_qp_path(qp_path);
     common::p2_case1(settings, t0, duration)
 }
 
@@ -228,8 +217,8 @@ fn supervisory_loop(condensed: bool, t0: f64, duration: f64) -> RunOutput {
 fn the_supervisory_closed_loop_with_its_lower_trackers_is_the_same_on_both_paths() {
     let scenario = Scenario::default_day().unwrap();
     let (t0, duration) = (default_time(&scenario) - 600.0, 300.0);
-    let dense = supervisory_loop(true, t0, duration);
-    let sparse = supervisory_loop(false, t0, duration);
+    let dense = supervisory_loop(QpPath::Condensed, t0, duration);
+    let sparse = supervisory_loop(QpPath::Sparse, t0, duration);
     let (a, b) = (&dense.kpis, &sparse.kpis);
     eprintln!("P2 {duration} s: condensed {a:?}, clarabel {b:?}");
     for (name, x, y) in [
@@ -303,4 +292,92 @@ fn bench_json_has_the_qp_path_figures_of_every_kind() {
         );
         assert_eq!(row["qp_fallbacks"].as_u64(), Some(0), "{kind}: {row}");
     }
+}
+
+/// A condensed path that cannot solve the lower trackers' QPs (one working-set change) sends
+/// every one of them to clarabel: the controller reports each in its `qp_fallbacks` metric, the
+/// run's count adds them up, and the run is the sparse path's.
+#[test]
+fn condensed_path_fallbacks_reach_the_runs_statistics() {
+    let scenario = Scenario::default_day().unwrap();
+    let (t0, duration) = (default_time(&scenario), 15.0);
+    let mut starved = SupervisorySettings::default().on_qp_path(QpPath::Condensed);
+    starved.lower_sqp.condensed_max_iter = 1;
+    let run = common::p2_case1(starved, t0, duration);
+    let per_call: Vec<f64> = run.records[..run.records.len() - 1]
+        .iter()
+        .map(|r| {
+            r.decision
+                .metrics
+                .iter()
+                .find(|(n, _)| n == controllers::closed_loop::QP_FALLBACKS_METRIC)
+                .map(|&(_, v)| v)
+                .expect("every call reports its QP fallbacks")
+        })
+        .collect();
+    eprintln!("QP fallbacks per call: {per_call:?}");
+    assert_eq!(per_call.len(), 3);
+    assert!(per_call.iter().all(|&n| n >= 1.0), "{per_call:?}");
+    let total = harness::results::qp_fallbacks(&run);
+    assert_eq!(total as f64, per_call.iter().sum::<f64>());
+    assert_eq!(run.fallbacks.count, 0);
+    let sparse = common::p2_case1(
+        SupervisorySettings::default().on_qp_path(QpPath::Sparse),
+        t0,
+        duration,
+    );
+    assert_eq!(harness::results::qp_fallbacks(&sparse), 0);
+}
+
+/// `ies run --qp-path condensed` records the path in study.json (and so in settings.json) and
+/// in summary.json, and the QP fallbacks of each run in its run.json and in summary.json; a
+/// name that is not a path is refused with the two names.
+#[test]
+fn ies_run_takes_the_qp_path_and_records_it() {
+    let cwd = tempfile::tempdir().unwrap();
+    let out = cwd.path().join("study");
+    let o = common::ies(cwd.path())
+        .args([
+            "run",
+            "--problems",
+            "P1",
+            "--start-hour",
+            "13",
+            "--hours",
+            "0.005",
+        ])
+        .args(["--qp-path", "condensed", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let study = common::read_json(&out.join("study.json"));
+    assert_eq!(study["qp_path"], "condensed");
+    let settings = common::read_json(&common::seed_dir(&out).join("settings.json"));
+    assert_eq!(settings["study"]["qp_path"], "condensed");
+    let run = common::run_file(&out, "P1");
+    let summary = common::summary(&out);
+    assert_eq!(summary["qp_path"], "condensed");
+    assert!(run["qp_fallbacks"].is_u64(), "{run}");
+    assert_eq!(summary["runs"][0]["qp_fallbacks"], run["qp_fallbacks"]);
+    let realization = common::read_json(&common::seed_dir(&out).join("summary.json"));
+    assert_eq!(
+        realization["problems"]["P1"]["qp_fallbacks"],
+        run["qp_fallbacks"]
+    );
+    let o = common::ies(cwd.path())
+        .args([
+            "run",
+            "--problems",
+            "P1",
+            "--hours",
+            "0.005",
+            "--qp-path",
+            "dense",
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("sparse") && err.contains("condensed"), "{err}");
 }

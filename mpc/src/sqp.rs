@@ -59,7 +59,7 @@ use layout::Layout;
 
 pub use compare::QpComparison;
 pub use report::{FailureKind, NextCall, Plan, SolveReport, SolveStats, SolveStatus};
-pub use settings::{HessianOptions, Mode, SqpSettings, CONTROLLER_QP_TOL};
+pub use settings::{HessianOptions, Mode, QpPath, SqpSettings, UnknownQpPath, CONTROLLER_QP_TOL};
 
 /// An initial guess set by the caller for the next call.
 #[derive(Debug, Clone)]
@@ -99,6 +99,8 @@ pub struct Sqp<D, O, S = ClarabelQp> {
     same_sample: bool,
     calls: usize,
     fallbacks: usize,
+    /// QPs the condensed path did not solve (sent to the sparse backend), over every call.
+    qp_fallbacks: usize,
 }
 
 impl<D, O, S> std::fmt::Debug for Sqp<D, O, S> {
@@ -170,6 +172,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             same_sample: false,
             calls: 0,
             fallbacks: 0,
+            qp_fallbacks: 0,
         }
     }
 
@@ -192,6 +195,12 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// Number of calls that fell back to the shifted previous plan.
     pub fn fallbacks(&self) -> usize {
         self.fallbacks
+    }
+    /// Number of QPs over every call so far that the condensed path ([`QpPath::Condensed`]) did
+    /// not solve and sent to the sparse backend (each call's own in
+    /// [`SolveStats::qp_fallbacks`]).
+    pub fn qp_fallbacks(&self) -> usize {
+        self.qp_fallbacks
     }
     /// The QP of the last iteration (for diagnostics and tests).
     pub fn last_qp(&self) -> Option<&QpData> {
@@ -455,7 +464,7 @@ pub fn compare_qp_paths<D: DiscreteDynamics, O: Objective>(
     let mut sqp = Sqp::new(
         ocp,
         SqpSettings {
-            condensed: true,
+            qp_path: QpPath::Condensed,
             ..settings
         },
     );

@@ -122,7 +122,7 @@ pub fn fast_ocp(
 
 /// The SQP settings of the fast agents' solves.
 pub fn fast_sqp_settings(settings: &DempcSettings) -> SqpSettings {
-    agent_sqp_settings(settings.fast_sqp_iterations)
+    agent_sqp_settings(settings.fast_sqp_iterations, settings.qp_path)
 }
 
 /// A fast agent's objective: eq. (12a) to (12c) from [`PowerObjective`], and (12d) with (13g).

@@ -34,7 +34,9 @@ use decomposition::NodeKind;
 use plant_model::{Plant, NU, NX, NZ};
 use rayon::prelude::*;
 
-use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement, SLOW_AGENT};
+use crate::closed_loop::{
+    Action, ControlError, Controller, Decision, Measurement, QP_FALLBACKS_METRIC, SLOW_AGENT,
+};
 use crate::prediction::{EconomicData, PlantSubsystem, PowerObjective, PowerStage};
 use crate::shared::{gated_bounds, input_range, plant_indices, power_stage, Setup};
 use call::{stages, CallBuilder, Stage};
@@ -102,6 +104,17 @@ impl Dempc {
     /// The DEMPC with the default settings.
     pub fn new(setup: &Setup) -> Result<Self, ControlError> {
         Self::with_settings(setup, DempcSettings::default())
+    }
+
+    /// QPs of the slow EMPC and the fast agents, since they were built, that the condensed path
+    /// sent to clarabel.
+    fn qp_fallbacks(&self) -> usize {
+        self.slow.qp_fallbacks()
+            + self
+                .agents
+                .iter()
+                .map(|a| a.sqp.qp_fallbacks())
+                .sum::<usize>()
     }
 
     /// The DEMPC with `settings`.
@@ -578,6 +591,7 @@ impl Controller for Dempc {
     }
 
     fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
+        let qp_fallbacks = self.qp_fallbacks();
         let slow_solve = self.slow_sample(m)?;
         let slow = self.held_slow()?;
         // The iterations of section 4.2, steps (a) to (d): the agents' rounds side by side.
@@ -606,7 +620,12 @@ impl Controller for Dempc {
                 break;
             }
         }
-        Ok(self.finish_sample(m, &slow, slow_solve, it))
+        let (action, mut decision) = self.finish_sample(m, &slow, slow_solve, it);
+        let new = self.qp_fallbacks() - qp_fallbacks;
+        decision
+            .metrics
+            .push((QP_FALLBACKS_METRIC.into(), new as f64));
+        Ok((action, decision))
     }
 }
 

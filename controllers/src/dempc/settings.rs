@@ -1,5 +1,6 @@
 //! The DEMPC's tuning (Table 4 and the exchange step).
 
+use mpc::QpPath;
 use serde::Serialize;
 
 use crate::shared::settings_check::{at_least_one, check_fields, each, multiple_of, non_negative};
@@ -87,6 +88,8 @@ pub struct DempcSettings {
     pub fast_sqp_iterations: usize,
     /// SQP iterations per slow solve (1 = real-time iteration).
     pub slow_sqp_iterations: usize,
+    /// The QP path of every MPC of the DEMPC (the slow EMPC and the fast agents).
+    pub qp_path: QpPath,
 }
 
 impl Default for DempcSettings {
@@ -115,6 +118,7 @@ impl Default for DempcSettings {
             fast_rate_fraction: 0.1,
             fast_sqp_iterations: 1,
             slow_sqp_iterations: WHOLE_PLANT_SQP_ITERATIONS,
+            qp_path: QpPath::default(),
         }
     }
 }

@@ -419,5 +419,5 @@ pub fn slow_ocp(
 
 /// The SQP settings of the slow EMPC's solves (a whole-plant problem, stages in parallel).
 pub fn slow_sqp_settings(settings: &DempcSettings) -> SqpSettings {
-    whole_plant_sqp_settings(settings.slow_sqp_iterations)
+    whole_plant_sqp_settings(settings.slow_sqp_iterations, settings.qp_path)
 }

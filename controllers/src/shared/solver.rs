@@ -1,6 +1,6 @@
 //! The SQP settings of the controllers' solves.
 
-use mpc::{HessianOptions, Mode, SqpSettings, CONTROLLER_QP_TOL};
+use mpc::{HessianOptions, Mode, QpPath, SqpSettings, CONTROLLER_QP_TOL};
 
 /// SQP iterations per sample of the whole-plant problems (P1's slow EMPC and the upper layer of
 /// P2 to P4): two from the shifted plan every 60 s.
@@ -9,8 +9,8 @@ pub const WHOLE_PLANT_SQP_ITERATIONS: usize = 2;
 /// SQP settings of the DEMPC's agents: `iterations` SQP steps per call (one: real-time
 /// iteration), step tolerance 1e-6, no curvature from the economic terms (they are nearly
 /// linear in the decisions, and the slow model's implicit steady state has no exact second
-/// derivatives), QPs at [`CONTROLLER_QP_TOL`].
-pub fn agent_sqp_settings(iterations: usize) -> SqpSettings {
+/// derivatives), QPs at [`CONTROLLER_QP_TOL`] on `qp_path`.
+pub fn agent_sqp_settings(iterations: usize, qp_path: QpPath) -> SqpSettings {
     SqpSettings {
         mode: if iterations <= 1 {
             Mode::RealTime
@@ -24,6 +24,7 @@ pub fn agent_sqp_settings(iterations: usize) -> SqpSettings {
             ..HessianOptions::default()
         },
         qp_tol: CONTROLLER_QP_TOL,
+        qp_path,
         ..SqpSettings::default()
     }
 }
@@ -31,10 +32,10 @@ pub fn agent_sqp_settings(iterations: usize) -> SqpSettings {
 /// [`agent_sqp_settings`] for the whole-plant problems (the slow EMPC and the supervisory upper
 /// layer), which run alone: their stages are linearized and evaluated in parallel
 /// ([`SqpSettings::parallel_stages`]).
-pub fn whole_plant_sqp_settings(iterations: usize) -> SqpSettings {
+pub fn whole_plant_sqp_settings(iterations: usize, qp_path: QpPath) -> SqpSettings {
     SqpSettings {
         parallel_stages: true,
-        ..agent_sqp_settings(iterations)
+        ..agent_sqp_settings(iterations, qp_path)
     }
 }
 

@@ -32,10 +32,12 @@ use std::sync::Arc;
 use plant_model::{Integrator, ModelError, Plant};
 use scenario::{Predictor, Scenario};
 
-use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
+use crate::closed_loop::{
+    Action, ControlError, Controller, Decision, Measurement, QP_FALLBACKS_METRIC,
+};
 use crate::shared::settings_check::{check_fields, multiple_of};
 use crate::shared::{input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup};
-use mpc::{Mode, NextCall, ProblemError, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
+use mpc::{Mode, NextCall, ProblemError, QpPath, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use schedule::Schedule;
 
 use config::{ConfigError, Configuration, SubsystemSpec};
@@ -90,7 +92,7 @@ impl Default for SupervisorySettings {
             upper: UpperSettings::default(),
             // Solved to the SQP's tolerance at every 60 s sample from the shifted plan (no
             // curvature from the economic terms, as the slow EMPC).
-            upper_sqp: whole_plant_sqp_settings(UPPER_SQP_MAX_ITER),
+            upper_sqp: whole_plant_sqp_settings(UPPER_SQP_MAX_ITER, QpPath::default()),
             lower: LowerSettings::default(),
             // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge. The
             // tolerances are in typical magnitudes (a step below 1e-4 of each variable's size).
@@ -107,6 +109,14 @@ impl Default for SupervisorySettings {
 }
 
 impl SupervisorySettings {
+    /// These settings with every MPC of both layers (the upper layer and the lower trackers)
+    /// on `qp_path`.
+    pub fn on_qp_path(mut self, qp_path: QpPath) -> Self {
+        self.upper_sqp.qp_path = qp_path;
+        self.lower_sqp.qp_path = qp_path;
+        self
+    }
+
     /// Checks both layers' ranges: sample times positive and the upper one a whole multiple of
     /// the lower one, the horizon and the substep factors at least 1, the weights finite and not
     /// negative, the rate fractions in `(0, 1]`. [`Supervisory::new`] builds only from settings
@@ -186,6 +196,17 @@ impl Supervisory {
     pub fn for_problem(problem: Problem, setup: &Setup) -> Result<Self, SupervisoryError> {
         let config = configuration(problem, setup)?;
         Self::new(&config, setup, SupervisorySettings::default())
+    }
+
+    /// QPs of the upper layer and the lower trackers, since they were built, that the condensed
+    /// path sent to clarabel.
+    fn qp_fallbacks(&self) -> usize {
+        self.upper.qp_fallbacks()
+            + self
+                .lowers
+                .iter()
+                .map(|l| l.sqp.qp_fallbacks())
+                .sum::<usize>()
     }
 
     /// The controller of any checked configuration.
@@ -367,6 +388,7 @@ impl Controller for Supervisory {
 
     fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
         // The public steps in turn (the federation runs them in separate processes).
+        let qp_fallbacks = self.qp_fallbacks();
         let upper = if self.upper_due(m.t) {
             Some(self.upper_sample(m)?)
         } else {
@@ -375,13 +397,24 @@ impl Controller for Supervisory {
         let lowers = (0..self.lowers.len())
             .map(|i| self.lower_sample(i, m))
             .collect::<Result<Vec<_>, _>>()?;
-        self.finish_sample(m, upper, &lowers)
+        let (action, mut decision) = self.finish_sample(m, upper, &lowers)?;
+        let new = self.qp_fallbacks() - qp_fallbacks;
+        decision
+            .metrics
+            .push((QP_FALLBACKS_METRIC.into(), new as f64));
+        Ok((action, decision))
     }
 }
 
-/// The controller of `problem` for [`crate::problems::build`].
-pub fn build(problem: Problem, setup: &Setup) -> Result<Box<dyn Controller>, ControlError> {
-    Supervisory::for_problem(problem, setup)
+/// The controller of `problem` with every MPC on `qp_path`, for [`crate::problems::build_on`].
+pub fn build(
+    problem: Problem,
+    setup: &Setup,
+    qp_path: QpPath,
+) -> Result<Box<dyn Controller>, ControlError> {
+    let settings = SupervisorySettings::default().on_qp_path(qp_path);
+    configuration(problem, setup)
+        .and_then(|config| Supervisory::new(&config, setup, settings))
         .map(|c| Box::new(c) as Box<dyn Controller>)
         .map_err(|e| ControlError::step(problem.name(), "construction", e))
 }

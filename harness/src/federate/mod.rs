@@ -476,6 +476,7 @@ fn plant(
         step_timeout_s: 600.0,
         preview: scenario::Preview::Forecast,
         scenario: scenario::DEFAULT_SCENARIO.into(),
+        qp_path: controllers::problems::QpPath::default(),
     };
     let helics = helics.clone();
     let several = problems.len() > 1;

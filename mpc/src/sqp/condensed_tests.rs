@@ -7,7 +7,7 @@ use crate::qp::QpStatus;
 /// The reactor's converged settings on the condensed path.
 fn converged_settings(dynamics_exact: bool) -> SqpSettings {
     SqpSettings {
-        condensed: true,
+        qp_path: QpPath::Condensed,
         ..super::tests::converged_settings(dynamics_exact)
     }
 }
@@ -39,8 +39,8 @@ fn condensed_qps_equal_the_sparse_ones_cold_and_warm() {
 fn condensed_path_equals_the_sparse_one_in_closed_loop() {
     let steps = 30;
     for mode in [Mode::Converged, Mode::RealTime] {
-        let (c_dense, s_dense, f_dense) = closed_loop_on(mode, steps, false, true);
-        let (c_sparse, s_sparse, f_sparse) = closed_loop_on(mode, steps, false, false);
+        let (c_dense, s_dense, f_dense) = closed_loop_on(mode, steps, false, QpPath::Condensed);
+        let (c_sparse, s_sparse, f_sparse) = closed_loop_on(mode, steps, false, QpPath::Sparse);
         let rel = ((c_dense - c_sparse) / c_sparse).abs();
         assert!(rel < 1e-8, "{mode:?}: cost {c_dense} vs {c_sparse}");
         assert_eq!((f_dense, f_sparse), (0, 0));
@@ -108,7 +108,7 @@ fn a_forced_failure_falls_back_to_clarabel_and_is_counted() {
     let reference = Sqp::new(
         case.ocp(),
         SqpSettings {
-            condensed: false,
+            qp_path: QpPath::Sparse,
             ..converged_settings(false)
         },
     )
@@ -119,10 +119,18 @@ fn a_forced_failure_falls_back_to_clarabel_and_is_counted() {
         condensed_max_iter: 1,
         ..converged_settings(false)
     };
-    let rep = Sqp::new(case.ocp(), starved).solve(&input).unwrap();
+    let mut sqp = Sqp::new(case.ocp(), starved);
+    let rep = sqp.solve(&input).unwrap();
     assert_eq!(rep.status, SolveStatus::Converged);
     assert!(rep.stats.qp_fallbacks >= 1, "{:?}", rep.stats);
     assert_eq!(rep.stats.qp_fallbacks, rep.stats.sqp_iterations);
+    // The solver's count over its calls adds each call's.
+    assert_eq!(sqp.qp_fallbacks(), rep.stats.qp_fallbacks);
+    let again = sqp.solve(&input).unwrap();
+    assert_eq!(
+        sqp.qp_fallbacks(),
+        rep.stats.qp_fallbacks + again.stats.qp_fallbacks
+    );
     assert_eq!(rep.plan, reference.plan);
     let cmp = compare_qp_paths(case.ocp(), starved, &input, None).unwrap();
     assert_eq!(cmp.fallbacks, rep.stats.qp_fallbacks);
@@ -139,6 +147,7 @@ fn an_infeasible_qp_goes_to_clarabel_which_agrees() {
     input.u_min = Some(vec![vec![2.2]; case.horizon]);
     let rep = sqp.solve(&input).unwrap();
     assert_eq!(rep.stats.qp_fallbacks, 1);
+    assert_eq!(sqp.qp_fallbacks(), first.stats.qp_fallbacks + 1);
     assert_eq!(
         rep.status,
         SolveStatus::Fallback(FailureKind::Qp(QpStatus::PrimalInfeasible))

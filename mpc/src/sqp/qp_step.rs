@@ -4,7 +4,7 @@
 use super::compare::Observer;
 use super::condensed::{CondensedFailure, CondensedQp, QpStart, Shape, StageData};
 use super::linearize::Linearization;
-use super::Sqp;
+use super::{QpPath, Sqp};
 use crate::problem::{DiscreteDynamics, Objective, StageInput};
 use crate::qp::{QpError, QpSolution, QpSolver};
 
@@ -22,7 +22,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         stats: &mut super::SolveStats,
         observer: Option<&mut Observer>,
     ) -> Result<QpSolution, QpError> {
-        if self.settings.condensed {
+        if self.settings.qp_path == QpPath::Condensed {
             let start = std::time::Instant::now();
             let condensed = self.solve_condensed(w, input, lin, new_sample);
             let condensed_time = start.elapsed().as_secs_f64();
@@ -43,6 +43,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 }
                 Err(failure) => {
                     stats.qp_fallbacks += 1;
+                    self.qp_fallbacks += 1;
                     if let Some(obs) = observer {
                         obs.fallback(format!("{failure:?}"));
                     }

@@ -1,6 +1,62 @@
 //! The settings of the SQP: how much work a call does, the Hessian, the tolerances.
 
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
 use crate::qp::ENGINE_QP_TOL;
+
+/// The path that solves each QP of the SQP, chosen by name (`condensed`, `sparse`): the engine
+/// does the rest.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum QpPath {
+    /// The multiple-shooting QP to the sparse backend (clarabel) in the problem's typical
+    /// magnitudes.
+    #[default]
+    Sparse,
+    /// The QP in condensed form (states eliminated through the stage linearizations, module
+    /// `condensed`) on the dense dual active-set solver `dense_qp`, warm started from the
+    /// previous SQP iteration's working set and, at a new sample, from the last one shifted by
+    /// a stage; a QP it does not solve (iteration limit, infeasibility, numerical failure) goes
+    /// to the sparse backend and is counted.
+    Condensed,
+}
+
+impl QpPath {
+    /// Both paths, the default first.
+    pub const ALL: [QpPath; 2] = [QpPath::Sparse, QpPath::Condensed];
+
+    /// `"sparse"` or `"condensed"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            QpPath::Sparse => "sparse",
+            QpPath::Condensed => "condensed",
+        }
+    }
+}
+
+impl fmt::Display for QpPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A QP path name that is neither `sparse` nor `condensed`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown QP path {0:?} (expected sparse or condensed)")]
+pub struct UnknownQpPath(pub String);
+
+impl FromStr for QpPath {
+    type Err = UnknownQpPath;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        QpPath::ALL
+            .into_iter()
+            .find(|p| p.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| UnknownQpPath(s.to_string()))
+    }
+}
 
 /// How much work one call does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -73,14 +129,11 @@ pub struct SqpSettings {
     /// stages cost a steady-state solve or an RK4 step of 23 states each; for small subsystems
     /// solved side by side (the fast agents) the scheduling costs more than it saves.
     pub parallel_stages: bool,
-    /// Solve each QP in condensed form (states eliminated through the stage linearizations,
-    /// module `condensed`) with the dense dual active-set solver `dense_qp`, warm started from
-    /// the previous SQP iteration's working set and, at a new sample, from the last one shifted
-    /// by a stage. A QP it does not solve (iteration limit, infeasibility, numerical failure)
-    /// goes to the sparse backend and is counted in [`super::SolveStats::qp_fallbacks`]. Off
-    /// (the default until it is measured equal on every MPC of the controllers): every QP goes
-    /// to the sparse backend.
-    pub condensed: bool,
+    /// Which path solves the QPs ([`QpPath`]): condensed on the dense dual active-set solver
+    /// (a QP it does not solve goes to the sparse backend and is counted in
+    /// [`super::SolveStats::qp_fallbacks`]), or sparse on the backend alone. Default: sparse
+    /// (until the condensed path is measured equal on every MPC of the controllers).
+    pub qp_path: QpPath,
     /// Warm start the dense solver on the condensed path (from the previous SQP iteration's
     /// working set, and at a new sample from the last one shifted by a stage); off, every
     /// condensed QP starts from the empty working set.
@@ -111,9 +164,27 @@ impl Default for SqpSettings {
             qp_tol: ENGINE_QP_TOL,
             scale_qp: true,
             parallel_stages: false,
-            condensed: false,
+            qp_path: QpPath::Sparse,
             condensed_warm_start: true,
             condensed_max_iter: 2000,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn qp_paths_are_chosen_by_name_and_an_unknown_name_is_refused() {
+        for path in QpPath::ALL {
+            assert_eq!(path.name().parse::<QpPath>(), Ok(path));
+            assert_eq!(path.to_string(), path.name());
+        }
+        assert_eq!(" Condensed ".parse::<QpPath>(), Ok(QpPath::Condensed));
+        let err = "dense".parse::<QpPath>().unwrap_err();
+        assert_eq!(err, UnknownQpPath("dense".into()));
+        assert!(err.to_string().contains("sparse or condensed"), "{err}");
+        assert_eq!(SqpSettings::default().qp_path, QpPath::default());
     }
 }

@@ -8,12 +8,7 @@ use super::reactor::{converged_settings, ReactorCase};
 
 /// Closed loop on the reactor itself (the model is the plant): sum of stage costs incurred.
 fn closed_loop(mode: Mode, steps: usize, dynamics_exact: bool) -> (f64, Vec<SolveStats>, usize) {
-    closed_loop_on(
-        mode,
-        steps,
-        dynamics_exact,
-        SqpSettings::default().condensed,
-    )
+    closed_loop_on(mode, steps, dynamics_exact, SqpSettings::default().qp_path)
 }
 
 /// The reactor's closed loop on the condensed path (`condensed`) or on clarabel alone.
@@ -21,13 +16,13 @@ pub(in crate::sqp) fn closed_loop_on(
     mode: Mode,
     steps: usize,
     dynamics_exact: bool,
-    condensed: bool,
+    qp_path: QpPath,
 ) -> (f64, Vec<SolveStats>, usize) {
     let case = ReactorCase::standard();
     let ocp = case.ocp();
     let settings = SqpSettings {
         mode,
-        condensed,
+        qp_path,
         ..converged_settings(dynamics_exact)
     };
     let mut sqp = Sqp::new(case.ocp(), settings);
