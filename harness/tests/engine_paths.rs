@@ -1,5 +1,5 @@
 //! The MPC engine's two QP paths on the problems of every MPC kind of the project: the condensed
-//! QP on the dense dual active-set solver (`dense-qp`, the engine's default) against the sparse
+//! QP on the dense dual active-set solver (`dense-qp`, `QpPath::Condensed`) against the sparse
 //! QP on clarabel (the fallback and the oracle). The problems are the instances of `ies bench`,
 //! the controllers' own: the DEMPC's three fast agents, and its slow EMPC and the supervisory
 //! upper layer at their call of a Case 1 closed loop through `ies.fmu` (from the controller's
