@@ -52,7 +52,10 @@ fn main() {
             },
             ..SqpSettings::default()
         };
-        let mut sqp = Sqp::new(ocp, settings);
+        let Ok(mut sqp) = Sqp::new(ocp, settings) else {
+            eprintln!("invalid SQP settings");
+            return;
+        };
         let mut x = sub.own_states(&op.x);
         let mut u_prev = sub.own_inputs(&op.u);
         let params = vec![p.clone(); spec.horizon + 1];
@@ -62,10 +65,15 @@ fn main() {
             return;
         };
         let converged_ms = 1e3 * t0.elapsed().as_secs_f64();
-        sqp.set_settings(SqpSettings {
-            mode: Mode::RealTime,
-            ..settings
-        });
+        if sqp
+            .set_settings(SqpSettings {
+                mode: Mode::RealTime,
+                ..settings
+            })
+            .is_err()
+        {
+            return;
+        }
         let mut stats: Vec<SolveStats> = Vec::new();
         x = first.plan.x[1].clone();
         u_prev = first.plan.u[0].clone();

@@ -421,7 +421,11 @@ mod tests {
         let stage = example::power_step(&plant, &op, 0.0).unwrap();
         let p = example::stage_params(sub, &op, &stage).unwrap();
         let input = StageInput::new(sub.own_states(&op.x), sub.own_inputs(&op.u), vec![p; n + 1]);
-        (Sqp::new(ocp, SqpSettings::default()), input, stage.p_target)
+        (
+            Sqp::new(ocp, SqpSettings::default()).unwrap(),
+            input,
+            stage.p_target,
+        )
     }
 
     #[test]

@@ -454,11 +454,12 @@ fn p2_with(
 
 #[test]
 fn a_real_mpc_whose_qps_fail_falls_back_at_each_failing_call_and_the_run_completes() {
-    // The upper layer's SQP with its Hessian shifted by -1 on the diagonal: its QPs are not
-    // convex, and the interior-point backend ends each without a usable solution (the SQP's
-    // status Fallback). No wrapper: the failure comes from the engine, at the controller's
-    // real calls through ies.fmu.
-    let out = p2_with(|s| s.upper_sqp.hessian.regularization = -1.0, 4.0);
+    // The upper layer's SQP with its interior-point QPs limited to one iteration: no QP is
+    // solved within it, and the backend ends each without a usable solution (the SQP's status
+    // Fallback). No wrapper: the failure comes from the engine, at the controller's real calls
+    // through ies.fmu. (A Hessian made indefinite by a negative regularization did this before;
+    // such settings are refused now, `SqpSettings::validate`.)
+    let out = p2_with(|s| s.upper_sqp.qp_max_iter = 1, 4.0);
     // The run completes: 4 minutes of 5 s steps.
     assert_eq!(out.records.len(), 49);
     let metric = |r: &harness::closed_loop::Record, name: &str| {

@@ -30,8 +30,9 @@ pub use problem::{
 };
 pub use qp::{ClarabelQp, CscMatrix, QpData, QpError, QpSolution, QpSolver, QpStatus};
 pub use sqp::{
-    compare_qp_paths, FailureKind, HessianOptions, Mode, NextCall, Plan, QpComparison, SolveReport,
-    SolveStats, SolveStatus, Sqp, SqpSettings, CONTROLLER_QP_TOL,
+    compare_qp_paths, ConvergenceTest, FailureKind, HessianOptions, KktResidual, Mode, NextCall,
+    Plan, QpComparison, SolveReport, SolveStats, SolveStatus, Sqp, SqpSettings, SqpSettingsError,
+    StepCorrection, CONTROLLER_QP_TOL,
 };
 
 /// A real scalar or a (hyper-)dual number over `f64`: every model and cost of the engine is

@@ -47,6 +47,9 @@ pub enum ProblemError {
         /// What is wrong with it.
         why: String,
     },
+    /// A setting of the SQP outside its range.
+    #[error(transparent)]
+    Settings(#[from] crate::sqp::SqpSettingsError),
 }
 
 fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), ProblemError> {

@@ -245,6 +245,12 @@ impl ClarabelQp {
     /// The engine's settings at tolerance `tol` (duality gap, absolute and relative, and
     /// feasibility).
     pub fn with_tolerance(tol: f64) -> Self {
+        Self::with_limits(tol, 100)
+    }
+
+    /// The engine's settings at tolerance `tol` and at most `max_iter` interior-point
+    /// iterations per QP (a QP that reaches it ends with [`QpStatus::Limit`]).
+    pub fn with_limits(tol: f64, max_iter: u32) -> Self {
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
@@ -252,7 +258,7 @@ impl ClarabelQp {
             .tol_gap_abs(tol)
             .tol_gap_rel(tol)
             .tol_feas(tol)
-            .max_iter(100)
+            .max_iter(max_iter)
             .build();
         // The builder fails only on invalid settings (a tolerance that is not positive): then
         // clarabel's own defaults.

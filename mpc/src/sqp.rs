@@ -27,6 +27,10 @@
 //! a step only when `phi` decreases (Armijo); a step that cannot decrease `phi` is rejected, so an
 //! iteration never makes the merit worse.
 //!
+//! A converged solve ends at the first iterate that passes the KKT test (the Lagrangian's
+//! gradient with the last QP's multipliers, complementarity and feasibility, module
+//! `convergence`) or after a small step at a feasible point (the step test).
+//!
 //! Violations, multipliers and steps are measured in the problem's typical magnitudes
 //! ([`Ocp::with_scaling`]): a defect of state `i` counts as `|c_i| / s_i`, a bound or rate row
 //! of a variable as its violation over that variable's magnitude, and `mu` is compared with
@@ -58,8 +62,12 @@ use entries::Entries;
 use layout::Layout;
 
 pub use compare::QpComparison;
-pub use report::{FailureKind, NextCall, Plan, SolveReport, SolveStats, SolveStatus};
-pub use settings::{HessianOptions, Mode, SqpSettings, CONTROLLER_QP_TOL};
+pub use report::{
+    ConvergenceTest, FailureKind, KktResidual, NextCall, Plan, SolveReport, SolveStats, SolveStatus,
+};
+pub use settings::{
+    HessianOptions, Mode, SqpSettings, SqpSettingsError, StepCorrection, CONTROLLER_QP_TOL,
+};
 
 /// An initial guess set by the caller for the next call.
 #[derive(Debug, Clone)]
@@ -113,15 +121,28 @@ impl<D, O, S> std::fmt::Debug for Sqp<D, O, S> {
 }
 
 impl<D: DiscreteDynamics, O: Objective> Sqp<D, O, ClarabelQp> {
-    /// A solver on the clarabel backend at the tolerance `settings.qp_tol`.
-    pub fn new(ocp: Ocp<D, O>, settings: SqpSettings) -> Self {
-        Self::with_backend(ocp, settings, ClarabelQp::with_tolerance(settings.qp_tol))
+    /// A solver on the clarabel backend at the tolerance `settings.qp_tol` and iteration limit
+    /// `settings.qp_max_iter`.
+    ///
+    /// # Errors
+    /// A setting outside its range ([`SqpSettings::validate`]).
+    pub fn new(ocp: Ocp<D, O>, settings: SqpSettings) -> Result<Self, SqpSettingsError> {
+        let backend = ClarabelQp::with_limits(settings.qp_tol, settings.qp_max_iter);
+        Self::with_backend(ocp, settings, backend)
     }
 }
 
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// A solver on any QP backend.
-    pub fn with_backend(ocp: Ocp<D, O>, settings: SqpSettings, backend: S) -> Self {
+    ///
+    /// # Errors
+    /// A setting outside its range ([`SqpSettings::validate`]).
+    pub fn with_backend(
+        ocp: Ocp<D, O>,
+        settings: SqpSettings,
+        backend: S,
+    ) -> Result<Self, SqpSettingsError> {
+        settings.validate()?;
         let (nx, nu, ns, n) = (
             ocp.nx(),
             ocp.nu(),
@@ -149,7 +170,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     .map(|b| ocp.x_scale[b.index]),
             );
         }
-        Self {
+        Ok(Self {
             ocp,
             settings,
             backend,
@@ -170,7 +191,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             same_sample: false,
             calls: 0,
             fallbacks: 0,
-        }
+        })
     }
 
     /// The problem.
@@ -181,9 +202,15 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     pub fn settings(&self) -> &SqpSettings {
         &self.settings
     }
-    /// Changes the settings (e.g. the mode) between calls.
-    pub fn set_settings(&mut self, settings: SqpSettings) {
+    /// Changes the settings (e.g. the mode) between calls (the QP tolerance and iteration
+    /// limit of a backend already made stay as they were).
+    ///
+    /// # Errors
+    /// A setting outside its range ([`SqpSettings::validate`]); the settings are then unchanged.
+    pub fn set_settings(&mut self, settings: SqpSettings) -> Result<(), SqpSettingsError> {
+        settings.validate()?;
         self.settings = settings;
+        Ok(())
     }
     /// Number of solve calls so far.
     pub fn calls(&self) -> usize {
@@ -342,6 +369,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             Mode::Converged => SolveStatus::IterationLimit,
             Mode::RealTime => SolveStatus::RealTimeStep,
         };
+        // The multipliers of the last QP's rows, for the KKT test at the next iterate.
+        let mut qp_y: Option<Vec<f64>> = None;
         for iteration in 0..iterations {
             let t_lin = Instant::now();
             let Some(lin) = self.linearize(&w, input, &lam) else {
@@ -350,6 +379,15 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             };
             self.assemble(&w, input, &lin);
             stats.linearize_time += t_lin.elapsed().as_secs_f64();
+            // The KKT test at the new iterate, on its linearization, before its QP.
+            if let (Mode::Converged, Some(y)) = (mode, qp_y.as_deref()) {
+                stats.kkt = self.kkt_residual(y);
+                if stats.kkt.is_some_and(|k| self.kkt_holds(&k)) {
+                    status = SolveStatus::Converged;
+                    stats.converged_by = Some(ConvergenceTest::Kkt);
+                    break;
+                }
+            }
             // The first QP of a new sample warm starts from the last sample's working set.
             let new_sample = iteration == 0 && !same_sample;
             let sol = match self.solve_step_qp(
@@ -392,7 +430,15 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 .map_or(0.0, |qp| qp.q.iter().zip(d).map(|(a, b)| a * b).sum());
             let slope = qd - mu * infeas;
             let small = self.step_is_small(step, &w);
-            match self.line_search(&w, d, input, mu, merit, slope) {
+            let search = line_search::Search {
+                w: &w,
+                d,
+                lin: &lin,
+                mu,
+                merit,
+                slope,
+            };
+            match self.line_search(&search, input, &mut stats) {
                 Some(accepted) => {
                     stats.merit_steps.push((merit, accepted.merit));
                     w = accepted.w;
@@ -407,15 +453,21 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     stats.merit_steps.push((merit, merit));
                     stats.step_lengths.push(0.0);
                     if mode == Mode::Converged {
-                        status = self.rejected_step_status(small, slope, merit, infeas);
+                        // The KKT test at this point with this QP's multipliers.
+                        let kkt = self.kkt_residual(&sol.y);
+                        stats.kkt = kkt.or(stats.kkt);
+                        (status, stats.converged_by) =
+                            self.rejected_step_status(kkt.as_ref(), small, slope, merit, infeas);
                         break;
                     }
                 }
             }
             if mode == Mode::Converged && self.converged(small, &w, input) {
                 status = SolveStatus::Converged;
+                stats.converged_by = Some(ConvergenceTest::Step);
                 break;
             }
+            qp_y = Some(sol.y);
         }
         let w_out = if let SolveStatus::Fallback(_) = status {
             self.fallbacks += 1;
@@ -458,7 +510,7 @@ pub fn compare_qp_paths<D: DiscreteDynamics, O: Objective>(
             condensed: true,
             ..settings
         },
-    );
+    )?;
     if let Some(p) = start {
         sqp.set_initial_point(p)?;
     }

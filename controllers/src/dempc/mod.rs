@@ -117,14 +117,16 @@ impl Dempc {
         let slow_states = plant_indices(d, &d.slow_subsystem().states, NodeKind::State);
         let ocp =
             slow_ocp(plant, &op, &slow_states, &settings).map_err(problem_error("slow EMPC"))?;
-        let slow = Sqp::new(ocp, slow_sqp_settings(&settings));
+        let slow = Sqp::new(ocp, slow_sqp_settings(&settings))
+            .map_err(|e| problem_error("slow EMPC")(e.into()))?;
 
         // Fast agents.
         let subs = fast_subsystems(d, &settings).map_err(problem_error("fast agents"))?;
         let mut agents = Vec::with_capacity(subs.len());
         for sub in subs {
             let ocp = fast_ocp(plant, &op, &settings, &sub).map_err(problem_error(&sub.name))?;
-            let sqp = Sqp::new(ocp, fast_sqp_settings(&settings));
+            let sqp = Sqp::new(ocp, fast_sqp_settings(&settings))
+                .map_err(|e| problem_error(&sub.name)(e.into()))?;
             agents.push(FastAgent {
                 sqp,
                 du_c: sub

@@ -437,7 +437,8 @@ fn gap_at(
             max_iter: 200,
             ..SqpSettings::default()
         },
-    );
+    )
+    .unwrap();
     let x_ref = model.own_states(&slow.x);
     let u_ref = model.own_inputs(&slow.u);
     let mut params = Vec::new();
@@ -725,7 +726,7 @@ fn p1_soft_state_bounds_are_active_in_its_solves() {
         if !bounded {
             let mut ocp = dempc.slow.ocp().clone();
             ocp.constraints.state_bounds.clear();
-            dempc.slow = Sqp::new(ocp, slow_sqp_settings(&dempc.settings));
+            dempc.slow = Sqp::new(ocp, slow_sqp_settings(&dempc.settings)).unwrap();
         }
         let mut x = op.x;
         x[plant_model::index::x::C_SOC] = 0.22;

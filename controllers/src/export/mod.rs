@@ -239,7 +239,8 @@ pub fn export_with<D: ExportModel, O: DescribeObjective + Clone>(
             mode: Mode::Converged,
             ..settings
         },
-    );
+    )
+    .map_err(mpc::ProblemError::from)?;
     if let Some(p) = start {
         sqp.set_initial_point(p)?;
     }

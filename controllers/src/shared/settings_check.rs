@@ -67,6 +67,16 @@ pub fn at_least_one(setting: &str, value: usize) -> Result<(), SettingsError> {
     }
 }
 
+/// An MPC's SQP settings through [`mpc::SqpSettings::validate`], its field named as the
+/// engine names it (`tol_step`, `hessian.regularization`).
+pub fn sqp_settings(settings: &mpc::SqpSettings) -> Result<(), SettingsError> {
+    settings.validate().map_err(|e| SettingsError {
+        setting: e.setting.to_owned(),
+        value: e.value,
+        rule: e.rule,
+    })
+}
+
 /// Every element of `values` through `check`, each named as its index (`slow_alpha[2]`).
 pub fn each<T: Copy>(
     setting: &str,

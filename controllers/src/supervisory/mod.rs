@@ -33,7 +33,7 @@ use plant_model::{Integrator, ModelError, Plant};
 use scenario::{Predictor, Scenario};
 
 use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
-use crate::shared::settings_check::{check_fields, multiple_of};
+use crate::shared::settings_check::{check_fields, multiple_of, sqp_settings};
 use crate::shared::{input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup};
 use mpc::{Mode, NextCall, ProblemError, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use schedule::Schedule;
@@ -67,6 +67,10 @@ pub enum SupervisoryError {
 /// (`upper converged` 0).
 pub const UPPER_SQP_MAX_ITER: usize = 200;
 
+/// Stationarity and complementarity tolerance of the upper layer's KKT test
+/// ([`SqpSettings::tol_stationarity`]), the order of its step tolerance.
+pub const UPPER_KKT_TOL: f64 = 1e-6;
+
 /// Relative tolerance of the integration of the upper plan's own prediction at the lower
 /// layer's instants ([`upper::UpperPlan::refine`]).
 const REFINE_RTOL: f64 = 1e-6;
@@ -89,8 +93,13 @@ impl Default for SupervisorySettings {
         Self {
             upper: UpperSettings::default(),
             // Solved to the SQP's tolerance at every 60 s sample from the shifted plan (no
-            // curvature from the economic terms, as the slow EMPC).
-            upper_sqp: whole_plant_sqp_settings(UPPER_SQP_MAX_ITER),
+            // curvature from the economic terms, as the slow EMPC); the KKT test at the step
+            // test's 1e-6 (P2 15:00-15:30: KPIs equal to 1e-8 relative to the step test alone).
+            upper_sqp: SqpSettings {
+                tol_stationarity: UPPER_KKT_TOL,
+                tol_complementarity: UPPER_KKT_TOL,
+                ..whole_plant_sqp_settings(UPPER_SQP_MAX_ITER)
+            },
             lower: LowerSettings::default(),
             // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge. The
             // tolerances are in typical magnitudes (a step below 1e-4 of each variable's size).
@@ -109,11 +118,12 @@ impl Default for SupervisorySettings {
 impl SupervisorySettings {
     /// Checks both layers' ranges: sample times positive and the upper one a whole multiple of
     /// the lower one, the horizon and the substep factors at least 1, the weights finite and not
-    /// negative, the rate fractions in `(0, 1]`. [`Supervisory::new`] builds only from settings
-    /// that pass.
+    /// negative, the rate fractions in `(0, 1]`, and both SQPs' settings
+    /// ([`SqpSettings::validate`]). [`Supervisory::new`] builds only from settings that pass.
     ///
     /// # Errors
-    /// The first setting outside its range, named inside its layer (`upper.dt`).
+    /// The first setting outside its range, named inside its layer (`upper.dt`,
+    /// `upper_sqp.hessian.regularization`).
     pub fn validate(&self) -> Result<(), SettingsError> {
         let (u, l) = (&self.upper, &self.lower);
         let upper = || {
@@ -133,6 +143,8 @@ impl SupervisorySettings {
         };
         upper().map_err(|e| e.within("upper"))?;
         lower().map_err(|e| e.within("lower"))?;
+        sqp_settings(&self.upper_sqp).map_err(|e| e.within("upper_sqp"))?;
+        sqp_settings(&self.lower_sqp).map_err(|e| e.within("lower_sqp"))?;
         multiple_of("dt", u.dt, l.dt).map_err(|e| e.within("upper"))
     }
 }
@@ -198,7 +210,7 @@ impl Supervisory {
         let plant = setup.plant.clone();
         let op = plant.nominal()?;
         let upper_ocp = upper::upper_ocp(&plant, &op, &settings.upper)?;
-        let upper = Sqp::new(upper_ocp, settings.upper_sqp);
+        let upper = Sqp::new(upper_ocp, settings.upper_sqp).map_err(ProblemError::from)?;
         let lowers = config
             .subsystems
             .iter()
@@ -206,7 +218,7 @@ impl Supervisory {
                 let ocp: LowerOcp = lower::lower_ocp(&plant, &op, spec, &settings.lower)?;
                 Ok(LowerAgent {
                     spec: spec.clone(),
-                    sqp: Sqp::new(ocp, settings.lower_sqp),
+                    sqp: Sqp::new(ocp, settings.lower_sqp).map_err(ProblemError::from)?,
                     track_name: format!("track_err {}", spec.name),
                     time_name: format!("lower {}", spec.name),
                     fallback_name: format!("fallback {}", spec.name),

@@ -297,6 +297,11 @@ fn the_default_settings_are_valid_and_a_bad_one_is_named_in_its_layer() {
     assert_eq!(bad(|s| s.lower.dt = -5.0), "lower.dt");
     assert_eq!(bad(|s| s.lower.rate_fraction = 2.0), "lower.rate_fraction");
     assert_eq!(bad(|s| s.upper.dt = 62.0), "upper.dt");
+    assert_eq!(
+        bad(|s| s.upper_sqp.hessian.regularization = -1.0),
+        "upper_sqp.hessian.regularization"
+    );
+    assert_eq!(bad(|s| s.lower_sqp.tol_step = 0.0), "lower_sqp.tol_step");
     let setup = case1_setup();
     let config = configuration(Problem::P2, &setup).unwrap();
     let settings = SupervisorySettings {

@@ -114,7 +114,7 @@ impl BenchInstance {
     ) -> Result<SolveReport, BenchError> {
         let settings = edit(self.settings);
         Ok(on_ocp!(&self.nlp, o => {
-            let mut sqp = Sqp::new(o.clone(), settings);
+            let mut sqp = Sqp::new(o.clone(), settings).map_err(mpc::ProblemError::from)?;
             if let Some(p) = &self.start {
                 sqp.set_initial_point(p)?;
             }

@@ -74,7 +74,7 @@ where
     D: ExportModel,
     O: DescribeObjective + Clone,
 {
-    let mut sqp = Sqp::new(ocp.clone(), settings);
+    let mut sqp = Sqp::new(ocp.clone(), settings).map_err(mpc::ProblemError::from)?;
     let begin = |sqp: &mut Sqp<D, O>| -> Result<(), BenchError> {
         sqp.reset();
         if let Some(p) = start {

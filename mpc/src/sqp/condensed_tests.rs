@@ -25,7 +25,7 @@ fn condensed_qps_equal_the_sparse_ones_cold_and_warm() {
     assert!(cold.max_rel_diff < 1e-7, "{cold:?}");
     assert!(cold.max_rel_objective_diff < 1e-7, "{cold:?}");
     // From the converged plan of the first sample, shifted: the closed loop's warm start.
-    let mut sqp = Sqp::new(case.ocp(), settings);
+    let mut sqp = Sqp::new(case.ocp(), settings).unwrap();
     let first = sqp.solve(&input).unwrap();
     let next = case.input(&first.plan.x[1], first.u0()[0], 1);
     let warm = sqp.warm_start(&next).unwrap();
@@ -74,11 +74,11 @@ fn a_warm_started_condensed_solve_equals_a_cold_one() {
     // point starts it cold. Same QPs, so the same iterates to rounding.
     let case = ReactorCase::standard();
     let settings = converged_settings(false);
-    let mut looped = Sqp::new(case.ocp(), settings);
+    let mut looped = Sqp::new(case.ocp(), settings).unwrap();
     let first = looped.solve(&case.input(&case.x0, case.u_prev, 0)).unwrap();
     let next = case.input(&first.plan.x[1], first.u0()[0], 1);
     let warm = looped.warm_start(&next).unwrap();
-    let mut fresh = Sqp::new(case.ocp(), settings);
+    let mut fresh = Sqp::new(case.ocp(), settings).unwrap();
     fresh.set_initial_point(&warm).unwrap();
     let a = looped.solve(&next).unwrap();
     let b = fresh.solve(&next).unwrap();
@@ -112,6 +112,7 @@ fn a_forced_failure_falls_back_to_clarabel_and_is_counted() {
             ..converged_settings(false)
         },
     )
+    .unwrap()
     .solve(&input)
     .unwrap();
     // One working-set change is not enough for the reactor's QPs: every QP goes to clarabel.
@@ -119,7 +120,10 @@ fn a_forced_failure_falls_back_to_clarabel_and_is_counted() {
         condensed_max_iter: 1,
         ..converged_settings(false)
     };
-    let rep = Sqp::new(case.ocp(), starved).solve(&input).unwrap();
+    let rep = Sqp::new(case.ocp(), starved)
+        .unwrap()
+        .solve(&input)
+        .unwrap();
     assert_eq!(rep.status, SolveStatus::Converged);
     assert!(rep.stats.qp_fallbacks >= 1, "{:?}", rep.stats);
     assert_eq!(rep.stats.qp_fallbacks, rep.stats.sqp_iterations);
@@ -132,7 +136,7 @@ fn a_forced_failure_falls_back_to_clarabel_and_is_counted() {
 #[test]
 fn an_infeasible_qp_goes_to_clarabel_which_agrees() {
     let case = ReactorCase::standard();
-    let mut sqp = Sqp::new(case.ocp(), converged_settings(false));
+    let mut sqp = Sqp::new(case.ocp(), converged_settings(false)).unwrap();
     let first = sqp.solve(&case.input(&case.x0, case.u_prev, 0)).unwrap();
     // u in [2.2, 2.5] while u_prev = 0.8 and |du| <= 0.3: no input sequence meets the rate limit.
     let mut input = case.input(&first.plan.x[1], first.plan.u[0][0], 1);

@@ -29,6 +29,32 @@ pub enum SolveStatus {
     Fallback(FailureKind),
 }
 
+/// Which test ended a converged solve ([`SolveStatus::Converged`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConvergenceTest {
+    /// The KKT test: stationarity of the Lagrangian with the last QP's multipliers,
+    /// complementarity and feasibility within [`super::SqpSettings::tol_stationarity`],
+    /// [`super::SqpSettings::tol_complementarity`] and [`super::SqpSettings::tol_feas`].
+    Kkt,
+    /// The step test: a QP step within [`super::SqpSettings::tol_step`] at a feasible point.
+    Step,
+    /// A rejected step along which the QP predicts no decrease beyond rounding, at a feasible
+    /// point.
+    RoundOff,
+}
+
+/// The KKT residual of an iterate, relative to the objective's gradient (see
+/// [`super::SqpSettings::tol_stationarity`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KktResidual {
+    /// Largest entry of the Lagrangian's gradient in typical magnitudes, relative.
+    pub stationarity: f64,
+    /// Largest multiplier times slack of an inequality, relative.
+    pub complementarity: f64,
+    /// L1 constraint violation in typical magnitudes (the merit's).
+    pub infeasibility: f64,
+}
+
 /// A plan over the horizon.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
@@ -71,6 +97,17 @@ pub struct SolveStats {
     pub merit_steps: Vec<(f64, f64)>,
     /// `||d||_inf` of the last step.
     pub last_step: f64,
+    /// Rejected full steps whose correction ([`super::StepCorrection`]) the line search
+    /// accepted.
+    pub corrections: usize,
+    /// QPs solved for second-order corrections (in [`Self::qp_time`] and
+    /// [`Self::qp_iterations`], not in [`Self::sqp_iterations`]).
+    pub correction_qps: usize,
+    /// The test that ended a converged solve.
+    pub converged_by: Option<ConvergenceTest>,
+    /// The KKT residual last measured (at the final iterate when the KKT test ended the
+    /// solve).
+    pub kkt: Option<KktResidual>,
 }
 
 /// The result of one call: always a plan to apply, with how it was obtained.

@@ -13,6 +13,21 @@ pub enum Mode {
     RealTime,
 }
 
+/// How the line search corrects a full step that fails the merit test, before it backtracks
+/// (the Maratos effect: near a solution, a full step that would converge fast can raise the
+/// exact-penalty merit through the constraints' curvature alone).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepCorrection {
+    /// No correction: backtrack at once.
+    None,
+    /// The second-order correction: the iteration's QP again, its dynamics rows moved by the
+    /// defects at the full step's point (one more QP per rejected full step).
+    SecondOrder,
+    /// The full step's inputs with the states simulated through them from the measurement (no
+    /// defects; one more simulation per rejected full step).
+    SimulatedStates,
+}
+
 /// Choice of the QP Hessian.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HessianOptions {
@@ -47,10 +62,21 @@ pub struct SqpSettings {
     /// Iteration limit of [`Mode::Converged`].
     pub max_iter: usize,
     /// Step tolerance: converged when `||d||_inf <= tol_step * (1 + ||w||_inf)`, both in the
-    /// problem's typical magnitudes.
+    /// problem's typical magnitudes, at a point within `tol_feas` (the step test).
     pub tol_step: f64,
-    /// Constraint violation tolerance (L1 over the horizon, in typical magnitudes).
+    /// Constraint violation tolerance (L1 over the horizon, in typical magnitudes): the primal
+    /// feasibility of both convergence tests.
     pub tol_feas: f64,
+    /// Stationarity tolerance of the KKT test: converged when the gradient of the Lagrangian
+    /// (objective gradient plus the constraint Jacobian's transpose times the last QP's
+    /// multipliers), each entry times its variable's typical magnitude, is at most
+    /// `tol_stationarity` times `1 + ` the largest such entry of the objective gradient alone,
+    /// at a point within `tol_feas` whose complementarity is within `tol_complementarity`.
+    pub tol_stationarity: f64,
+    /// Complementarity tolerance of the KKT test: every inequality's multiplier times its slack
+    /// (an objective quantity, independent of the row's scaling) at most `tol_complementarity`
+    /// times the stationarity test's `1 + ` largest scaled gradient entry.
+    pub tol_complementarity: f64,
     /// Armijo constant of the line search.
     pub armijo: f64,
     /// Backtracking factor.
@@ -59,6 +85,8 @@ pub struct SqpSettings {
     pub min_alpha: f64,
     /// Hessian choice.
     pub hessian: HessianOptions,
+    /// The correction of a rejected full step.
+    pub correction: StepCorrection,
     /// Tolerance of the QPs (duality gap, absolute and relative, and feasibility) of the
     /// clarabel backend [`Sqp::new`] makes; a backend given to [`Sqp::with_backend`] keeps its
     /// own.
@@ -88,6 +116,9 @@ pub struct SqpSettings {
     /// Iteration limit of the dense solver on the condensed path (one iteration adds or removes
     /// one constraint of the working set).
     pub condensed_max_iter: usize,
+    /// Iteration limit of the interior-point QPs of the clarabel backend [`Sqp::new`] makes
+    /// (a QP that reaches it is unusable: the call falls back).
+    pub qp_max_iter: u32,
 }
 
 /// The QP tolerance of the controllers' MPCs. The engine's default [`ENGINE_QP_TOL`] (1e-9) is
@@ -104,16 +135,173 @@ impl Default for SqpSettings {
             max_iter: 50,
             tol_step: 1e-8,
             tol_feas: 1e-8,
+            tol_stationarity: 1e-8,
+            tol_complementarity: 1e-8,
             armijo: 1e-4,
             backtrack: 0.5,
             min_alpha: 1e-6,
             hessian: HessianOptions::default(),
+            correction: StepCorrection::None,
             qp_tol: ENGINE_QP_TOL,
             scale_qp: true,
             parallel_stages: false,
             condensed: false,
             condensed_warm_start: true,
             condensed_max_iter: 2000,
+            qp_max_iter: 100,
         }
+    }
+}
+
+/// A setting of the SQP outside its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("SQP setting {setting} = {value} must be {rule}")]
+pub struct SqpSettingsError {
+    /// The setting, as its field is named (`hessian.regularization`).
+    pub setting: &'static str,
+    /// The offending value as written.
+    pub value: String,
+    /// What the value must be.
+    pub rule: &'static str,
+}
+
+fn refuse(setting: &'static str, value: impl ToString, rule: &'static str) -> SqpSettingsError {
+    SqpSettingsError {
+        setting,
+        value: value.to_string(),
+        rule,
+    }
+}
+
+/// `value` finite and above zero (tolerances).
+fn positive(setting: &'static str, value: f64) -> Result<(), SqpSettingsError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(refuse(setting, value, "finite and above 0"))
+    }
+}
+
+/// `value` finite and not below zero (regularization, eigenvalue floor).
+fn non_negative(setting: &'static str, value: f64) -> Result<(), SqpSettingsError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(refuse(setting, value, "finite and at least 0"))
+    }
+}
+
+/// `value` in `(0, 1)` (line-search constants); `(0, 1]` with `one_allowed`.
+fn in_unit(setting: &'static str, value: f64, one_allowed: bool) -> Result<(), SqpSettingsError> {
+    let below_one = value < 1.0 || (one_allowed && value == 1.0);
+    if value > 0.0 && below_one {
+        Ok(())
+    } else {
+        let rule = if one_allowed {
+            "in (0, 1]"
+        } else {
+            "in (0, 1)"
+        };
+        Err(refuse(setting, value, rule))
+    }
+}
+
+/// `value` at least 1 (iteration limits).
+fn at_least_one(setting: &'static str, value: u64) -> Result<(), SqpSettingsError> {
+    if value >= 1 {
+        Ok(())
+    } else {
+        Err(refuse(setting, value, "at least 1"))
+    }
+}
+
+impl SqpSettings {
+    /// Checks every setting's range: iteration limits at least 1, tolerances finite and above
+    /// 0, the Armijo constant and the backtracking factor in `(0, 1)`, the smallest step length
+    /// in `(0, 1]`, the Hessian's eigenvalue floor and regularization finite and at least 0.
+    /// [`Sqp::new`], [`Sqp::with_backend`] and [`Sqp::set_settings`] take only settings that
+    /// pass.
+    ///
+    /// # Errors
+    /// The first setting outside its range, by its field's name.
+    pub fn validate(&self) -> Result<(), SqpSettingsError> {
+        let wide = |v: usize| u64::try_from(v).unwrap_or(u64::MAX);
+        at_least_one("max_iter", wide(self.max_iter))?;
+        at_least_one("condensed_max_iter", wide(self.condensed_max_iter))?;
+        at_least_one("qp_max_iter", u64::from(self.qp_max_iter))?;
+        positive("tol_step", self.tol_step)?;
+        positive("tol_feas", self.tol_feas)?;
+        positive("tol_stationarity", self.tol_stationarity)?;
+        positive("tol_complementarity", self.tol_complementarity)?;
+        positive("qp_tol", self.qp_tol)?;
+        in_unit("armijo", self.armijo, false)?;
+        in_unit("backtrack", self.backtrack, false)?;
+        in_unit("min_alpha", self.min_alpha, true)?;
+        non_negative("hessian.eig_floor", self.hessian.eig_floor)?;
+        non_negative("hessian.regularization", self.hessian.regularization)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn refused(change: impl FnOnce(&mut SqpSettings)) -> &'static str {
+        let mut s = SqpSettings::default();
+        change(&mut s);
+        s.validate()
+            .expect_err("the changed settings are refused")
+            .setting
+    }
+
+    #[test]
+    fn the_defaults_pass_and_every_setting_out_of_range_is_named() {
+        assert_eq!(SqpSettings::default().validate(), Ok(()));
+        assert_eq!(refused(|s| s.max_iter = 0), "max_iter");
+        assert_eq!(refused(|s| s.condensed_max_iter = 0), "condensed_max_iter");
+        assert_eq!(refused(|s| s.qp_max_iter = 0), "qp_max_iter");
+        assert_eq!(refused(|s| s.tol_step = 0.0), "tol_step");
+        assert_eq!(refused(|s| s.tol_feas = -1e-8), "tol_feas");
+        assert_eq!(
+            refused(|s| s.tol_stationarity = f64::NAN),
+            "tol_stationarity"
+        );
+        assert_eq!(
+            refused(|s| s.tol_complementarity = f64::INFINITY),
+            "tol_complementarity"
+        );
+        assert_eq!(refused(|s| s.qp_tol = 0.0), "qp_tol");
+        assert_eq!(refused(|s| s.armijo = 1.0), "armijo");
+        assert_eq!(refused(|s| s.backtrack = 0.0), "backtrack");
+        assert_eq!(refused(|s| s.min_alpha = 1.5), "min_alpha");
+        assert_eq!(refused(|s| s.hessian.eig_floor = -1.0), "hessian.eig_floor");
+        assert_eq!(
+            refused(|s| s.hessian.regularization = -1.0),
+            "hessian.regularization"
+        );
+        // The edges of the ranges that are allowed.
+        let edges = SqpSettings {
+            min_alpha: 1.0,
+            hessian: HessianOptions {
+                eig_floor: 0.0,
+                regularization: 0.0,
+                ..HessianOptions::default()
+            },
+            ..SqpSettings::default()
+        };
+        assert_eq!(edges.validate(), Ok(()));
+        let e = SqpSettings {
+            hessian: HessianOptions {
+                regularization: -1.0,
+                ..HessianOptions::default()
+            },
+            ..SqpSettings::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "SQP setting hessian.regularization = -1 must be finite and at least 0"
+        );
     }
 }

@@ -30,7 +30,7 @@ pub(in crate::sqp) fn closed_loop_on(
         condensed,
         ..converged_settings(dynamics_exact)
     };
-    let mut sqp = Sqp::new(case.ocp(), settings);
+    let mut sqp = Sqp::new(case.ocp(), settings).unwrap();
     let (mut x, mut u_prev) = (case.x0.clone(), case.u_prev);
     let mut cost = 0.0;
     let mut stats = Vec::new();
@@ -87,7 +87,7 @@ fn closed_loop_real_time_iteration_matches_converged() {
 #[test]
 fn infeasible_solve_falls_back_to_the_shifted_plan_and_bypass_releases_rate_limit() {
     let case = ReactorCase::standard();
-    let mut sqp = Sqp::new(case.ocp(), converged_settings(false));
+    let mut sqp = Sqp::new(case.ocp(), converged_settings(false)).unwrap();
     let first = sqp.solve(&case.input(&case.x0, case.u_prev, 0)).unwrap();
     assert_eq!(first.status, SolveStatus::Converged);
     // The integer input switches a unit to a range the rate limit cannot reach from u_prev:
@@ -123,7 +123,7 @@ fn infeasible_solve_falls_back_to_the_shifted_plan_and_bypass_releases_rate_limi
 #[test]
 fn malformed_input_is_an_error_not_a_fallback() {
     let case = ReactorCase::standard();
-    let mut sqp = Sqp::new(case.ocp(), SqpSettings::default());
+    let mut sqp = Sqp::new(case.ocp(), SqpSettings::default()).unwrap();
     let mut input = case.input(&case.x0, case.u_prev, 0);
     input.x0.push(1.0);
     assert!(matches!(
@@ -139,7 +139,7 @@ fn the_warm_start_handed_to_a_fresh_solver_starts_the_same_solve() {
     // that point (`set_initial_point`) takes the same path as the loop's own solver.
     let case = ReactorCase::standard();
     let settings = converged_settings(false);
-    let mut looped = Sqp::new(case.ocp(), settings);
+    let mut looped = Sqp::new(case.ocp(), settings).unwrap();
     let first = looped.solve(&case.input(&case.x0, case.u_prev, 0)).unwrap();
     assert_eq!(first.status, SolveStatus::Converged);
     let x1 = first.plan.x[1].clone();
@@ -154,7 +154,7 @@ fn the_warm_start_handed_to_a_fresh_solver_starts_the_same_solve() {
     // The shifted plan is not the cold guess (inputs held at u_prev).
     assert!(warm.u.iter().any(|u| (u[0] - first.u0()[0]).abs() > 1e-3));
 
-    let mut fresh = Sqp::new(case.ocp(), settings);
+    let mut fresh = Sqp::new(case.ocp(), settings).unwrap();
     fresh.set_initial_point(&warm).unwrap();
     assert_eq!(fresh.warm_start(&input).unwrap(), warm);
     let from_fresh = fresh.solve(&input).unwrap();

@@ -87,7 +87,7 @@ fn linear_sqp(n: usize) -> Sqp<LinearDisc, LinearCost> {
         constraints,
     )
     .unwrap();
-    Sqp::new(ocp, SqpSettings::default())
+    Sqp::new(ocp, SqpSettings::default()).unwrap()
 }
 
 fn assemble_at(sqp: &mut Sqp<LinearDisc, LinearCost>, w: &[f64], input: &StageInput) -> QpData {
@@ -251,7 +251,7 @@ fn the_qp_in_typical_magnitudes_has_the_same_solution_and_multipliers() {
     // multipliers are those of the QP as assembled.
     let base = linear_sqp(3);
     let ocp = base.ocp.with_scaling(vec![3.0], vec![0.5]).unwrap();
-    let mut sqp = Sqp::new(ocp, SqpSettings::default());
+    let mut sqp = Sqp::new(ocp, SqpSettings::default()).unwrap();
     let w = [0.5, 0.2, 0.7, -0.4, 3.4, 0.1, 2.9, 0.0, 0.4, 0.0];
     let input = StageInput::new(
         vec![0.5],
@@ -323,6 +323,6 @@ fn a_pinned_input_counts_once_in_the_penalty_parameter() {
         .ocp
         .with_scaling(vec![2.0], vec![10.0])
         .unwrap();
-    let scaled = Sqp::new(ocp, SqpSettings::default());
+    let scaled = Sqp::new(ocp, SqpSettings::default()).unwrap();
     assert!((scaled.largest_multiplier(&input, &y) - 2.5).abs() < 1e-9);
 }

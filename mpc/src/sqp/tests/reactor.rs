@@ -191,7 +191,7 @@ fn reactor_converges_with_monotone_merit_and_both_hessians_agree() {
     let input = case.input(&case.x0, case.u_prev, 0);
     let mut costs = Vec::new();
     for exact in [false, true] {
-        let mut sqp = Sqp::new(case.ocp(), converged_settings(exact));
+        let mut sqp = Sqp::new(case.ocp(), converged_settings(exact)).unwrap();
         let rep = sqp.solve(&input).unwrap();
         assert_eq!(
             rep.status,
@@ -216,10 +216,12 @@ fn typical_magnitudes_change_the_path_not_the_optimum() {
     let case = ReactorCase::standard();
     let input = case.input(&case.x0, case.u_prev, 0);
     let plain = Sqp::new(case.ocp(), converged_settings(false))
+        .unwrap()
         .solve(&input)
         .unwrap();
     let scaled_ocp = case.ocp().with_scaling(vec![0.4, 0.3], vec![1.5]).unwrap();
     let scaled = Sqp::new(scaled_ocp, converged_settings(false))
+        .unwrap()
         .solve(&input)
         .unwrap();
     for rep in [&plain, &scaled] {
@@ -248,7 +250,7 @@ fn python() -> std::path::PathBuf {
 fn reactor_optimum_agrees_with_casadi_ipopt() {
     use std::io::Write;
     let case = ReactorCase::standard();
-    let mut sqp = Sqp::new(case.ocp(), converged_settings(true));
+    let mut sqp = Sqp::new(case.ocp(), converged_settings(true)).unwrap();
     let rep = sqp.solve(&case.input(&case.x0, case.u_prev, 0)).unwrap();
     assert_eq!(rep.status, SolveStatus::Converged);
 
