@@ -31,8 +31,8 @@ pub use problem::{
 pub use qp::{ClarabelQp, CscMatrix, QpData, QpError, QpSolution, QpSolver, QpStatus};
 pub use sqp::{
     compare_qp_paths, ConvergenceTest, FailureKind, HessianOptions, KktResidual, Mode, NextCall,
-    Plan, QpComparison, SolveReport, SolveStats, SolveStatus, Sqp, SqpSettings, SqpSettingsError,
-    StepCorrection, CONTROLLER_QP_TOL,
+    Plan, QpComparison, QpPath, SolveReport, SolveStats, SolveStatus, Sqp, SqpSettings,
+    SqpSettingsError, StepCorrection, UnknownQpPath, CONTROLLER_QP_TOL,
 };
 
 /// A real scalar or a (hyper-)dual number over `f64`: every model and cost of the engine is

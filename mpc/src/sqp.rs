@@ -66,7 +66,8 @@ pub use report::{
     ConvergenceTest, FailureKind, KktResidual, NextCall, Plan, SolveReport, SolveStats, SolveStatus,
 };
 pub use settings::{
-    HessianOptions, Mode, SqpSettings, SqpSettingsError, StepCorrection, CONTROLLER_QP_TOL,
+    HessianOptions, Mode, QpPath, SqpSettings, SqpSettingsError, StepCorrection, UnknownQpPath,
+    CONTROLLER_QP_TOL,
 };
 
 /// An initial guess set by the caller for the next call.
@@ -107,6 +108,8 @@ pub struct Sqp<D, O, S = ClarabelQp> {
     same_sample: bool,
     calls: usize,
     fallbacks: usize,
+    /// QPs the condensed path did not solve (sent to the sparse backend), over every call.
+    qp_fallbacks: usize,
 }
 
 impl<D, O, S> std::fmt::Debug for Sqp<D, O, S> {
@@ -191,6 +194,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             same_sample: false,
             calls: 0,
             fallbacks: 0,
+            qp_fallbacks: 0,
         })
     }
 
@@ -219,6 +223,12 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// Number of calls that fell back to the shifted previous plan.
     pub fn fallbacks(&self) -> usize {
         self.fallbacks
+    }
+    /// Number of QPs over every call so far that the condensed path ([`QpPath::Condensed`]) did
+    /// not solve and sent to the sparse backend (each call's own in
+    /// [`SolveStats::qp_fallbacks`]).
+    pub fn qp_fallbacks(&self) -> usize {
+        self.qp_fallbacks
     }
     /// The QP of the last iteration (for diagnostics and tests).
     pub fn last_qp(&self) -> Option<&QpData> {
@@ -507,7 +517,7 @@ pub fn compare_qp_paths<D: DiscreteDynamics, O: Objective>(
     let mut sqp = Sqp::new(
         ocp,
         SqpSettings {
-            condensed: true,
+            qp_path: QpPath::Condensed,
             ..settings
         },
     )?;
