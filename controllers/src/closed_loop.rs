@@ -77,9 +77,10 @@ pub const UPPER_ITERATIONS_METRIC: &str = "upper sqp_iterations";
 pub const UPPER_CONVERGED_METRIC: &str = "upper converged";
 
 /// The [`Decision::metrics`] entry with the QPs of this call, over every MPC of the controller,
-/// that the engine's condensed path did not solve and sent to clarabel (always 0 on the sparse
-/// path). Reported by the controllers' own [`Controller::act`]; the public steps that the
-/// federation runs in separate processes do not report it.
+/// that the engine's condensed path did not solve and sent to clarabel. Reported by the
+/// controllers' own [`Controller::act`] when an MPC of theirs is on the condensed path (absent
+/// on the sparse path, so that its CSV columns stay those of the federation, whose public steps
+/// do not report it).
 pub const QP_FALLBACKS_METRIC: &str = "qp_fallbacks";
 
 /// Whether `agent` (a name in [`Decision::solve_times`]) plans at the slow sample: P1's slow

@@ -327,6 +327,12 @@ fn condensed_path_fallbacks_reach_the_runs_statistics() {
         duration,
     );
     assert_eq!(harness::results::qp_fallbacks(&sparse), 0);
+    // On the sparse path the metric is absent (the CSV keeps the federation's columns).
+    assert!(sparse.records.iter().all(|r| r
+        .decision
+        .metrics
+        .iter()
+        .all(|(n, _)| n != controllers::closed_loop::QP_FALLBACKS_METRIC)));
 }
 
 /// `ies run --qp-path condensed` records the path in study.json (and so in settings.json) and

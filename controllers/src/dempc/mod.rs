@@ -43,7 +43,7 @@ use call::{stages, CallBuilder, Stage};
 use fast::{fast_ocp, fast_sqp_settings, fast_subsystems};
 use fast::{stage_bounds, FastObjective};
 use mpc::problem::{ProblemError, Rk4, StageInput};
-use mpc::{NextCall, Plan, Sqp};
+use mpc::{NextCall, Plan, QpPath, Sqp};
 pub use settings::{DempcSettings, Exchange, Termination, PAPER_SQP_MAX_ITER};
 use slow::{slow_ocp, slow_sqp_settings};
 use slow::{slow_stage_params, SlowModel, SlowObjective, Y_SP};
@@ -621,10 +621,12 @@ impl Controller for Dempc {
             }
         }
         let (action, mut decision) = self.finish_sample(m, &slow, slow_solve, it);
-        let new = self.qp_fallbacks() - qp_fallbacks;
-        decision
-            .metrics
-            .push((QP_FALLBACKS_METRIC.into(), new as f64));
+        if self.settings.qp_path == QpPath::Condensed {
+            let new = self.qp_fallbacks() - qp_fallbacks;
+            decision
+                .metrics
+                .push((QP_FALLBACKS_METRIC.into(), new as f64));
+        }
         Ok((action, decision))
     }
 }

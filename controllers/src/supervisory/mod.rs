@@ -398,10 +398,13 @@ impl Controller for Supervisory {
             .map(|i| self.lower_sample(i, m))
             .collect::<Result<Vec<_>, _>>()?;
         let (action, mut decision) = self.finish_sample(m, upper, &lowers)?;
-        let new = self.qp_fallbacks() - qp_fallbacks;
-        decision
-            .metrics
-            .push((QP_FALLBACKS_METRIC.into(), new as f64));
+        let s = &self.settings;
+        if [s.upper_sqp.qp_path, s.lower_sqp.qp_path].contains(&QpPath::Condensed) {
+            let new = self.qp_fallbacks() - qp_fallbacks;
+            decision
+                .metrics
+                .push((QP_FALLBACKS_METRIC.into(), new as f64));
+        }
         Ok((action, decision))
     }
 }
