@@ -78,7 +78,7 @@ pub struct AgentSummary {
     pub samples: u64,
     /// Coordination rounds run (fast agents).
     pub rounds: u64,
-    /// Fallbacks counted for late messages ([`crate::late`]).
+    /// Fallbacks counted for late messages (module `late`).
     pub late: u64,
 }
 
@@ -144,6 +144,18 @@ pub(crate) fn garbage(run: &Run, clock: &Clock, t: f64) -> bool {
     run.fault
         .is_some_and(|f| f.strikes(FaultKind::Garbage, t - clock.t0, clock.step))
 }
+/// Whether `run`'s fault makes its message of the sample at `t` late.
+pub(crate) fn late(run: &Run, clock: &Clock, t: f64) -> bool {
+    run.fault
+        .is_some_and(|f| f.strikes(FaultKind::Late, t - clock.t0, clock.step))
+}
+
+/// The HELICS time at which a late message of sample `k` is sent: after the slot of round 0,
+/// where the fast agents read the slow EMPC's decision and the trackers the upper plan, and
+/// after the slot of round 1, where the first tracker reads the others' steps.
+pub(crate) fn late_slot(clock: &Clock, k: u64) -> f64 {
+    clock.round(k, 2)
+}
 
 /// A slow-rate agent's solve at `t` on the measurement, encoded as the message it publishes (the
 /// receiving federate names a protocol error).
@@ -197,8 +209,8 @@ pub(crate) fn slow_rate_loop<C>(
         } else {
             bytes
         };
-        if crate::late::late(run, clock, t) {
-            fed.request_time(crate::late::late_slot(clock, k))?;
+        if late(run, clock, t) {
+            fed.request_time(late_slot(clock, k))?;
         }
         fed.send(out, &bytes)?;
         summary.samples += 1;

@@ -18,26 +18,11 @@
 //!
 //! The `late` fault ([`crate::fault`]) makes a federate send one message after its slot: a fast
 //! agent skips its round-0 trajectory; the slow EMPC, the upper layer and a lower tracker send
-//! theirs one slot after the receivers read it ([`late_slot`]).
+//! theirs one slot after the receivers read it ([`crate::agent_io::late_slot`]).
 
-use crate::agent_io::{of_sample, protocol, wire, FederateError, Run};
-use crate::clock::Clock;
-use crate::fault::FaultKind;
+use crate::agent_io::{of_sample, protocol, wire, FederateError};
 use crate::helics::{Federate, InputId};
 use crate::wire::WireError;
-
-/// Whether `run`'s fault makes its message of the sample at `t` late.
-pub(crate) fn late(run: &Run, clock: &Clock, t: f64) -> bool {
-    run.fault
-        .is_some_and(|f| f.strikes(FaultKind::Late, t - clock.t0, clock.step))
-}
-
-/// The HELICS time at which a late message of sample `k` is sent: after the slot of round 0,
-/// where the fast agents read the slow EMPC's decision and the trackers the upper plan, and
-/// after the slot of round 1, where the first tracker reads the others' steps.
-pub(crate) fn late_slot(clock: &Clock, k: u64) -> f64 {
-    clock.round(k, 2)
-}
 
 /// The messages of a sender at its own, slower rate (P1's slow EMPC, the baselines' upper
 /// layer), as each receiver reads them at the samples where one is due, and the one that was

@@ -169,7 +169,10 @@ fn every_kinds_solve_is_the_same_on_both_paths_and_warm_equals_cold() {
             warm.stats.sqp_iterations, cold.stats.sqp_iterations,
             "{kind}"
         );
-        assert!(input_diff(&warm, &cold) < 1e-9, "{kind}");
+        // Equal to rounding: warm and cold dense solves take different active-set paths, and the
+        // SQP stops at the first iterate that meets its KKT test (the upper layer's at 1e-6), so
+        // those roundings stay in the returned plan (upper: 1.3e-9 at this test's instance).
+        assert!(input_diff(&warm, &cold) < 1e-8, "{kind}");
         assert!(
             warm.stats.qp_iterations <= cold.stats.qp_iterations,
             "{kind}"

@@ -31,10 +31,11 @@ use crate::agent_io::{
     garbage, measurement, protocol, send_action, slow_rate_loop, wire, AgentSummary, FederateError,
     Run, SlowRateAgent,
 };
+use crate::agent_io::{late, late_slot};
 use crate::clock::Clock;
 use crate::fault::GARBAGE;
 use crate::helics::{Federate, InputId};
-use crate::late::{late, late_slot, SlowRateInput};
+use crate::late::SlowRateInput;
 use crate::role::Role;
 
 use messages::{LowerMsg, PlanMsg};
