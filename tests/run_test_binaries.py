@@ -124,14 +124,16 @@ def main() -> int:
     took: dict[str, float] = {}
     start_all = time.monotonic()
 
+    def one_at_a_time(b: Binary) -> bool:
+        return bool(serial and serial.search(f"{b.package}/{b.target}"))
+
     def next_binary() -> Binary | None:
         nonlocal serial_busy
         with lock:
             for i, b in enumerate(pending):
-                one_at_a_time = bool(serial and serial.search(f"{b.package}/{b.target}"))
-                if one_at_a_time and serial_busy:
-                    continue
-                if one_at_a_time:
+                if one_at_a_time(b):
+                    if serial_busy:
+                        continue
                     serial_busy = True
                 return pending.pop(i)
             return None
@@ -150,7 +152,7 @@ def main() -> int:
         )
         seconds = time.monotonic() - started
         with lock:
-            if serial and serial.search(f"{b.package}/{b.target}"):
+            if one_at_a_time(b):
                 serial_busy = False
             took[b.label] = seconds
             status = "ok" if proc.returncode == 0 else f"FAILED (exit {proc.returncode})"

@@ -211,11 +211,7 @@ pub fn create_dir(dir: &Path) -> Result<(), OutError> {
 
 /// Whether `dir` is missing or an empty folder.
 fn is_empty(dir: &Path) -> Result<bool, OutError> {
-    match fs::read_dir(dir) {
-        Ok(mut entries) => Ok(entries.next().is_none()),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(true),
-        Err(e) => Err(io_err(dir)(e)),
-    }
+    Ok(entries_of(dir)?.is_empty())
 }
 
 /// An explicit `--out`: created if missing, refused if it holds anything (unless `force`: then
