@@ -62,7 +62,7 @@ def ies_bin() -> pathlib.Path:
 
 @pytest.fixture(scope="session")
 def ies_fmu() -> pathlib.Path:
-    """`target/fmu/ies.fmu`, built and packed by `cargo xtask fmu` (release cdylib)."""
+    """`target/fmu/ies.fmu`, built and packed by `cargo xtask fmu` (in the profile IES_FMU_PROFILE names, else release)."""
     subprocess.run(["cargo", "xtask", "fmu"], cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
     path = _target_dir() / "fmu" / "ies.fmu"
     assert path.is_file(), f"cargo xtask fmu did not produce {path}"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The project's one test command: sets up everything on a fresh machine and runs every check.
 #   bash tests/run-all.sh
-# Steps: system packages (cmake, libclang-dev, fontconfig, a font, chromium; HiGHS built once),
+# Steps: system packages (libclang-dev, libzstd-dev, fontconfig, a font, chromium; HiGHS's library),
 # with a Python virtual environment of the independent FMI tools (tests/requirements.txt) made
 # beside them; the formatting gate; the FMU (target/fmu/ies.fmu); one build of every Rust target
 # with clippy's lints (-D warnings); the Rust test binaries two at a time and the doc tests; then
@@ -50,13 +50,20 @@ export PATH="$venv/bin:$PATH"
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
-step "FMU (cargo xtask fmu)"
+# Both FMUs (this one and the fault-injection FMU a test builds) in the test profile: their
+# dependencies (nalgebra, num-dual, quick-xml, ...) are then the test build's own, compiled once
+# at its settings, instead of once more at release settings.
+export IES_FMU_PROFILE=test
+step "FMU (cargo xtask fmu, test profile)"
 cargo xtask fmu
 export IES_FMU="${CARGO_TARGET_DIR:-$root/target}/fmu/ies.fmu"
 # One build of every test target, with fmi-import's `fmi-crate` feature: its test runs the same
 # FMUs through the `fmi` crate, a second and independent importer. (Built in the same cargo run as
 # the rest, the `fmi` crate compiles beside the workspace instead of in a second build after it.)
 features=(--features fmi-import/fmi-crate)
+# That crate's zip links the system's zstd (libzstd-dev, tests/setup-system.sh) instead of
+# compiling zstd's C sources, about a minute of one core.
+export ZSTD_SYS_USE_PKG_CONFIG=1
 # Clippy's lints in the same build: what `cargo clippy --workspace --all-targets -- -D warnings`
 # does is run clippy-driver in place of rustc on the workspace's crates (a check build). Here it
 # runs in the test build of every target, so the dependencies compile once instead of once more

@@ -6,6 +6,10 @@
 //!   `modelDescription/modelDescription.xml`. Prints the path of the FMU. With
 //!   `--fault-injection` it builds the test binary instead (cargo feature `fault-injection` of
 //!   fmu-plant, see `fmu-plant/src/fault.rs`) and packs `<target>/fmu/ies-fault-injection.fmu`.
+//!   `--profile NAME` (or the environment variable `IES_FMU_PROFILE`) builds in another cargo
+//!   profile: the test command builds both FMUs in the `test` profile, so that the FMU shares
+//!   its compiled dependencies with the test build instead of compiling them once more at
+//!   release settings. The model is the same; only the optimization level differs.
 //! * `cargo xtask bench-fmu` builds the FMU, then times a 24 h simulation at 5 s communication
 //!   steps driven in-process through the C ABI (libloading) and, if the project's Python
 //!   environment exists, driven by fmpy (`tests/fmu/bench_fmpy.py`). Prints the wall times.
@@ -28,11 +32,14 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Build the cdylib (release) and pack target/fmu/ies.fmu; regenerate modelDescription/.
+    /// Build the cdylib (release unless --profile) and pack target/fmu/ies.fmu; regenerate modelDescription/.
     Fmu {
         /// Build the fault-injection test FMU target/fmu/ies-fault-injection.fmu instead.
         #[arg(long)]
         fault_injection: bool,
+        /// Cargo profile of the build [default: $IES_FMU_PROFILE, else release].
+        #[arg(long)]
+        profile: Option<String>,
     },
     /// Build the FMU and time a 24 h simulation at 5 s steps (Rust in-process and fmpy).
     BenchFmu {
@@ -44,6 +51,11 @@ enum Cmd {
         step: f64,
     },
 }
+
+/// The environment variable that names the cargo profile of `cargo xtask fmu`.
+const PROFILE_VAR: &str = "IES_FMU_PROFILE";
+/// The profile of the FMU users build.
+const RELEASE: &str = "release";
 
 /// Errors of the xtask commands.
 #[derive(Debug, thiserror::Error)]
@@ -107,17 +119,23 @@ pub fn cargo() -> Command {
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Cmd::Fmu { fault_injection } => {
+        Cmd::Fmu {
+            fault_injection,
+            profile,
+        } => {
             let build = if fault_injection {
                 Build::FaultInjection
             } else {
                 Build::Production
             };
-            pack::build_fmu(build).map(|fmu| println!("{}", fmu.display()))
+            let profile = profile
+                .or_else(|| std::env::var(PROFILE_VAR).ok().filter(|p| !p.is_empty()))
+                .unwrap_or_else(|| RELEASE.to_owned());
+            pack::build_fmu(build, &profile).map(|fmu| println!("{}", fmu.display()))
         }
-        Cmd::BenchFmu { stop_time, step } => {
-            pack::build_fmu(Build::Production).and_then(|fmu| bench::run(&fmu, stop_time, step))
-        }
+        // The benchmark times the FMU as users get it: always the release build.
+        Cmd::BenchFmu { stop_time, step } => pack::build_fmu(Build::Production, RELEASE)
+            .and_then(|fmu| bench::run(&fmu, stop_time, step)),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -11,12 +11,13 @@ use zip::{CompressionMethod, DateTime, ZipWriter};
 
 use crate::{cargo, io_at, workspace_root, XtaskError};
 
-/// Builds `fmu-plant` in release mode (with the feature `fault-injection` for that build)
-/// and returns the path of the shared library.
-pub fn build_cdylib(build: Build) -> Result<PathBuf, XtaskError> {
+/// Builds `fmu-plant` in the cargo profile `profile` (with the feature `fault-injection` for
+/// that build) and returns the path of the shared library.
+pub fn build_cdylib(build: Build, profile: &str) -> Result<PathBuf, XtaskError> {
     let mut args = vec![
         "build",
-        "--release",
+        "--profile",
+        profile,
         "-p",
         "fmu-plant",
         "--lib",
@@ -70,7 +71,8 @@ pub fn build_cdylib(build: Build) -> Result<PathBuf, XtaskError> {
     })
 }
 
-/// `<target>/fmu`, next to `<target>/release` of the shared library.
+/// `<target>/fmu`, next to the profile's folder (`<target>/release`, `<target>/debug`) of the
+/// shared library.
 fn fmu_dir(so: &Path) -> PathBuf {
     so.parent()
         .and_then(Path::parent)
@@ -80,8 +82,8 @@ fn fmu_dir(so: &Path) -> PathBuf {
 
 /// `cargo xtask fmu [--fault-injection]`: packs `<target>/fmu/ies.fmu` (and regenerates the
 /// committed `modelDescription/`), or the test build `<target>/fmu/ies-fault-injection.fmu`.
-pub fn build_fmu(build: Build) -> Result<PathBuf, XtaskError> {
-    let so = build_cdylib(build)?;
+pub fn build_fmu(build: Build, profile: &str) -> Result<PathBuf, XtaskError> {
+    let so = build_cdylib(build, profile)?;
     let iface = Interface::for_build(build)?;
     let xml = model_description_xml(&iface)?;
     let html = documentation_html(&iface);
@@ -93,15 +95,14 @@ pub fn build_fmu(build: Build) -> Result<PathBuf, XtaskError> {
         if let Some(dir) = committed.parent() {
             std::fs::create_dir_all(dir).map_err(io_at(dir))?;
         }
-        std::fs::write(&committed, &xml).map_err(io_at(&committed))?;
+        replace_file(&committed, xml.as_bytes())?;
     }
 
     let binary = std::fs::read(&so).map_err(io_at(&so))?;
     let dir = fmu_dir(&so);
     std::fs::create_dir_all(&dir).map_err(io_at(&dir))?;
     let fmu = dir.join(format!("{}.fmu", build.fmu_stem()));
-    let file = std::fs::File::create(&fmu).map_err(io_at(&fmu))?;
-    let mut zip = ZipWriter::new(file);
+    let mut zip = ZipWriter::new(std::io::Cursor::new(Vec::new()));
     // Fixed timestamps: the archive depends only on its contents.
     let options = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
@@ -116,6 +117,28 @@ pub fn build_fmu(build: Build) -> Result<PathBuf, XtaskError> {
         zip.start_file(name, options)?;
         zip.write_all(bytes).map_err(io_at(&fmu))?;
     }
-    zip.finish()?;
+    let archive = zip.finish()?.into_inner();
+    replace_file(&fmu, &archive)?;
     Ok(fmu)
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that
+/// a program reading `path` meanwhile (a test of a concurrent run, an importer) sees the old
+/// file or the new one, never a part; a file that already holds `bytes` is left alone.
+fn replace_file(path: &Path, bytes: &[u8]) -> Result<(), XtaskError> {
+    if std::fs::read(path).is_ok_and(|old| old == bytes) {
+        return Ok(());
+    }
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(io_at(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        XtaskError::Io {
+            path: path.to_owned(),
+            source,
+        }
+    })
 }
