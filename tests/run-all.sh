@@ -18,8 +18,8 @@ step() {
     echo "== $*"
 }
 
-# The Python environment downloads while the system packages install and HiGHS compiles: it
-# needs only python3 (the machine's), the other two need no Python packages.
+# The Python environment downloads while the system packages and HiGHS install: it needs only
+# python3 (the machine's), the other two need no Python packages.
 venv="$root/.venv"
 python_env() {
     if [[ ! -x "$venv/bin/python" ]]; then
@@ -34,10 +34,14 @@ python_env() {
 python_log=$(mktemp)
 python_env >"$python_log" 2>&1 &
 python_pid=$!
+# The crates download in the same way (the first build would otherwise wait for them).
+fetch_log=$(mktemp)
+cargo fetch --locked --target "$(rustc -vV | sed -n 's/^host: //p')" >"$fetch_log" 2>&1 &
+fetch_pid=$!
 
 step "system packages (tests/setup-system.sh; the Python environment beside it)"
 bash "$root/tests/setup-system.sh"
-step "Python environment (tests/requirements.txt): waiting for it"
+step "Python environment (tests/requirements.txt) and the crates (cargo fetch): waiting for them"
 if ! wait "$python_pid"; then
     cat "$python_log" >&2
     echo "run-all: the Python environment (tests/requirements.txt) failed" >&2
@@ -45,6 +49,12 @@ if ! wait "$python_pid"; then
 fi
 cat "$python_log"
 rm -f "$python_log"
+if ! wait "$fetch_pid"; then
+    cat "$fetch_log" >&2
+    echo "run-all: cargo fetch --locked failed" >&2
+    exit 1
+fi
+rm -f "$fetch_log"
 export IES_PYTHON="$venv/bin/python"
 export PATH="$venv/bin:$PATH"
 
