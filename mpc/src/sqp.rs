@@ -364,7 +364,9 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         };
         let fallback_w = w.clone();
         let mut mu = 1.0;
-        let mut merit = self.merit(&w, input, mu);
+        // The merit's parts at the iterate, kept with it (one simulation of the stages per point).
+        let mut parts = self.merit_parts(&w, input);
+        let mut merit = parts.merit(mu);
         let merit_start = merit;
         // Real-time iteration needs a previous plan to warm start from; without one, converge.
         let mode = match self.settings.mode {
@@ -431,9 +433,9 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             let ymax = self.largest_multiplier(input, &sol.y);
             if mu < 1.1 * ymax {
                 mu = 2.0 * ymax;
-                merit = self.merit(&w, input, mu);
+                merit = parts.merit(mu);
             }
-            let infeas = self.infeasibility(&w, input);
+            let infeas = parts.infeasibility();
             let qd: f64 = self
                 .qp
                 .as_ref()
@@ -453,6 +455,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     stats.merit_steps.push((merit, accepted.merit));
                     w = accepted.w;
                     merit = accepted.merit;
+                    parts = accepted.parts;
                     let (nl, ny) = (lam.len(), self.layout.nx);
                     for (l, y) in lam.iter_mut().zip(&sol.y[ny..ny + nl]) {
                         *l += accepted.alpha * (y - *l);
@@ -472,7 +475,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     }
                 }
             }
-            if mode == Mode::Converged && self.converged(small, &w, input) {
+            if mode == Mode::Converged && self.converged(small, parts.infeasibility()) {
                 status = SolveStatus::Converged;
                 stats.converged_by = Some(ConvergenceTest::Step);
                 break;
@@ -484,7 +487,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             // The shifted previous plan, re-simulated from the measurement so it is consistent.
             lam = self.shifted_multipliers();
             let w_fb = self.simulate_from(&fallback_w, input);
-            merit = self.merit(&w_fb, input, mu);
+            parts = self.merit_parts(&w_fb, input);
+            merit = parts.merit(mu);
             if let Some(c) = self.condensed.as_mut() {
                 c.reset();
             }
@@ -493,7 +497,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             w
         };
         stats.merit = (merit_start, merit);
-        let plan = self.plan(&w_out, input);
+        let plan = self.plan_with(&w_out, &parts);
         self.w = Some(w_out);
         self.lam = lam;
         stats.total_time = start.elapsed().as_secs_f64();

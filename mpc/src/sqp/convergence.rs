@@ -12,7 +12,7 @@
 
 use super::report::{ConvergenceTest, KktResidual, SolveStatus};
 use super::Sqp;
-use crate::problem::{DiscreteDynamics, Objective, StageInput};
+use crate::problem::{DiscreteDynamics, Objective};
 use crate::qp::QpSolver;
 
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
@@ -40,7 +40,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// scale); both over `1 + max_j s_j |q_j|`, the objective's gradient in the same
     /// magnitudes, states and inputs only (a slack's gradient is the penalty weight, which
     /// says nothing of the objective's size). The infeasibility is the merit's
-    /// ([`Self::infeasibility`]), read from the QP's right-hand side (the defects and the
+    /// ([`MeritParts::infeasibility`](super::merit::MeritParts::infeasibility)), read from the QP's right-hand side (the defects and the
     /// inequalities' slacks over their rows' scales) rather than simulated again. `None` before
     /// the first assembly.
     pub(super) fn kkt_residual(&self, y: &[f64]) -> Option<KktResidual> {
@@ -81,9 +81,10 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             && kkt.infeasibility <= s.tol_feas
     }
 
-    /// Converged by the step test: a small step and constraints met to `tol_feas` at `w`.
-    pub(super) fn converged(&self, small: bool, w: &[f64], input: &StageInput) -> bool {
-        small && self.infeasibility(w, input) <= self.settings.tol_feas
+    /// Converged by the step test: a small step and constraints met to `tol_feas` at the
+    /// point (whose infeasibility is `infeas`).
+    pub(super) fn converged(&self, small: bool, infeas: f64) -> bool {
+        small && infeas <= self.settings.tol_feas
     }
 
     /// The status of a call whose step the line search rejected, and the test that ended it

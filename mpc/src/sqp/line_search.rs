@@ -3,6 +3,7 @@
 //! the test may first be corrected ([`StepCorrection`]) before the search backtracks.
 
 use super::linearize::Linearization;
+use super::merit::MeritParts;
 use super::settings::StepCorrection;
 use super::{SolveStats, Sqp};
 use crate::problem::{DiscreteDynamics, Objective, StageInput};
@@ -14,6 +15,8 @@ pub(super) struct Accepted {
     pub w: Vec<f64>,
     /// Its merit.
     pub merit: f64,
+    /// The merit's parts there.
+    pub parts: MeritParts,
     /// The step length.
     pub alpha: f64,
 }
@@ -36,12 +39,12 @@ pub(super) struct Search<'a> {
 
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// The point `w + alpha d` with its inputs kept inside their bounds (a step onto an input
-    /// bound lands on it up to rounding), and its merit at `mu`.
-    fn trial(&self, s: &Search<'_>, input: &StageInput, alpha: f64) -> (Vec<f64>, f64) {
+    /// bound lands on it up to rounding), its merit's parts and its merit at `mu`.
+    fn trial(&self, s: &Search<'_>, input: &StageInput, alpha: f64) -> (Vec<f64>, MeritParts, f64) {
         let mut trial: Vec<f64> = s.w.iter().zip(s.d).map(|(a, b)| a + alpha * b).collect();
         self.clamp_inputs(&mut trial, input);
-        let m = self.merit(&trial, input, s.mu);
-        (trial, m)
+        let parts = self.merit_parts(&trial, input);
+        (trial, parts, parts.merit(s.mu))
     }
 
     /// Whether merit `m` after a step of length `alpha` passes the Armijo test.
@@ -59,32 +62,36 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         input: &StageInput,
         stats: &mut SolveStats,
     ) -> Option<Accepted> {
-        let (full, m) = self.trial(s, input, 1.0);
+        let (full, parts, m) = self.trial(s, input, 1.0);
         if self.sufficient(s, 1.0, m) {
             return Some(Accepted {
                 w: full,
                 merit: m,
+                parts,
                 alpha: 1.0,
             });
         }
         if let Some(corrected) = self.corrected(s, &full, input, stats) {
-            let m = self.merit(&corrected, input, s.mu);
+            let parts = self.merit_parts(&corrected, input);
+            let m = parts.merit(s.mu);
             if self.sufficient(s, 1.0, m) {
                 stats.corrections += 1;
                 return Some(Accepted {
                     w: corrected,
                     merit: m,
+                    parts,
                     alpha: 1.0,
                 });
             }
         }
         let mut alpha = self.settings.backtrack;
         while alpha >= self.settings.min_alpha {
-            let (trial, m) = self.trial(s, input, alpha);
+            let (trial, parts, m) = self.trial(s, input, alpha);
             if self.sufficient(s, alpha, m) {
                 return Some(Accepted {
                     w: trial,
                     merit: m,
+                    parts,
                     alpha,
                 });
             }

@@ -104,26 +104,32 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         sum
     }
 
-    /// L1 violation of all constraints at `w`, in typical magnitudes.
-    pub(super) fn infeasibility(&self, w: &[f64], input: &StageInput) -> f64 {
+    /// L1 violation of the linear rows (bounds, rate limits, soft bounds) at `w`, in typical
+    /// magnitudes.
+    fn linear_violation(&self, w: &[f64], input: &StageInput) -> f64 {
         let mut lin = 0.0;
         self.for_each_linear_row(input, |row, rhs| {
             let lhs: f64 = row.iter().map(|&(c, a)| a * w[c]).sum();
             lin += (lhs - rhs).max(0.0) / self.w_scale[row[0].0];
         });
-        self.defect(w, input) + lin
+        lin
     }
 
-    pub(super) fn merit(&self, w: &[f64], input: &StageInput, mu: f64) -> f64 {
-        let m = self.objective(w, input) + mu * self.infeasibility(w, input);
-        if m.is_nan() {
-            f64::INFINITY
-        } else {
-            m
+    /// The merit's parts at `w`: one simulation of the stages, reused at every penalty.
+    pub(super) fn merit_parts(&self, w: &[f64], input: &StageInput) -> MeritParts {
+        MeritParts {
+            objective: self.objective(w, input),
+            defect: self.defect(w, input),
+            linear: self.linear_violation(w, input),
         }
     }
 
     pub(super) fn plan(&self, w: &[f64], input: &StageInput) -> Plan {
+        self.plan_with(w, &self.merit_parts(w, input))
+    }
+
+    /// The plan at `w` with the cost and defect already known there.
+    pub(super) fn plan_with(&self, w: &[f64], parts: &MeritParts) -> Plan {
         let l = self.layout;
         let n = self.ocp.horizon;
         Plan {
@@ -136,8 +142,37 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             slack: (1..=n)
                 .map(|k| w[l.is(k)..l.is(k) + l.ns].to_vec())
                 .collect(),
-            cost: self.objective(w, input),
-            defect: self.defect(w, input),
+            cost: parts.objective,
+            defect: parts.defect,
+        }
+    }
+}
+
+/// What the merit of one point is made of, so that a new penalty, the infeasibility of the
+/// convergence tests and the plan's cost and defect need no second simulation of its stages.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct MeritParts {
+    /// The objective ([`Sqp::objective`]).
+    pub objective: f64,
+    /// The dynamics defects ([`Sqp::defect`]).
+    pub defect: f64,
+    /// The linear rows' violation.
+    pub linear: f64,
+}
+
+impl MeritParts {
+    /// The L1 violation of all constraints, in typical magnitudes.
+    pub fn infeasibility(&self) -> f64 {
+        self.defect + self.linear
+    }
+
+    /// The merit at penalty `mu` (infinite where it is not a number).
+    pub fn merit(&self, mu: f64) -> f64 {
+        let m = self.objective + mu * self.infeasibility();
+        if m.is_nan() {
+            f64::INFINITY
+        } else {
+            m
         }
     }
 }
