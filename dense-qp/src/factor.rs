@@ -93,9 +93,7 @@ impl Factorization {
         let mut normals = DMatrix::<f64>::zeros(n, n + m);
         normals.columns_mut(0, n).fill_with_identity();
         normals.columns_mut(n, m).copy_from(&a.transpose());
-        if !l.solve_lower_triangular_mut(&mut normals) {
-            return Err(QpError::NotPositiveDefinite);
-        }
+        forward_substitute(&l, &mut normals);
         let norm2 = (0..n + m)
             .map(|c| normals.column(c).norm_squared())
             .collect();
@@ -207,6 +205,38 @@ impl Factorization {
     }
 }
 
+/// `B <- L^{-1} B` for a lower-triangular `L` with a positive diagonal, column by column, with
+/// the same operations as nalgebra's `solve_lower_triangular_mut` but none on zeros: an entry of
+/// `B` that is zero when its turn comes (the identity's columns above their one, the inputs'
+/// rows that a constraint does not reach) and the zeros of `L` below the last non-zero of each
+/// of its columns (a condensed MPC's `L` is block diagonal: the slacks' columns hold their
+/// diagonal only) are skipped. The result is the same up to the sign of zeros.
+fn forward_substitute(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
+    let n = l.nrows();
+    let ls = l.as_slice();
+    // The last row of each column of `L` that holds a non-zero below the diagonal.
+    let last: Vec<usize> = (0..n)
+        .map(|i| {
+            let col = &ls[i * n..(i + 1) * n];
+            (i + 1..n).rev().find(|&r| col[r] != 0.0).unwrap_or(i)
+        })
+        .collect();
+    for mut column in b.column_iter_mut() {
+        let x = column.as_mut_slice();
+        for i in 0..n {
+            if x[i] == 0.0 {
+                continue;
+            }
+            let col = &ls[i * n..(i + 1) * n];
+            let coeff = x[i] / col[i];
+            x[i] = coeff;
+            for r in i + 1..=last[i] {
+                x[r] += -coeff * col[r];
+            }
+        }
+    }
+}
+
 /// `a^T b` with four accumulators (lets the compiler vectorize; the order of the sum is fixed,
 /// so results are deterministic).
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -284,6 +314,37 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn forward_substitution_equals_nalgebras_on_a_block_diagonal_factor() {
+        // H = [[dense 3x3, 0], [0, diag]] with B holding identity columns and sparse rows.
+        let mut h = DMatrix::<f64>::zeros(5, 5);
+        let dense = [4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0];
+        for (k, v) in dense.iter().enumerate() {
+            h[(k / 3, k % 3)] = *v;
+        }
+        h[(3, 3)] = 0.01;
+        h[(4, 4)] = 0.02;
+        let l = Cholesky::new(h).unwrap().unpack();
+        let mut b = DMatrix::<f64>::zeros(5, 8);
+        b.columns_mut(0, 5).fill_with_identity();
+        let rows = [
+            [1.0, -2.0, 0.0, 1.0, 0.0],
+            [0.0, 0.3, 0.0, 0.0, -1.0],
+            [0.0; 5],
+        ];
+        for (j, r) in rows.iter().enumerate() {
+            for (i, v) in r.iter().enumerate() {
+                b[(i, 5 + j)] = *v;
+            }
+        }
+        let mut ours = b.clone();
+        forward_substitute(&l, &mut ours);
+        assert!(l.solve_lower_triangular_mut(&mut b));
+        for (p, q) in ours.iter().zip(b.iter()) {
+            assert_eq!(p, q);
+        }
     }
 
     #[test]

@@ -163,27 +163,27 @@ impl<M: ContinuousDynamics> DiscreteDynamics for Rk4<M> {
     fn step<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64], x_next: &mut [T]) {
         let nx = x.len();
         let h = self.dt / self.substeps as f64;
-        let zero = T::zero();
-        let mut k1 = vec![zero; nx];
-        let mut k2 = vec![zero; nx];
-        let mut k3 = vec![zero; nx];
-        let mut k4 = vec![zero; nx];
-        let mut xt = vec![zero; nx];
+        // One buffer for the four slopes and the trial point (one allocation per step).
+        let mut buffer = vec![T::zero(); 5 * nx];
+        let (k1, rest) = buffer.split_at_mut(nx);
+        let (k2, rest) = rest.split_at_mut(nx);
+        let (k3, rest) = rest.split_at_mut(nx);
+        let (k4, xt) = rest.split_at_mut(nx);
         x_next.copy_from_slice(x);
         for _ in 0..self.substeps {
-            self.model.rhs(x_next, u, p, &mut k1);
+            self.model.rhs(x_next, u, p, k1);
             for i in 0..nx {
                 xt[i] = x_next[i] + k1[i] * (0.5 * h);
             }
-            self.model.rhs(&xt, u, p, &mut k2);
+            self.model.rhs(xt, u, p, k2);
             for i in 0..nx {
                 xt[i] = x_next[i] + k2[i] * (0.5 * h);
             }
-            self.model.rhs(&xt, u, p, &mut k3);
+            self.model.rhs(xt, u, p, k3);
             for i in 0..nx {
                 xt[i] = x_next[i] + k3[i] * h;
             }
-            self.model.rhs(&xt, u, p, &mut k4);
+            self.model.rhs(xt, u, p, k4);
             for i in 0..nx {
                 x_next[i] += (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (h / 6.0);
             }
