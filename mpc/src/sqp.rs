@@ -364,8 +364,16 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         };
         let fallback_w = w.clone();
         let mut mu = 1.0;
+        // The start point's linearization, made before the loop so that its merit reads the
+        // stages' F(x_k, u_k) from it rather than simulating them again.
+        let t_lin = Instant::now();
+        let mut first_lin = self.linearize(&w, input, &lam);
+        stats.linearize_time += t_lin.elapsed().as_secs_f64();
         // The merit's parts at the iterate, kept with it (one simulation of the stages per point).
-        let mut parts = self.merit_parts(&w, input);
+        let mut parts = match &first_lin {
+            Some(lin) => self.merit_parts_linearized(&w, input, &lin.f),
+            None => self.merit_parts(&w, input),
+        };
         let mut merit = parts.merit(mu);
         let merit_start = merit;
         // Real-time iteration needs a previous plan to warm start from; without one, converge.
@@ -385,7 +393,12 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let mut qp_y: Option<Vec<f64>> = None;
         for iteration in 0..iterations {
             let t_lin = Instant::now();
-            let Some(lin) = self.linearize(&w, input, &lam) else {
+            let lin = match first_lin.take() {
+                Some(lin) => Some(lin),
+                None if iteration == 0 => None,
+                None => self.linearize(&w, input, &lam),
+            };
+            let Some(lin) = lin else {
                 status = SolveStatus::Fallback(FailureKind::NonFinite);
                 break;
             };

@@ -76,6 +76,25 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// L1 norm of the dynamics defects and of `x_0 - x_hat`, in typical magnitudes.
     pub(super) fn defect(&self, w: &[f64], input: &StageInput) -> f64 {
         let l = self.layout;
+        let ocp = &self.ocp;
+        self.defect_with(w, input, |k, xn| {
+            ocp.dynamics.step(
+                &w[l.ix(k)..l.ix(k) + l.nx],
+                &w[l.iu(k)..l.iu(k) + l.nu],
+                &input.params[k],
+                xn,
+            );
+        })
+    }
+
+    /// [`Self::defect`] with `F(x_k, u_k, p_k)` of stage `k` written by `next(k, out)`.
+    fn defect_with(
+        &self,
+        w: &[f64],
+        input: &StageInput,
+        next: impl Fn(usize, &mut [f64]) + Sync + Send,
+    ) -> f64 {
+        let l = self.layout;
         let xs = &self.ocp.x_scale;
         let mut sum: f64 = w[..l.nx]
             .iter()
@@ -83,21 +102,16 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             .zip(xs)
             .map(|((a, b), s)| (a - b).abs() / s)
             .sum();
-        let ocp = &self.ocp;
-        let stage_defects: Vec<f64> = per_stage(self.settings.parallel_stages, ocp.horizon, |k| {
-            let mut xn = vec![0.0; l.nx];
-            ocp.dynamics.step(
-                &w[l.ix(k)..l.ix(k) + l.nx],
-                &w[l.iu(k)..l.iu(k) + l.nu],
-                &input.params[k],
-                &mut xn,
-            );
-            xn.iter()
-                .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
-                .zip(xs)
-                .map(|((a, b), s)| (a - b).abs() / s)
-                .sum::<f64>()
-        });
+        let stage_defects: Vec<f64> =
+            per_stage(self.settings.parallel_stages, self.ocp.horizon, |k| {
+                let mut xn = vec![0.0; l.nx];
+                next(k, &mut xn);
+                xn.iter()
+                    .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
+                    .zip(xs)
+                    .map(|((a, b), s)| (a - b).abs() / s)
+                    .sum::<f64>()
+            });
         for d in stage_defects {
             sum += d;
         }
@@ -120,6 +134,21 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         MeritParts {
             objective: self.objective(w, input),
             defect: self.defect(w, input),
+            linear: self.linear_violation(w, input),
+        }
+    }
+
+    /// [`Self::merit_parts`] at a point whose stages' `F(x_k, u_k, p_k)` are known (`f`, the
+    /// values of its linearization): no simulation.
+    pub(super) fn merit_parts_linearized(
+        &self,
+        w: &[f64],
+        input: &StageInput,
+        f: &[Vec<f64>],
+    ) -> MeritParts {
+        MeritParts {
+            objective: self.objective(w, input),
+            defect: self.defect_with(w, input, |k, xn| xn.copy_from_slice(&f[k])),
             linear: self.linear_violation(w, input),
         }
     }
