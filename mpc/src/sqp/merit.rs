@@ -76,6 +76,25 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// L1 norm of the dynamics defects and of `x_0 - x_hat`, in typical magnitudes.
     pub(super) fn defect(&self, w: &[f64], input: &StageInput) -> f64 {
         let l = self.layout;
+        let ocp = &self.ocp;
+        self.defect_with(w, input, |k, xn| {
+            ocp.dynamics.step(
+                &w[l.ix(k)..l.ix(k) + l.nx],
+                &w[l.iu(k)..l.iu(k) + l.nu],
+                &input.params[k],
+                xn,
+            );
+        })
+    }
+
+    /// [`Self::defect`] with `F(x_k, u_k, p_k)` of stage `k` written by `next(k, out)`.
+    fn defect_with(
+        &self,
+        w: &[f64],
+        input: &StageInput,
+        next: impl Fn(usize, &mut [f64]) + Sync + Send,
+    ) -> f64 {
+        let l = self.layout;
         let xs = &self.ocp.x_scale;
         let mut sum: f64 = w[..l.nx]
             .iter()
@@ -83,47 +102,63 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             .zip(xs)
             .map(|((a, b), s)| (a - b).abs() / s)
             .sum();
-        let ocp = &self.ocp;
-        let stage_defects: Vec<f64> = per_stage(self.settings.parallel_stages, ocp.horizon, |k| {
-            let mut xn = vec![0.0; l.nx];
-            ocp.dynamics.step(
-                &w[l.ix(k)..l.ix(k) + l.nx],
-                &w[l.iu(k)..l.iu(k) + l.nu],
-                &input.params[k],
-                &mut xn,
-            );
-            xn.iter()
-                .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
-                .zip(xs)
-                .map(|((a, b), s)| (a - b).abs() / s)
-                .sum::<f64>()
-        });
+        let stage_defects: Vec<f64> =
+            per_stage(self.settings.parallel_stages, self.ocp.horizon, |k| {
+                let mut xn = vec![0.0; l.nx];
+                next(k, &mut xn);
+                xn.iter()
+                    .zip(&w[l.ix(k + 1)..l.ix(k + 1) + l.nx])
+                    .zip(xs)
+                    .map(|((a, b), s)| (a - b).abs() / s)
+                    .sum::<f64>()
+            });
         for d in stage_defects {
             sum += d;
         }
         sum
     }
 
-    /// L1 violation of all constraints at `w`, in typical magnitudes.
-    pub(super) fn infeasibility(&self, w: &[f64], input: &StageInput) -> f64 {
+    /// L1 violation of the linear rows (bounds, rate limits, soft bounds) at `w`, in typical
+    /// magnitudes.
+    fn linear_violation(&self, w: &[f64], input: &StageInput) -> f64 {
         let mut lin = 0.0;
         self.for_each_linear_row(input, |row, rhs| {
             let lhs: f64 = row.iter().map(|&(c, a)| a * w[c]).sum();
             lin += (lhs - rhs).max(0.0) / self.w_scale[row[0].0];
         });
-        self.defect(w, input) + lin
+        lin
     }
 
-    pub(super) fn merit(&self, w: &[f64], input: &StageInput, mu: f64) -> f64 {
-        let m = self.objective(w, input) + mu * self.infeasibility(w, input);
-        if m.is_nan() {
-            f64::INFINITY
-        } else {
-            m
+    /// The merit's parts at `w`: one simulation of the stages, reused at every penalty.
+    pub(super) fn merit_parts(&self, w: &[f64], input: &StageInput) -> MeritParts {
+        MeritParts {
+            objective: self.objective(w, input),
+            defect: self.defect(w, input),
+            linear: self.linear_violation(w, input),
+        }
+    }
+
+    /// [`Self::merit_parts`] at a point whose stages' `F(x_k, u_k, p_k)` are known (`f`, the
+    /// values of its linearization): no simulation.
+    pub(super) fn merit_parts_linearized(
+        &self,
+        w: &[f64],
+        input: &StageInput,
+        f: &[Vec<f64>],
+    ) -> MeritParts {
+        MeritParts {
+            objective: self.objective(w, input),
+            defect: self.defect_with(w, input, |k, xn| xn.copy_from_slice(&f[k])),
+            linear: self.linear_violation(w, input),
         }
     }
 
     pub(super) fn plan(&self, w: &[f64], input: &StageInput) -> Plan {
+        self.plan_with(w, &self.merit_parts(w, input))
+    }
+
+    /// The plan at `w` with the cost and defect already known there.
+    pub(super) fn plan_with(&self, w: &[f64], parts: &MeritParts) -> Plan {
         let l = self.layout;
         let n = self.ocp.horizon;
         Plan {
@@ -136,8 +171,37 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             slack: (1..=n)
                 .map(|k| w[l.is(k)..l.is(k) + l.ns].to_vec())
                 .collect(),
-            cost: self.objective(w, input),
-            defect: self.defect(w, input),
+            cost: parts.objective,
+            defect: parts.defect,
+        }
+    }
+}
+
+/// What the merit of one point is made of, so that a new penalty, the infeasibility of the
+/// convergence tests and the plan's cost and defect need no second simulation of its stages.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct MeritParts {
+    /// The objective ([`Sqp::objective`]).
+    pub objective: f64,
+    /// The dynamics defects ([`Sqp::defect`]).
+    pub defect: f64,
+    /// The linear rows' violation.
+    pub linear: f64,
+}
+
+impl MeritParts {
+    /// The L1 violation of all constraints, in typical magnitudes.
+    pub fn infeasibility(&self) -> f64 {
+        self.defect + self.linear
+    }
+
+    /// The merit at penalty `mu` (infinite where it is not a number).
+    pub fn merit(&self, mu: f64) -> f64 {
+        let m = self.objective + mu * self.infeasibility();
+        if m.is_nan() {
+            f64::INFINITY
+        } else {
+            m
         }
     }
 }
