@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The project's one test command: sets up everything on a fresh machine and runs every check.
 #   bash tests/run-all.sh
-# Steps: system packages (libclang-dev, libzstd-dev, fontconfig, a font, chromium; HiGHS's library),
-# with a Python virtual environment of the independent FMI tools (tests/requirements.txt) made
-# beside them; the formatting gate; the FMU (target/fmu/ies.fmu); one build of every Rust target
-# with clippy's lints (-D warnings); the Rust test binaries two at a time and the doc tests; then
-# the cross-tool tests under tests/.
+# Steps: in the background, the system packages (libclang-dev, libzstd-dev, fontconfig, a font,
+# chromium; HiGHS's library), a Python virtual environment of the independent FMI tools
+# (tests/requirements.txt) and the crates' download; meanwhile the formatting gate and the FMU
+# (target/fmu/ies.fmu); then one build of every Rust target with clippy's lints (-D warnings);
+# the Rust test binaries two at a time and the doc tests; then the cross-tool tests under tests/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -18,8 +18,8 @@ step() {
     echo "== $*"
 }
 
-# The Python environment downloads while the system packages and HiGHS install: it needs only
-# python3 (the machine's), the other two need no Python packages.
+# The Python environment downloads in the background from the start: it needs only python3 (the
+# machine's); the system packages and HiGHS need no Python packages.
 venv="$root/.venv"
 python_env() {
     if [[ ! -x "$venv/bin/python" ]]; then
@@ -39,8 +39,28 @@ fetch_log=$(mktemp)
 cargo fetch --locked --target "$(rustc -vV | sed -n 's/^host: //p')" >"$fetch_log" 2>&1 &
 fetch_pid=$!
 
-step "system packages (tests/setup-system.sh; the Python environment beside it)"
-bash "$root/tests/setup-system.sh"
+# The system packages install in the same way: the formatting gate and the FMU's build need
+# none of them (no C library, no bindings), so they run meanwhile.
+setup_log=$(mktemp)
+bash "$root/tests/setup-system.sh" >"$setup_log" 2>&1 &
+setup_pid=$!
+
+step "cargo fmt --check (the system packages, the Python environment and the crates beside it)"
+cargo fmt --all -- --check
+# Both FMUs (this one and the fault-injection FMU a test builds) in the test profile: their
+# dependencies (nalgebra, num-dual, quick-xml, ...) are then the test build's own, compiled once
+# at its settings, instead of once more at release settings.
+export IES_FMU_PROFILE=test
+step "FMU (cargo xtask fmu, test profile)"
+cargo xtask fmu
+step "system packages (tests/setup-system.sh): waiting for them"
+if ! wait "$setup_pid"; then
+    cat "$setup_log" >&2
+    echo "run-all: the system packages (tests/setup-system.sh) failed" >&2
+    exit 1
+fi
+cat "$setup_log"
+rm -f "$setup_log"
 step "Python environment (tests/requirements.txt) and the crates (cargo fetch): waiting for them"
 if ! wait "$python_pid"; then
     cat "$python_log" >&2
@@ -58,14 +78,6 @@ rm -f "$fetch_log"
 export IES_PYTHON="$venv/bin/python"
 export PATH="$venv/bin:$PATH"
 
-step "cargo fmt --check"
-cargo fmt --all -- --check
-# Both FMUs (this one and the fault-injection FMU a test builds) in the test profile: their
-# dependencies (nalgebra, num-dual, quick-xml, ...) are then the test build's own, compiled once
-# at its settings, instead of once more at release settings.
-export IES_FMU_PROFILE=test
-step "FMU (cargo xtask fmu, test profile)"
-cargo xtask fmu
 export IES_FMU="${CARGO_TARGET_DIR:-$root/target}/fmu/ies.fmu"
 # One build of every test target, with fmi-import's `fmi-crate` feature: its test runs the same
 # FMUs through the `fmi` crate, a second and independent importer. (Built in the same cargo run as
