@@ -37,7 +37,10 @@ use crate::closed_loop::{
 };
 use crate::shared::settings_check::{check_fields, multiple_of, sqp_settings};
 use crate::shared::{input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup};
-use mpc::{Mode, NextCall, ProblemError, QpPath, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
+use mpc::{
+    HessianOptions, Mode, NextCall, ProblemError, QpPath, Rk4, SolveReport, Sqp, SqpSettings,
+    StageInput,
+};
 use schedule::Schedule;
 
 use config::{ConfigError, Configuration, SubsystemSpec};
@@ -77,6 +80,25 @@ pub const UPPER_KKT_TOL: f64 = 1e-6;
 /// layer's instants ([`upper::UpperPlan::refine`]).
 const REFINE_RTOL: f64 = 1e-6;
 
+/// The upper layer's SQP: converged at every 60 s sample from the shifted plan; the KKT test at
+/// the step test's 1e-6 (P2 15:00-15:30: KPIs equal to 1e-8 relative to the step test alone);
+/// the Hessian's regularization per squared typical magnitude
+/// ([`mpc::HessianOptions::scaled_regularization`]): per unit squared it weighs 900 per squared
+/// magnitude on the heat contents, a proximal term that held the night's solves at a linear
+/// rate (P2 00:10-00:30: 29 iterations median, 5 with it).
+pub fn upper_sqp_settings() -> SqpSettings {
+    let base = whole_plant_sqp_settings(UPPER_SQP_MAX_ITER, QpPath::default());
+    SqpSettings {
+        tol_stationarity: UPPER_KKT_TOL,
+        tol_complementarity: UPPER_KKT_TOL,
+        hessian: HessianOptions {
+            scaled_regularization: true,
+            ..base.hessian
+        },
+        ..base
+    }
+}
+
 /// Settings of both layers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SupervisorySettings {
@@ -94,14 +116,8 @@ impl Default for SupervisorySettings {
     fn default() -> Self {
         Self {
             upper: UpperSettings::default(),
-            // Solved to the SQP's tolerance at every 60 s sample from the shifted plan (no
-            // curvature from the economic terms, as the slow EMPC); the KKT test at the step
-            // test's 1e-6 (P2 15:00-15:30: KPIs equal to 1e-8 relative to the step test alone).
-            upper_sqp: SqpSettings {
-                tol_stationarity: UPPER_KKT_TOL,
-                tol_complementarity: UPPER_KKT_TOL,
-                ..whole_plant_sqp_settings(UPPER_SQP_MAX_ITER, QpPath::default())
-            },
+            // No curvature from the economic terms, as the slow EMPC.
+            upper_sqp: upper_sqp_settings(),
             lower: LowerSettings::default(),
             // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge. The
             // tolerances are in typical magnitudes (a step below 1e-4 of each variable's size).

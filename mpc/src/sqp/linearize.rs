@@ -124,6 +124,20 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let obj = &self.ocp.objective;
         let hopt = self.settings.hessian;
         let nr = obj.n_residuals();
+        // The diagonal regularization of `[x; u]` (`HessianOptions::scaled_regularization`).
+        let reg: Vec<f64> = self
+            .ocp
+            .x_scale
+            .iter()
+            .chain(&self.ocp.u_scale)
+            .map(|s| {
+                if hopt.scaled_regularization {
+                    hopt.regularization / (s * s)
+                } else {
+                    hopt.regularization
+                }
+            })
+            .collect();
         // The stages are independent (see `SqpSettings::parallel_stages`).
         let stages: Vec<StageLinearization> = per_stage(self.settings.parallel_stages, n, |k| {
             let v = &w[l.ix(k)..l.ix(k) + m];
@@ -167,8 +181,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
                 h += curvature;
             }
-            for i in 0..m {
-                h[(i, i)] += hopt.regularization;
+            for (i, r) in reg.iter().enumerate() {
+                h[(i, i)] += r;
             }
             StageLinearization {
                 f: fk,
@@ -203,8 +217,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             derivatives::clip_eigenvalues(&mut c, hopt.eig_floor);
             h += c;
         }
-        for i in 0..nx {
-            h[(i, i)] += hopt.regularization;
+        for (i, r) in reg[..nx].iter().enumerate() {
+            h[(i, i)] += r;
         }
         lin.grad.push(g);
         lin.hess.push(h);

@@ -97,6 +97,15 @@ pub struct HessianOptions {
     pub eig_floor: f64,
     /// Diagonal regularization added to every state and input.
     pub regularization: f64,
+    /// Read [`Self::regularization`] per squared typical magnitude ([`Ocp::with_scaling`]):
+    /// variable `j` gets `regularization / s_j^2`, the same weight on every variable in the
+    /// magnitudes the QP is solved in. Off, every variable gets `regularization` itself, which
+    /// on the whole plant is a proximal term of `1e-8 (3e5)^2 = 900` per squared magnitude on
+    /// the heat contents (far above the objective's own curvature) and next to nothing on the
+    /// gas flows.
+    ///
+    /// [`Ocp::with_scaling`]: crate::Ocp::with_scaling
+    pub scaled_regularization: bool,
 }
 
 impl Default for HessianOptions {
@@ -106,6 +115,7 @@ impl Default for HessianOptions {
             dynamics_exact: false,
             eig_floor: 0.0,
             regularization: 1e-8,
+            scaled_regularization: false,
         }
     }
 }

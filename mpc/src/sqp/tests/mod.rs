@@ -7,6 +7,7 @@ mod closed_loop;
 mod convergence;
 mod linear;
 mod reactor;
+mod regularization;
 
 pub(super) use closed_loop::closed_loop_on;
 pub(super) use reactor::{converged_settings, ReactorCase};
