@@ -80,12 +80,18 @@ pub const UPPER_KKT_TOL: f64 = 1e-6;
 /// layer's instants ([`upper::UpperPlan::refine`]).
 const REFINE_RTOL: f64 = 1e-6;
 
+/// The upper layer's Hessian regularization per squared typical magnitude: far below the
+/// objective's own curvature (the pull toward the day-ahead inputs weighs 1e-3), and enough to
+/// keep the condensed path's warm starts short (the 13:30 call's QPs: 159 working-set changes
+/// warm, 762 cold; at 1e-8, 2171 warm, 839 cold).
+pub const UPPER_REGULARIZATION: f64 = 1e-6;
+
 /// The upper layer's SQP: converged at every 60 s sample from the shifted plan; the KKT test at
 /// the step test's 1e-6 (P2 15:00-15:30: KPIs equal to 1e-8 relative to the step test alone);
-/// the Hessian's regularization per squared typical magnitude
-/// ([`mpc::HessianOptions::scaled_regularization`]): per unit squared it weighs 900 per squared
-/// magnitude on the heat contents, a proximal term that held the night's solves at a linear
-/// rate (P2 00:10-00:30: 29 iterations median, 5 with it).
+/// the Hessian's regularization per squared typical magnitude ([`UPPER_REGULARIZATION`],
+/// [`mpc::HessianOptions::scaled_regularization`]): 1e-8 per unit squared weighs 900 per
+/// squared magnitude on the heat contents, a proximal term that held the night's solves at a
+/// linear rate (P2 00:10-00:30: 29 iterations median, 5 with it).
 pub fn upper_sqp_settings() -> SqpSettings {
     let base = whole_plant_sqp_settings(UPPER_SQP_MAX_ITER, QpPath::default());
     SqpSettings {
@@ -93,6 +99,7 @@ pub fn upper_sqp_settings() -> SqpSettings {
         tol_complementarity: UPPER_KKT_TOL,
         hessian: HessianOptions {
             scaled_regularization: true,
+            regularization: UPPER_REGULARIZATION,
             ..base.hessian
         },
         ..base
