@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The project's one test command: sets up everything on a fresh machine and runs every check.
 #   bash tests/run-all.sh
-# Steps: in the background, the system packages (libclang-dev, libzstd-dev, fontconfig, a font,
-# chromium; HiGHS's library), a Python virtual environment of the independent FMI tools
+# Steps: in the background, the system packages (cmake, libclang-dev, libzstd-dev, fontconfig, a
+# font, chromium; HiGHS built once), a Python virtual environment of the independent FMI tools
 # (tests/requirements.txt) and the crates' download; meanwhile the formatting gate and the FMU
 # (target/fmu/ies.fmu); then one build of every Rust target with clippy's lints (-D warnings);
 # the Rust test binaries two at a time and the doc tests; then the cross-tool tests under tests/.
@@ -19,7 +19,7 @@ step() {
 }
 
 # The Python environment downloads in the background from the start: it needs only python3 (the
-# machine's); the system packages and HiGHS need no Python packages.
+# machine's); the system packages and HiGHS's build need no Python packages.
 venv="$root/.venv"
 python_env() {
     if [[ ! -x "$venv/bin/python" ]]; then
@@ -47,9 +47,10 @@ setup_pid=$!
 
 step "cargo fmt --check (the system packages, the Python environment and the crates beside it)"
 cargo fmt --all -- --check
-# Both FMUs (this one and the fault-injection FMU a test builds) in the test profile: their
-# dependencies (nalgebra, num-dual, quick-xml, ...) are then the test build's own, compiled once
-# at its settings, instead of once more at release settings.
+# The FMU in the test profile: its dependencies (nalgebra, num-dual, quick-xml, ...) are then the
+# test build's own, compiled once at its settings, instead of once more at release settings. (The
+# fault-injection FMU a test builds stays in release: in the test profile its cdylib would
+# replace the one the fmu-plant tests load, cargo's unhashed deps/libies.so.)
 export IES_FMU_PROFILE=test
 step "FMU (cargo xtask fmu, test profile)"
 cargo xtask fmu

@@ -6,10 +6,13 @@
 //!   `modelDescription/modelDescription.xml`. Prints the path of the FMU. With
 //!   `--fault-injection` it builds the test binary instead (cargo feature `fault-injection` of
 //!   fmu-plant, see `fmu-plant/src/fault.rs`) and packs `<target>/fmu/ies-fault-injection.fmu`.
-//!   `--profile NAME` (or the environment variable `IES_FMU_PROFILE`) builds in another cargo
-//!   profile: the test command builds both FMUs in the `test` profile, so that the FMU shares
-//!   its compiled dependencies with the test build instead of compiling them once more at
-//!   release settings. The model is the same; only the optimization level differs.
+//!   `--profile NAME` builds in another cargo profile, and so does the environment variable
+//!   `IES_FMU_PROFILE` for `ies.fmu` (not for the fault-injection FMU, which stays in release
+//!   unless `--profile` says otherwise: in one profile both builds' cdylib is the same file
+//!   `deps/libies.so`, and the fmu-plant tests load the test profile's). The test command builds
+//!   `ies.fmu` in the `test` profile, so that it shares its compiled dependencies with the test
+//!   build instead of compiling them once more at release settings. The model is the same; only
+//!   the optimization level differs.
 //! * `cargo xtask bench-fmu` builds the FMU, then times a 24 h simulation at 5 s communication
 //!   steps driven in-process through the C ABI (libloading) and, if the project's Python
 //!   environment exists, driven by fmpy (`tests/fmu/bench_fmpy.py`). Prints the wall times.
@@ -37,7 +40,7 @@ enum Cmd {
         /// Build the fault-injection test FMU target/fmu/ies-fault-injection.fmu instead.
         #[arg(long)]
         fault_injection: bool,
-        /// Cargo profile of the build [default: $IES_FMU_PROFILE, else release].
+        /// Cargo profile of the build [default: release; for ies.fmu $IES_FMU_PROFILE if set].
         #[arg(long)]
         profile: Option<String>,
     },
@@ -128,8 +131,16 @@ fn main() -> std::process::ExitCode {
             } else {
                 Build::Production
             };
+            // IES_FMU_PROFILE names the production FMU's profile only. In one profile cargo
+            // writes both builds' cdylib to the same unhashed `deps/libies.so`, which the
+            // fmu-plant tests load: a fault-injection build in the tests' profile would replace
+            // the binary they test.
+            let from_env = || match build {
+                Build::Production => std::env::var(PROFILE_VAR).ok().filter(|p| !p.is_empty()),
+                Build::FaultInjection => None,
+            };
             let profile = profile
-                .or_else(|| std::env::var(PROFILE_VAR).ok().filter(|p| !p.is_empty()))
+                .or_else(from_env)
                 .unwrap_or_else(|| RELEASE.to_owned());
             pack::build_fmu(build, &profile).map(|fmu| println!("{}", fmu.display()))
         }
