@@ -18,6 +18,20 @@ step() {
     echo "== $*"
 }
 
+# Waits for a background job started with its output in a log; prints the log, and on failure
+# names the job and stops the run.
+#   await_job WHAT PID LOG
+await_job() {
+    local what=$1 pid=$2 log=$3
+    if ! wait "$pid"; then
+        cat "$log" >&2
+        echo "run-all: $what failed" >&2
+        exit 1
+    fi
+    cat "$log"
+    rm -f "$log"
+}
+
 # The Python environment downloads in the background from the start: it needs only python3 (the
 # machine's); the system packages and HiGHS's build need no Python packages.
 venv="$root/.venv"
@@ -55,27 +69,10 @@ export IES_FMU_PROFILE=test
 step "FMU (cargo xtask fmu, test profile)"
 cargo xtask fmu
 step "system packages (tests/setup-system.sh): waiting for them"
-if ! wait "$setup_pid"; then
-    cat "$setup_log" >&2
-    echo "run-all: the system packages (tests/setup-system.sh) failed" >&2
-    exit 1
-fi
-cat "$setup_log"
-rm -f "$setup_log"
+await_job "the system packages (tests/setup-system.sh)" "$setup_pid" "$setup_log"
 step "Python environment (tests/requirements.txt) and the crates (cargo fetch): waiting for them"
-if ! wait "$python_pid"; then
-    cat "$python_log" >&2
-    echo "run-all: the Python environment (tests/requirements.txt) failed" >&2
-    exit 1
-fi
-cat "$python_log"
-rm -f "$python_log"
-if ! wait "$fetch_pid"; then
-    cat "$fetch_log" >&2
-    echo "run-all: cargo fetch --locked failed" >&2
-    exit 1
-fi
-rm -f "$fetch_log"
+await_job "the Python environment (tests/requirements.txt)" "$python_pid" "$python_log"
+await_job "cargo fetch --locked" "$fetch_pid" "$fetch_log"
 export IES_PYTHON="$venv/bin/python"
 export PATH="$venv/bin:$PATH"
 
