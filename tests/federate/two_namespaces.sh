@@ -40,6 +40,12 @@ port=23405
 pids=()
 cleanup() {
     for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+    # Whatever still runs inside a namespace (a broker left behind by a failed federation once
+    # outlived its deleted namespace) is stopped before the namespace goes.
+    local ns
+    for ns in "$ns_a" "$ns_b"; do
+        ip netns pids "$ns" 2>/dev/null | xargs -r kill -9 2>/dev/null || true
+    done
     wait 2>/dev/null || true
     ip netns del "$ns_a" 2>/dev/null || true
     ip netns del "$ns_b" 2>/dev/null || true
@@ -67,6 +73,10 @@ ip -n "$ns_b" route get "$addr_a" | grep -q "dev $veth_b" || {
 
 mkdir -p "$out"
 run=(--case 1 --problems "$problem" --start-hour "$start" --hours "$hours")
+# Each federate's wait for a message: far above the upper layer's cold first solve, as in
+# harness/tests/federate.rs (the default 30 s ended this federation on a machine at load 12,
+# and pytest runs it beside other tests).
+wait_for=(--timeout 180)
 # The day-ahead plan once, copied to both machines (here: one file both namespaces see), and
 # the federation's roles.
 mapfile -t roles < <("$ies" federate --write-plan "$out/plan.bin" "${run[@]}")
@@ -78,7 +88,7 @@ ip netns exec "$ns_a" "$broker_exe" --coretype=zmq --federates="${#roles[@]}" \
     --localinterface="$addr_a" --port="$port" --loglevel=warning >"$out/broker.log" 2>&1 &
 pids+=($!)
 ip netns exec "$ns_a" "$ies" federate --role plant --broker "$addr_a:$port" \
-    --interface "$addr_a" --plan "$out/plan.bin" --fmu "${IES_FMU:-$root/target/fmu/ies.fmu}" \
+    --interface "$addr_a" --plan "$out/plan.bin" "${wait_for[@]}" --fmu "${IES_FMU:-$root/target/fmu/ies.fmu}" \
     --out "$out/federated" "${run[@]}" >"$out/plant.log" 2>&1 &
 plant=$!
 pids+=($plant)
@@ -86,7 +96,7 @@ pids+=($plant)
 agent_pids=()
 for r in "${agents[@]}"; do
     ip netns exec "$ns_b" "$ies" federate --role "$r" --broker "$addr_a:$port" \
-        --interface "$addr_b" --plan "$out/plan.bin" "${run[@]}" >"$out/$r.log" 2>&1 &
+        --interface "$addr_b" --plan "$out/plan.bin" "${wait_for[@]}" "${run[@]}" >"$out/$r.log" 2>&1 &
     agent_pids+=($!)
     pids+=($!)
 done
