@@ -2,10 +2,11 @@
 # The project's one test command: sets up everything on a fresh machine and runs every check.
 #   bash tests/run-all.sh
 # Steps: in the background, the system packages (cmake, libclang-dev, libzstd-dev, fontconfig, a
-# font, chromium; HiGHS built once), a Python virtual environment of the independent FMI tools
+# font, chromium; HiGHS's library), a Python virtual environment of the independent FMI tools
 # (tests/requirements.txt) and the crates' download; meanwhile the formatting gate and the FMU
 # (target/fmu/ies.fmu); then one build of every Rust target with clippy's lints (-D warnings);
-# the Rust test binaries two at a time and the doc tests; then the cross-tool tests under tests/.
+# the Rust test binaries two at a time and the doc tests; then the cross-tool tests under tests/
+# (pytest, one worker per core).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -33,7 +34,7 @@ await_job() {
 }
 
 # The Python environment downloads in the background from the start: it needs only python3 (the
-# machine's); the system packages and HiGHS's build need no Python packages.
+# machine's); the system packages and HiGHS need no Python packages.
 venv="$root/.venv"
 python_env() {
     if [[ ! -x "$venv/bin/python" ]]; then
@@ -107,6 +108,8 @@ step "cargo test: run (two test binaries at a time; then the doc tests)"
     --one-at-a-time '^federation/|^harness/federate' 2>&1 | tee /tmp/ies-cargo-test.log
 rm -f "$build_json"
 "${lint[@]}" cargo test --workspace "${features[@]}" --doc --quiet 2>&1 | tee -a /tmp/ies-cargo-test.log
-step "cross-tool tests (pytest)"
-"$venv/bin/python" -m pytest -q tests
+step "cross-tool tests (pytest, one worker per core)"
+# pytest-xdist: each worker sets up its own session fixtures (the FMU step above already built
+# ies.fmu; `cargo xtask fmu` leaves it as it is), and every test writes into its own tmp_path.
+"$venv/bin/python" -m pytest -q -n "$(nproc)" tests
 step "done"

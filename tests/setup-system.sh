@@ -4,10 +4,11 @@
 #   bash tests/setup-system.sh
 set -euo pipefail
 
-# System packages: cmake and libclang build HiGHS (highs-sys) and the `fmi` crate's bindings;
-# libzstd-dev is the zstd the `fmi` crate's zip links (tests/run-all.sh sets
-# ZSTD_SYS_USE_PKG_CONFIG, instead of compiling zstd's C sources); pkg-config, fontconfig and a
-# font let plotters draw the text of the PNG figures of `ies run`.
+# System packages: libclang generates the bindings of HiGHS (highs-sys) and of the `fmi` crate;
+# cmake builds HiGHS where its wheel does not fit (tests/install-highs.sh); libzstd-dev is the
+# zstd the `fmi` crate's zip links (tests/run-all.sh sets ZSTD_SYS_USE_PKG_CONFIG, instead of
+# compiling zstd's C sources); pkg-config, fontconfig and a font let plotters draw the text of
+# the PNG figures of `ies run`.
 missing=()
 for pkg in cmake libclang-dev pkg-config libzstd-dev libfontconfig1-dev fontconfig fonts-dejavu-core chromium; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
@@ -22,13 +23,13 @@ if (( ${#missing[@]} )); then
 fi
 
 # The results page's plotly.js and its browser test's playwright-core (web/package.json),
-# downloaded while HiGHS compiles.
+# downloaded while HiGHS installs.
 npm_log=$(mktemp)
 (cd "$(dirname "$0")/../web" && npm install --silent --no-audit --no-fund) >"$npm_log" 2>&1 &
 npm_pid=$!
 
-# HiGHS as a shared library under /usr/local (built once from highs-sys's vendored source), so
-# cargo does not compile its C++ sources again in every profile.
+# HiGHS as a shared library under /usr/local (the HiGHS project's build, from its highsbox
+# wheel), so cargo does not compile its C++ sources in every profile.
 bash "$(dirname "$0")/install-highs.sh"
 
 if ! wait "$npm_pid"; then
