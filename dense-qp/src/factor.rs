@@ -23,6 +23,9 @@ pub(crate) struct Factorization {
     normals: DMatrix<f64>,
     /// `|n_c|^2` for every constraint.
     pub norm2: Vec<f64>,
+    /// `|a_c|_1` for every constraint (one for a bound): with `|x|_inf` it bounds the terms
+    /// of the sum `a_c^T x`, and so the rounding of a constraint's value.
+    pub norm1: Vec<f64>,
     /// The non-zeros of `A` by rows (`row_start[r]..row_start[r + 1]` index `cols`, `vals`):
     /// constraint values `a_r^T x` cost one pass over them.
     row_start: Vec<usize>,
@@ -99,6 +102,7 @@ impl Factorization {
             .collect();
         let mut row_start = vec![0];
         let (mut cols, mut vals) = (Vec::new(), Vec::new());
+        let mut norm1 = vec![1.0; n + m];
         for r in 0..m {
             for (j, &v) in a.row(r).iter().enumerate() {
                 if v != 0.0 {
@@ -107,6 +111,7 @@ impl Factorization {
                 }
             }
             row_start.push(cols.len());
+            norm1[n + r] = vals[row_start[r]..].iter().map(|v| v.abs()).sum();
         }
         Ok(Self {
             row_start,
@@ -119,6 +124,7 @@ impl Factorization {
             l,
             normals,
             norm2,
+            norm1,
         })
     }
 

@@ -37,6 +37,12 @@
 //!    multiplier blocks, the dual is unbounded along that direction and the QP is primal
 //!    infeasible (Goldfarb and Idnani's infeasibility test).
 //!
+//! The test for a violated constraint allows, on top of [`Settings::primal_tol`], the rounding
+//! of the constraint's value, which the transformation makes a difference of two large numbers
+//! when `H` is nearly flat along a direction with a linear cost: without it, two constraints of a
+//! degenerate vertex that are consistent to rounding only can trade places in the working set
+//! without end.
+//!
 //! A solve may start from any working set ([`WarmStart`]): the constraints of the set are
 //! brought in (dependent ones skipped) with zero multipliers, and the iteration continues from
 //! there; a set close to the optimal one (the previous solve's, or a controller's previous plan

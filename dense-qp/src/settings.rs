@@ -6,7 +6,9 @@ use thiserror::Error;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
     /// A constraint counts as violated when it exceeds its bound by more than this (absolute, in
-    /// the units of the constraint).
+    /// the units of the constraint) plus the rounding level of the test itself,
+    /// `eps |a_c|_1 max(|x_t|_inf, |x_w|_inf)` in the solver's transformed variables (see the
+    /// crate documentation).
     pub primal_tol: f64,
     /// A working-set multiplier of the equality-constrained subproblem counts as negative below
     /// `-dual_tol`.

@@ -54,6 +54,8 @@ struct Work {
     /// Bounds of every constraint in the transformed variables.
     lo: Vec<f64>,
     up: Vec<f64>,
+    /// `|x_w|_inf` of the shift `x_w = L^{-T} L^{-1} f` (the rounding scale of the bounds).
+    shift_scale: f64,
     equality: Vec<bool>,
     /// In the working set, or a redundant equality (never a candidate).
     member: Vec<bool>,
@@ -340,6 +342,7 @@ impl Work {
         self.up.resize(total, 0.0);
         fz.back(w.as_slice(), &mut self.xt);
         fz.values(self.xt.as_slice(), &mut self.values);
+        self.shift_scale = self.xt.amax();
         for c in 0..total {
             let (l, u) = v.bounds_of(c);
             self.lo[c] = l + self.values[c];
@@ -406,23 +409,37 @@ impl Work {
         }
     }
 
-    /// The most violated constraint outside the working set, if any exceeds `tol`.
+    /// The most violated constraint outside the working set, if any exceeds `tol` plus the
+    /// rounding of its own test.
+    ///
+    /// A constraint's violation is `a_c^T x_t - (b_c + a_c^T x_w)` with `x_t = L^{-T} u` and
+    /// `x_w = L^{-T} L^{-1} f`: a difference of two sums whose terms reach
+    /// `|a_c|_1 max(|x_t|_inf, |x_w|_inf)`. When `H` is nearly flat along a direction with a
+    /// linear cost (an input with curvature from a regularization only), `x_w` is far out
+    /// (1e5 on the supervisory upper layer's QPs) and that difference carries a rounding error
+    /// far above an absolute `tol`. A violation below that level is no violation: at a
+    /// degenerate vertex whose dependent constraints are consistent to rounding only, counting
+    /// it made two of them trade places along the null direction without end (`u` unchanged,
+    /// each showing 1e-12 when the other was in the working set).
     fn most_violated(&mut self, fz: &Factorization, tol: f64) -> Option<(usize, Side)> {
         let mut best = None;
-        let mut worst = tol;
+        let mut worst = 0.0;
         fz.back(&self.u, &mut self.xt);
         fz.values(self.xt.as_slice(), &mut self.values);
+        let rounding = f64::EPSILON * self.xt.amax().max(self.shift_scale);
         for c in 0..self.lo.len() {
             if self.member[c] {
                 continue;
             }
             let s = self.values[c];
-            if s - self.up[c] > worst {
-                worst = s - self.up[c];
+            let floor = tol + rounding * fz.norm1[c];
+            let (over, under) = (s - self.up[c], self.lo[c] - s);
+            if over > floor && over > worst {
+                worst = over;
                 best = Some((c, Side::Upper));
             }
-            if self.lo[c] - s > worst {
-                worst = self.lo[c] - s;
+            if under > floor && under > worst {
+                worst = under;
                 best = Some((c, Side::Lower));
             }
         }

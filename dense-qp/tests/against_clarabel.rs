@@ -223,6 +223,73 @@ fn degenerate_problems_reach_the_optimum() {
     }
 }
 
+/// Degenerate vertices of nearly flat QPs: `H` of order 1e-6 with a linear cost of order one,
+/// so the unconstrained minimizer lies 1e5 to 1e6 out and every constraint's value in the
+/// solver's transformed variables is a difference of numbers that large (the supervisory upper
+/// layer's condensed QPs: inputs with curvature from the regularization only). The optimum is
+/// the vertex of the upper bounds with more rows through it than there are variables, their
+/// bounds consistent to rounding only. Cold and warm solves reach it in a few iterations per
+/// constraint: no two dependent constraints trade places in the working set on rounding noise.
+#[test]
+fn degenerate_vertices_of_nearly_flat_qps_are_reached_without_cycling() {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    for case in 0..40 {
+        let n = rng.random_range(3..16);
+        let b = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+        let h = (b.transpose() * &b + DMatrix::identity(n, n)) * 1e-6;
+        let upper: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let vertex = nalgebra::DVector::from_column_slice(&upper);
+        let m = n + rng.random_range(1..6);
+        let a = DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0));
+        let through = &a * &vertex;
+        let mut p = Problem {
+            h,
+            a,
+            f: (0..n).map(|_| -rng.random_range(0.1..1.0)).collect(),
+            row_lower: vec![-INF; m],
+            row_upper: through.iter().copied().collect(),
+            lower: vec![-INF; n],
+            upper,
+        };
+        let mut solver = Solver::new(Default::default()).unwrap();
+        solver.set_matrices(&p.h, &p.a).unwrap();
+        let limit = 4 * (n + m);
+        let cold = solver.solve(&p.vectors(), WarmStart::Cold).unwrap();
+        assert_eq!(cold.status, Status::Optimal, "case {case}: cold");
+        assert!(
+            cold.iterations <= limit,
+            "case {case}: cold {} iterations",
+            cold.iterations
+        );
+        assert!(
+            rel_diff(&cold.x, &p.upper) < 1e-8,
+            "case {case}: cold x {:?}",
+            cold.x
+        );
+        // The next problem: the cost moved a little, started from the last working set.
+        for v in p.f.iter_mut() {
+            *v *= rng.random_range(0.9..1.1);
+        }
+        let warm = solver
+            .solve(&p.vectors(), WarmStart::ActiveSet(&cold.active_set))
+            .unwrap();
+        let again = solver.solve(&p.vectors(), WarmStart::Cold).unwrap();
+        assert_eq!(warm.status, Status::Optimal, "case {case}: warm");
+        assert!(
+            warm.iterations <= again.iterations.max(n),
+            "case {case}: warm {} against cold {} iterations",
+            warm.iterations,
+            again.iterations
+        );
+        assert!(
+            rel_diff(&warm.x, &p.upper) < 1e-8,
+            "case {case}: warm x {:?}",
+            warm.x
+        );
+        assert_kkt(&p, &warm, 1e-7, &format!("case {case}: warm"));
+    }
+}
+
 #[test]
 fn iteration_limit_and_bad_input_are_reported() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
