@@ -41,6 +41,7 @@ fn instances() -> &'static [BenchInstance] {
             repeats: None,
             fmu: None,
             python: None,
+            qp_path: QpPath::default(),
         };
         let fmu = locate_fmu(None).expect("ies.fmu");
         let t = default_time(&scenario);

@@ -45,6 +45,11 @@ pub struct Args {
     /// Python with casadi (default: $IES_PYTHON, else <workspace>/.venv/bin/python).
     #[arg(long)]
     pub python: Option<PathBuf>,
+    /// The QP path of our timed solves (`sparse`: clarabel, `condensed`: the dense dual
+    /// active-set solver); the closed loops the instances are taken from keep the controllers'
+    /// default, so both paths time the same instances.
+    #[arg(long, default_value_t = mpc::QpPath::default())]
+    pub qp_path: mpc::QpPath,
 }
 
 /// Instance kinds `ies bench` knows.

@@ -15,7 +15,7 @@ use controllers::shared::{input_bounds, power_stage};
 use controllers::supervisory::upper::UpperOcp;
 use controllers::supervisory::{self, Supervisory, SupervisorySettings};
 use fmi_import::Fmu;
-use mpc::{Mode, Ocp, Plan, QpComparison, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
+use mpc::{Mode, Ocp, Plan, QpComparison, QpPath, Rk4, SolveReport, Sqp, SqpSettings, StageInput};
 use plant_model::index::x::{C_SOC, C_SOT, T_BR};
 use plant_model::{OperatingPoint, Plant, NU};
 use scenario::{Realization, Scenario};
@@ -437,7 +437,7 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), BenchError>
 }
 
 /// The instances `args` asks for (all of [`DEFAULT_KINDS`] without `--kinds`), in the order
-/// fast agents, `upper`, `slow`, `upper_cold`, `slow_cold`.
+/// fast agents, `upper`, `slow`, `upper_cold`, `slow_cold`; our solves on `args.qp_path`.
 pub fn collect_instances(
     args: &Args,
     plant: &Plant,
@@ -463,7 +463,7 @@ pub fn collect_instances(
         .iter()
         .any(|k| wanted(k))
     {
-        return Ok(instances);
+        return Ok(on_qp_path(instances, args.qp_path));
     }
     let schedule = plan_day(
         plant,
@@ -494,5 +494,14 @@ pub fn collect_instances(
     if wanted("slow_cold") {
         instances.push(slow_instance(&at)?);
     }
-    Ok(instances)
+    Ok(on_qp_path(instances, args.qp_path))
+}
+
+/// `instances` with our solves on `qp_path` (the closed loops they were taken from ran on the
+/// controllers' own paths).
+fn on_qp_path(mut instances: Vec<BenchInstance>, qp_path: QpPath) -> Vec<BenchInstance> {
+    for inst in &mut instances {
+        inst.settings.qp_path = qp_path;
+    }
+    instances
 }

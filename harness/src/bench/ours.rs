@@ -16,6 +16,8 @@ pub struct OursFigures {
     /// How our solves ended (`Converged`, or why not: then the times are those of the
     /// iteration limit or the failure and the costs do not compare).
     pub status: String,
+    /// The QP path of these solves (`sparse` or `condensed`, `ies bench --qp-path`).
+    pub qp_path: &'static str,
     /// Solve times, ms.
     pub solve_ms: Vec<f64>,
     /// Median, ms.
@@ -103,6 +105,7 @@ where
     let share = |f: &dyn Fn(&SolveStats) -> f64| stats.iter().map(f).sum::<f64>() / total;
     Ok(OursFigures {
         status: format!("{status:?}"),
+        qp_path: settings.qp_path.name(),
         median_ms: median(&times),
         p95_ms: percentile(&times, 0.95),
         solve_ms: times,
