@@ -11,8 +11,12 @@ use num_dual::{DualSVec64, HyperDual64};
 use plant_model::Scalar;
 
 /// Directions per forward pass of a Jacobian whose input is wider than one pass of
-/// [`jacobian_of`] takes.
-pub const CHUNK: usize = 8;
+/// [`jacobian_of`] takes: four, one AVX register of derivatives. On the supervisory upper
+/// layer's stages (30 inputs, the whole plant under RK4) eight passes of four cost less than
+/// four of eight, two of 15 or one of 30 (`ies bench --kinds upper --qp-path condensed` at 13:30,
+/// median of a converged solve, alternating runs: width 4 78-85 ms, 6 80-81, 8 103-116, 10
+/// 122-127, 15 135-141, 30 180-215; the same Jacobians to the last bit).
+pub const CHUNK: usize = 4;
 
 /// A function `R^m -> R^nout` written once for every scalar type (numbers, dual numbers), so
 /// that [`jacobian_of`] can choose the dual numbers' width.
@@ -23,7 +27,8 @@ pub trait VectorFn {
 
 /// Value and Jacobian of `g: R^m -> R^nout` at `v`: `value` gets `g(v)`, `jac` (`nout x m`)
 /// gets `dg/dv`. As many directions per pass as `v` has entries, up to 13 (the fast agents' and
-/// the slow EMPC's stages: one pass instead of two of [`CHUNK`]); wider inputs go by [`CHUNK`].
+/// the slow EMPC's stages: one pass; not measured against three or four of [`CHUNK`]); wider
+/// inputs go by [`CHUNK`].
 pub fn jacobian_of(
     v: &[f64],
     nout: usize,
@@ -127,7 +132,7 @@ mod tests {
     use num_dual::DualNum;
 
     fn g<T: Scalar>(v: &[T], out: &mut [T]) {
-        // 10 inputs so that two chunks of CHUNK are needed.
+        // 10 inputs so that several chunks of CHUNK are needed.
         let s: T = v.iter().copied().sum();
         out[0] = v[0].sin() * v[9] + s * s;
         out[1] = (v[3] * v[8]).exp() - v[5].powi(3);
