@@ -27,8 +27,9 @@ pub trait VectorFn {
 
 /// Value and Jacobian of `g: R^m -> R^nout` at `v`: `value` gets `g(v)`, `jac` (`nout x m`)
 /// gets `dg/dv`. As many directions per pass as `v` has entries, up to 13 (the fast agents' and
-/// the slow EMPC's stages: one pass; not measured against three or four of [`CHUNK`]); wider
-/// inputs go by [`CHUNK`].
+/// the slow EMPC's stages: one pass; passes of [`CHUNK`] cost 2 to 4 times as much there,
+/// `ies bench --kinds fast1,fast2,fast3,slow --qp-path condensed` medians fast1 1.5 ms against
+/// 5.3 to 6.7, slow 31 against 76 to 85); wider inputs go by [`CHUNK`].
 pub fn jacobian_of(
     v: &[f64],
     nout: usize,
