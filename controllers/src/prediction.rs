@@ -16,10 +16,9 @@ pub mod example;
 pub mod stage_data;
 
 use nalgebra::DMatrix;
-use plant_model::{Evaluation, OperatingPoint, Plant, NU, NW, NX, NZ};
+use plant_model::{Evaluation, OperatingPoint, Plant, Units, NU, NW, NX, NZ};
 
 use plant_model::index::u::{G_FF, G_FM};
-use plant_model::index::y::P_SL;
 use plant_model::variables::INPUTS;
 
 use mpc::problem::{
@@ -39,6 +38,8 @@ pub struct PlantSubsystem {
     states: Vec<usize>,
     inputs: Vec<usize>,
     n_extra: usize,
+    /// The units that own `states`: the only ones [`ContinuousDynamics::rhs`] evaluates.
+    units: Units,
 }
 
 impl PlantSubsystem {
@@ -62,11 +63,13 @@ impl PlantSubsystem {
                 why: format!("need distinct indices below {NU}, got {inputs:?}"),
             });
         }
+        let units = Units::owning(&states);
         Ok(Self {
             plant,
             states,
             inputs,
             n_extra,
+            units,
         })
     }
 
@@ -141,9 +144,9 @@ impl PlantSubsystem {
         self.inputs.iter().map(|&i| u[i]).collect()
     }
 
-    /// Evaluates the whole plant with the subsystem's variables taken from `x`, `u` and all
-    /// others from `p`.
-    pub fn evaluate<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64]) -> Evaluation<T> {
+    /// The full state and input vectors with the subsystem's variables taken from `x`, `u` and
+    /// all others from `p`.
+    fn full<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64]) -> ([T; NX], [T; NU]) {
         let held = HeldPlant::of(p);
         let (x_held, u_held) = (held.x(), held.u());
         let mut xf: [T; NX] = std::array::from_fn(|i| T::from(x_held[i]));
@@ -154,8 +157,25 @@ impl PlantSubsystem {
         for (&i, &v) in self.inputs.iter().zip(u) {
             uf[i] = v;
         }
+        (xf, uf)
+    }
+
+    /// Evaluates the whole plant with the subsystem's variables taken from `x`, `u` and all
+    /// others from `p`.
+    pub fn evaluate<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64]) -> Evaluation<T> {
+        let (xf, uf) = self.full(x, u, p);
+        let held = HeldPlant::of(p);
         self.plant
             .evaluate_with_pv(&xf, &uf, &held.z(), &held.w(), p[P_PV])
+    }
+
+    /// The grid power `P_sl` (kW) at the subsystem's `x`, `u` and the others' values from `p`:
+    /// [`Self::evaluate`]'s `y[P_SL]`, from the unit powers alone.
+    pub fn grid_power<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64]) -> T {
+        let (xf, uf) = self.full(x, u, p);
+        let held = HeldPlant::of(p);
+        self.plant
+            .grid_power(&xf, &uf, &held.z(), &held.w(), p[P_PV])
     }
 
     /// The objective data of a stage.
@@ -188,9 +208,14 @@ impl ContinuousDynamics for PlantSubsystem {
         P_EXTRA + self.n_extra
     }
     fn rhs<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64], dx: &mut [T]) {
-        let ev = self.evaluate(x, u, p);
+        // Only the subsystem's own units: their derivatives are the whole plant's.
+        let (xf, uf) = self.full(x, u, p);
+        let held = HeldPlant::of(p);
+        let f = self
+            .plant
+            .derivatives_of(&xf, &uf, &held.z(), &held.w(), self.units);
         for (d, &i) in dx.iter_mut().zip(&self.states) {
-            *d = ev.dx[i];
+            *d = f[i];
         }
     }
 }
@@ -252,7 +277,7 @@ impl Objective for PowerObjective {
     }
     fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
         let d = self.data(p);
-        let y1 = self.model.evaluate(x, u, p).y[P_SL];
+        let y1 = self.model.grid_power(x, u, p);
         // alpha_1 (y - P)^2 + alpha_2 p_pn / 1000 (y - P)^2: one residual.
         let weight = self.alpha_1 + self.alpha_2 * d.stage.p_pn / 1000.0;
         r[0] = (y1 - d.stage.p_target) * weight.max(0.0).sqrt();
@@ -266,7 +291,7 @@ impl Objective for PowerObjective {
     }
     fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
         let s = self.data(p).stage;
-        let y1 = self.model.evaluate(x, u, p).y[P_SL];
+        let y1 = self.model.grid_power(x, u, p);
         let p_d = HeldPlant::of(p).p_d();
         let revenue = (y1 * s.p_se + s.p_mg * p_d) / 1000.0 + s.c_cm;
         let fuel = self.gas(u, p) * (s.p_f * 3600.0);

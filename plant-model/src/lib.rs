@@ -28,12 +28,14 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+mod blocks;
 pub mod dims;
 pub mod error;
 pub mod index;
 pub mod integrate;
 pub mod model;
 pub mod params;
+pub mod partial;
 pub mod plant;
 mod scalar;
 pub mod units;
@@ -44,6 +46,7 @@ pub use error::ModelError;
 pub use integrate::Integrator;
 pub use model::{Evaluation, Quantities, NQ, QUANTITIES};
 pub use params::{NominalSettings, Params};
+pub use partial::Units;
 pub use plant::{Jacobians, OperatingPoint, Plant};
 pub use scalar::Scalar;
 pub use variables::VarSpec;

@@ -4,10 +4,10 @@
 //! derivatives, the controlled outputs and every unit-level quantity at once, for any
 //! [`Scalar`]. Nothing here checks its inputs: [`crate::Plant`] validates before calling.
 
+use crate::blocks;
 use crate::params::Params;
 use crate::scalar::{k, Scalar};
-use crate::units::C_W;
-use crate::units::{battery, building, chiller, mtab, network, pump, pv, sofc, storage};
+use crate::units::{pv, C_W};
 use crate::variables::{
     VarSpec, G_ALL_MAX, G_R_MAX, G_STU_MAX, P_BAR_MAX, P_BA_MAX, P_CP_MAX, P_FC_MAX, P_MT_RANGE,
     P_PMP_MAX, P_PV_MAX, Q_AB_MAX, Q_EC_MAX, Q_SL_MAX, Q_ST_MAX, T_MAX, T_MIN, U_FC_MAX,
@@ -82,10 +82,6 @@ pub struct Evaluation<T> {
     pub q: Quantities<T>,
 }
 
-fn slice<T: Copy, const N: usize>(x: &[T], from: usize) -> [T; N] {
-    std::array::from_fn(|i| x[from + i])
-}
-
 /// Evaluates f and h in the order of the spec's section 3.
 pub fn evaluate<T: Scalar>(
     p: &Params,
@@ -109,64 +105,26 @@ pub(crate) fn evaluate_with_pv<T: Scalar>(
     w: &[T; NW],
     p_pv: T,
 ) -> Evaluation<T> {
-    let [g_ff, g_fm, g_ab, n_ec, g_ec, g_stu, p_bar] = *u;
-    let [z_fc, z_ma, z_ec, z_st] = *z;
-    let [t_a, _, p_d, q_o] = *w;
-    let x_fc: [T; 5] = slice(x, 0);
-    let x_ma: [T; 4] = slice(x, 5);
-    let x_ec: [T; 6] = slice(x, 9);
-    let x_ba: [T; 3] = slice(x, 15);
-    let x_st: [T; 3] = slice(x, 18);
-    let t_re = x[21];
-    let t_br = x[22];
-
-    // 2. SOFC (1., the PV, is done by the caller).
-    let d_fc = sofc::derivatives(&p.fc, &x_fc, g_ff);
-    let (v_fc, p_fc) = sofc::power(&p.fc, &x_fc, z_fc);
-    // 3. MT power and AB supply temperature.
-    let p_mt = mtab::power(&p.mt, x_ma[0], z_ma);
-    let t_ab = mtab::supply_temperature(&p.mt, &x_ma);
-    // 4. Storage algebra and pipes.
-    let g_ch = g_ab + g_ec;
-    let g_st = storage::signed_flow(&p.st, x_st[0], g_stu, g_ch, z_st);
-    let (t_stc, t_sth) = storage::tank_temperatures(&p.st, &x_st);
-    let t_hp = if z_st == 1 { t_re } else { t_sth };
-    let g_sl = g_ch + g_st;
-    let t_rec = network::return_temperature(g_ch, g_sl, g_st, t_re, t_hp);
-    let t_ec = chiller::supply_temperature(x_ec[5], t_rec);
-    let t_slc = network::chillers_supply(g_ab, t_ab, g_ec, t_ec, t_rec);
-    let t_cp = if z_st == 1 { t_stc } else { t_slc };
-    let t_sl = network::building_supply(g_ab, t_ab, g_ec, t_ec, g_st, t_cp, t_re);
-    let q_ab = g_ab * (t_rec - t_ab) * C_W;
-    let q_ec = g_ec * (t_rec - t_ec) * C_W;
-    let q_st = g_st * (t_hp - t_cp) * C_W;
-    let q_sl = g_sl * (t_re - t_sl) * C_W;
-    // 5. AB increments.
-    let d_ma = mtab::derivatives(&p.mt, &x_ma, g_fm, g_ab, t_rec);
-    // 6. Compressor and chiller.
-    let cp = chiller::compressor(&p.ec, x_ec[3], x_ec[0], n_ec, z_ec);
-    let d_ec = chiller::derivatives(&p.ec, &x_ec, &cp, g_ec, t_rec);
-    // 7. Battery.
-    let (v_ba, p_ba) = battery::power(&p.ba, &x_ba);
-    let p_bar_eff = battery::effective_reference(&p.ba, x_ba[1], p_bar);
-    let d_ba = battery::derivatives(&p.ba, &x_ba, p_bar_eff, v_ba);
-    // 8. Storage.
-    let d_st = storage::derivatives(&p.st, g_st, t_cp, t_hp);
-    // 9. Fan coil and building.
-    let d_bld = building::derivatives(&p.bld, t_re, t_br, g_sl, t_sl, q_sl, t_a, q_o);
-    // 10. Pump and grid power (paper eqs. 12 to 14).
-    let g_all = g_ab + g_ec + g_stu;
-    let p_pmp = pump::power(&p.pump, g_all);
-    let p_sl = p_pv + p_fc + p_mt + p_ba - cp.p_cp - p_pmp - p_d;
-
+    let g_ab = u[2];
+    let g_ec = u[4];
+    // 2., 3. and 10.: the unit powers and the power balance (1., the PV, is done by the caller).
+    let pw = blocks::power(p, x, u, z, w, p_pv);
+    // 3. and 4.: the AB supply temperature, the storage algebra and the pipes.
+    let net = blocks::network(p, x, u, z);
+    let q_ab = g_ab * (net.t_rec - net.t_ab) * C_W;
+    let q_ec = g_ec * (net.t_rec - net.t_ec) * C_W;
+    let q_st = net.g_st * (net.t_hp - net.t_cp) * C_W;
+    // 2., 5. to 9.: the units' state derivatives.
+    let (p_bar_eff, d_ba) = blocks::ba_derivatives(p, x, u, pw.v_ba);
     let mut dx = [k::<T>(0.0); NX];
-    dx[0..5].copy_from_slice(&d_fc);
-    dx[5..9].copy_from_slice(&d_ma);
-    dx[9..15].copy_from_slice(&d_ec);
+    dx[0..5].copy_from_slice(&blocks::fc_derivatives(p, x, u));
+    dx[5..9].copy_from_slice(&blocks::ma_derivatives(p, x, u, &net));
+    dx[9..15].copy_from_slice(&blocks::ec_derivatives(p, x, u, &pw.cp, &net));
     dx[15..18].copy_from_slice(&d_ba);
-    dx[18..21].copy_from_slice(&d_st);
-    dx[21..23].copy_from_slice(&d_bld);
+    dx[18..21].copy_from_slice(&blocks::st_derivatives(p, &net));
+    dx[21..23].copy_from_slice(&blocks::bld_derivatives(p, x, w, &net));
 
+    let x_fc = blocks::x_fc(x);
     let u_fc = if x_fc[1].re().abs() > 1e-12 {
         x_fc[0] * (2.0 * p.fc.k_r()) / x_fc[1]
     } else {
@@ -174,34 +132,34 @@ pub(crate) fn evaluate_with_pv<T: Scalar>(
     };
     Evaluation {
         dx,
-        y: [p_sl, t_br],
+        y: [pw.p_sl, x[22]],
         q: Quantities {
             p_pv,
-            p_fc,
-            v_fc,
-            p_mt,
-            p_ba,
-            v_ba,
-            p_cp: cp.p_cp,
-            p_pmp,
+            p_fc: pw.p_fc,
+            v_fc: pw.v_fc,
+            p_mt: pw.p_mt,
+            p_ba: pw.p_ba,
+            v_ba: pw.v_ba,
+            p_cp: pw.cp.p_cp,
+            p_pmp: pw.p_pmp,
             q_ab,
             q_ec,
             q_st,
-            q_sl,
-            t_ab,
-            t_ec,
-            t_sl,
-            t_cp,
-            t_hp,
-            t_rec,
-            t_slc,
-            t_stc,
-            t_sth,
-            g_st,
-            g_sl,
-            g_all,
-            g_r: cp.g_r,
-            eta_cp: cp.eta_cp,
+            q_sl: net.q_sl,
+            t_ab: net.t_ab,
+            t_ec: net.t_ec,
+            t_sl: net.t_sl,
+            t_cp: net.t_cp,
+            t_hp: net.t_hp,
+            t_rec: net.t_rec,
+            t_slc: net.t_slc,
+            t_stc: net.t_stc,
+            t_sth: net.t_sth,
+            g_st: net.g_st,
+            g_sl: net.g_sl,
+            g_all: pw.g_all,
+            g_r: pw.cp.g_r,
+            eta_cp: pw.cp.eta_cp,
             u_fc,
             p_bar_eff,
         },

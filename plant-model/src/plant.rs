@@ -8,6 +8,7 @@ use crate::error::ModelError;
 use crate::index::x::{C_STC, C_STH};
 use crate::model::{evaluate, Evaluation};
 use crate::params::Params;
+use crate::partial::Units;
 use crate::units::C_W;
 use crate::variables::{DISTURBANCES, INPUTS, INTEGER_INPUTS, INTEGRATING_STATES, OUTPUTS, STATES};
 use crate::{Scalar, NG, NU, NW, NX, NY, NZ};
@@ -99,6 +100,34 @@ impl Plant {
         p_pv: f64,
     ) -> Evaluation<T> {
         crate::model::evaluate_with_pv(&self.params, x, u, z, &w.map(T::from), T::from(p_pv))
+    }
+
+    /// The derivatives of the states of `units` only, with the disturbances as plain data
+    /// (the other entries are zero): each computed entry equals [`Self::evaluate_at`]'s `dx`.
+    /// A subsystem's prediction model evaluates through here, at the cost of its own units.
+    pub fn derivatives_of<T: Scalar>(
+        &self,
+        x: &[T; NX],
+        u: &[T; NU],
+        z: &[i32; NZ],
+        w: &[f64; NW],
+        units: Units,
+    ) -> [T; NX] {
+        crate::partial::derivatives_of(&self.params, x, u, z, &w.map(T::from), units)
+    }
+
+    /// The grid power `P_sl`, kW, with the PV power given (`p_pv` as in
+    /// [`Self::evaluate_with_pv`]): equals that evaluation's `y[0]`, at the cost of the unit
+    /// powers alone.
+    pub fn grid_power<T: Scalar>(
+        &self,
+        x: &[T; NX],
+        u: &[T; NU],
+        z: &[i32; NZ],
+        w: &[f64; NW],
+        p_pv: f64,
+    ) -> T {
+        crate::partial::grid_power(&self.params, x, u, z, &w.map(T::from), T::from(p_pv))
     }
 
     /// Checks that (x, u, z, w) is inside the model's domain.

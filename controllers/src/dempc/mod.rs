@@ -634,4 +634,6 @@ impl Controller for Dempc {
 }
 
 #[cfg(test)]
+mod jacobian_tests;
+#[cfg(test)]
 mod tests;

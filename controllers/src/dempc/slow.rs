@@ -21,7 +21,7 @@
 
 use nalgebra::{DMatrix, SVector};
 use num_dual::{jacobian, DualVec};
-use plant_model::{Plant, NU, NW, NX, NZ};
+use plant_model::{Plant, Units, NU, NW, NX, NZ};
 
 use plant_model::index::x;
 use plant_model::variables::INPUTS;
@@ -105,8 +105,8 @@ impl SlowModel {
             |v: SVector<DualVec<f64, nalgebra::Const<NX>>, NX>| {
                 let xs: [_; NX] = std::array::from_fn(|i| v[i]);
                 let us = u.map(DualVec::from);
-                let ev = self.plant.evaluate_at(&xs, &us, z, w);
-                SVector::<_, NX>::from_fn(|i, _| ev.dx[i])
+                let dx = self.plant.derivatives_of(&xs, &us, z, w, Units::ALL);
+                SVector::<_, NX>::from_fn(|i, _| dx[i])
             },
             &x0,
         );
@@ -131,11 +131,9 @@ impl SlowModel {
             x[i] = v;
         }
         let residual = |x: &[f64; NX]| -> Option<nalgebra::DVector<f64>> {
-            let ev = self.plant.evaluate_at(x, u, z, w);
-            let r = nalgebra::DVector::from_iterator(
-                self.fast.len(),
-                self.fast.iter().map(|&i| ev.dx[i]),
-            );
+            let dx = self.plant.derivatives_of(x, u, z, w, Units::ALL);
+            let r =
+                nalgebra::DVector::from_iterator(self.fast.len(), self.fast.iter().map(|&i| dx[i]));
             r.iter().all(|v| v.is_finite()).then_some(r)
         };
         let mut r = residual(&x)?;
@@ -197,13 +195,13 @@ impl SlowModel {
             x[i] = val;
         }
         let u: [T; NU] = std::array::from_fn(|i| v[i]);
-        let ev = self.plant.evaluate_at(&x, &u, &z, &w);
+        let dx = self.plant.derivatives_of(&x, &u, &z, &w, Units::ALL);
         // One Newton step in T: the real part stays (the residual is zero to rounding), the
         // derivative parts become -J_ff^{-1} (d f_f / d (x_s, u)).
         let nf = self.fast.len();
         let identity = DMatrix::<f64>::identity(nf, nf);
         let inv = lu.solve(&identity)?;
-        let r: Vec<T> = self.fast.iter().map(|&i| ev.dx[i]).collect();
+        let r: Vec<T> = self.fast.iter().map(|&i| dx[i]).collect();
         let mut out = x;
         for (a, &i) in self.fast.iter().enumerate() {
             let mut corr = T::zero();
@@ -224,8 +222,8 @@ impl SlowModel {
     pub fn outputs<T: Scalar>(&self, xs: &[T], v: &[T], p: &[f64]) -> Option<[T; 2]> {
         let x = self.full_state(xs, v, p)?;
         let (z, w) = Self::modes(p);
-        let ev = self.plant.evaluate_at(&x, &Self::inputs(v), &z, &w);
-        Some(ev.y)
+        let p_sl = (self.plant).grid_power(&x, &Self::inputs(v), &z, &w, self.plant.pv_power(&w));
+        Some([p_sl, x[x::T_BR]])
     }
 }
 
@@ -249,8 +247,8 @@ impl DiscreteDynamics for SlowModel {
         let u = Self::inputs(v);
         let h = self.dt;
         let f_s = |x: &[T; NX]| -> Vec<T> {
-            let ev = self.plant.evaluate_at(x, &u, &z, &w);
-            self.slow.iter().map(|&i| ev.dx[i]).collect()
+            let dx = self.plant.derivatives_of(x, &u, &z, &w, Units::ALL);
+            self.slow.iter().map(|&i| dx[i]).collect()
         };
         // Classical RK4 on the slow states with the fast states held (eq. 11b).
         let base: Vec<T> = xs.to_vec();
