@@ -10,31 +10,33 @@ pub use mpc::QpPath;
 
 use crate::closed_loop::{ControlError, Controller};
 
-/// Builds the controller of `problem` with its default settings.
+/// Builds the controller of `problem` with its default settings, the QP path included (P1 and
+/// P1-paper condensed, P2 to P4 sparse).
 pub fn build(problem: Problem, setup: &Setup) -> Result<Box<dyn Controller>, ControlError> {
-    build_on(problem, setup, QpPath::default())
+    build_on(problem, setup, None)
 }
 
 /// Builds the controller of `problem` with every one of its MPCs on the QP path `qp_path` (P1:
-/// the slow EMPC and the fast agents; P2 to P4: the upper layer and the lower trackers).
+/// the slow EMPC and the fast agents; P2 to P4: the upper layer and the lower trackers), or on
+/// the controller's default path when `None`.
 pub fn build_on(
     problem: Problem,
     setup: &Setup,
-    qp_path: QpPath,
+    qp_path: Option<QpPath>,
 ) -> Result<Box<dyn Controller>, ControlError> {
     use crate::dempc::{Dempc, DempcSettings};
     let dempc = |settings: DempcSettings| -> Result<Box<dyn Controller>, ControlError> {
         Ok(Box::new(Dempc::with_settings(
             setup,
             DempcSettings {
-                qp_path,
+                qp_path: qp_path.unwrap_or(settings.qp_path),
                 ..settings
             },
         )?))
     };
     match problem {
         Problem::P2 | Problem::P3 | Problem::P4 => {
-            crate::supervisory::build(problem, setup, qp_path)
+            crate::supervisory::build(problem, setup, qp_path.unwrap_or_default())
         }
         Problem::P1 => dempc(DempcSettings::default()),
         Problem::P1Paper => dempc(DempcSettings::paper()),

@@ -180,6 +180,7 @@ fn slow_decision(
         solve_time: 0.0,
         fallback: true,
         cost: slow.last.map_or(f64::NAN, |s| s.cost),
+        qp_fallbacks: 0,
     };
     Ok((held, Some(fallback), true))
 }

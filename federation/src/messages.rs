@@ -166,6 +166,7 @@ impl SlowMsg {
         w.f64(self.solve.solve_time);
         w.bool(self.solve.fallback);
         w.f64(self.solve.cost);
+        w.u32(self.solve.qp_fallbacks);
         w.into_bytes()
     }
 
@@ -182,6 +183,7 @@ impl SlowMsg {
             solve_time: r.f64("solve time")?,
             fallback: r.bool("fallback")?,
             cost: r.f64("cost")?,
+            qp_fallbacks: r.u32("QP fallbacks")?,
         };
         r.finish()?;
         Ok(Self { t, decision, solve })
@@ -217,6 +219,7 @@ impl RoundMsg {
         w.bool(self.result.settled);
         w.f64(self.result.solve_time);
         w.bool(self.result.fallback);
+        w.u32(self.result.qp_fallbacks);
         w.into_bytes()
     }
 
@@ -244,6 +247,7 @@ impl RoundMsg {
             settled: r.bool("settled")?,
             solve_time: r.f64("solve time")?,
             fallback: r.bool("fallback")?,
+            qp_fallbacks: r.u32("QP fallbacks")?,
         };
         r.finish()?;
         Ok(Self {
@@ -381,6 +385,7 @@ mod tests {
                 solve_time: 0.25,
                 fallback: true,
                 cost: -3.5,
+                qp_fallbacks: 2,
             },
         };
         assert_eq!(SlowMsg::decode(&slow.encode()).unwrap(), slow);
@@ -400,10 +405,12 @@ mod tests {
                 settled: false,
                 solve_time: 0.004,
                 fallback: false,
+                qp_fallbacks: 1,
             },
         };
         let back = RoundMsg::decode(&round.encode(), 1, shape).unwrap();
         assert_eq!(back.result.plan, round.result.plan);
+        assert_eq!(back.result.qp_fallbacks, 1);
         assert!(back.result.cost.is_nan());
         // The wrong agent's publication, or another shape, is refused.
         assert!(RoundMsg::decode(&round.encode(), 2, shape).is_err());

@@ -77,7 +77,8 @@ pub struct StudyDef {
     /// The scenario: a name of `scenarios/` or a file.
     #[serde(default = "default_scenario")]
     pub scenario: String,
-    /// The QP path of the controllers' MPCs (`sparse` or `condensed`; absent before it was
+    /// The QP path of the controllers' MPCs (`sparse` or `condensed` for every one, `default`
+    /// for each controller's own: condensed for P1, sparse for P2 to P4; absent before it was
     /// selectable: `sparse`).
     #[serde(default = "default_qp_path")]
     pub qp_path: String,

@@ -108,9 +108,10 @@ pub struct Args {
     /// The QP path of every MPC of the controllers (P1's slow EMPC and fast agents, P2 to P4's
     /// upper layer and lower trackers): `sparse` (clarabel) or `condensed` (the dense dual
     /// active-set solver, clarabel when it fails: counted as `qp_fallbacks` in run.json and
-    /// summary.json).
-    #[arg(long, default_value_t = QpPath::default())]
-    pub qp_path: QpPath,
+    /// summary.json). Default: each controller's own, condensed for P1 and P1-paper, sparse for
+    /// P2 to P4 (recorded as `default`).
+    #[arg(long)]
+    pub qp_path: Option<QpPath>,
 }
 
 /// A whole study, as the library runs it.
@@ -144,8 +145,9 @@ pub struct Study {
     pub preview: Preview,
     /// The scenario: a name of `scenarios/` or a TOML file ([`Scenario::named_or_load`]).
     pub scenario: String,
-    /// The QP path of every MPC of the controllers built in this process.
-    pub qp_path: QpPath,
+    /// The QP path of every MPC of the controllers built in this process; `None`: each
+    /// controller's own ([`problems::build`]).
+    pub qp_path: Option<QpPath>,
 }
 
 impl Study {
@@ -175,7 +177,7 @@ impl Study {
             step_timeout_s: 600.0,
             preview: Preview::Forecast,
             scenario: scenario::DEFAULT_SCENARIO.to_string(),
-            qp_path: QpPath::default(),
+            qp_path: None,
         }
     }
 }
@@ -309,7 +311,10 @@ fn definition(study: &Study, guid: &str) -> StudyDef {
         step_s: STEP_S,
         preview: study.preview.name().to_string(),
         scenario: study.scenario.clone(),
-        qp_path: study.qp_path.name().to_string(),
+        qp_path: study
+            .qp_path
+            .map_or(DEFAULT_QP_PATHS, QpPath::name)
+            .to_string(),
         fmu_guid: guid.to_string(),
         shard: study.shard,
     }
@@ -320,11 +325,16 @@ fn definition(study: &Study, guid: &str) -> StudyDef {
 pub type ControllerFactory =
     dyn Fn(Kind, &Setup) -> Result<Box<dyn Controller>, ControlError> + Sync;
 
-/// The controller of `kind` built in this process, its MPCs on `qp_path`.
+/// How a study whose controllers keep their own QP paths records it (`study.json`,
+/// `summary.json`).
+pub const DEFAULT_QP_PATHS: &str = "default";
+
+/// The controller of `kind` built in this process, its MPCs on `qp_path` (`None`: the
+/// controller's own).
 pub fn build_controller(
     kind: Kind,
     setup: &Setup,
-    qp_path: QpPath,
+    qp_path: Option<QpPath>,
 ) -> Result<Box<dyn Controller>, ControlError> {
     Ok(match kind {
         Kind::Schedule => Box::new(SchedulePlayback::new((*setup.schedule).clone())),

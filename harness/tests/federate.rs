@@ -135,6 +135,14 @@ fn federated_equals_in_process(problems: &str) -> (Vec<String>, Vec<Vec<String>>
 #[test]
 fn five_federates_give_the_in_process_csv() {
     let (h_in, r_fed) = federated_equals_in_process("P1");
+    // P1's default QP path is the condensed one: the federation reports its fallbacks to
+    // clarabel per sample as the in-process run does (the slow EMPC's and every agent's;
+    // none in this window).
+    let qp = h_in
+        .iter()
+        .position(|h| h == controllers::closed_loop::QP_FALLBACKS_METRIC)
+        .expect("a qp_fallbacks column");
+    assert!(r_fed[..72].iter().all(|r| r[qp].parse::<f64>() == Ok(0.0)));
     // P1 iterated: the rounds went through HELICS.
     let iterations = h_in.iter().position(|h| h == "iterations").unwrap();
     assert!(r_fed[..72]

@@ -106,17 +106,6 @@ impl Dempc {
         Self::with_settings(setup, DempcSettings::default())
     }
 
-    /// QPs of the slow EMPC and the fast agents, since they were built, that the condensed path
-    /// sent to clarabel.
-    fn qp_fallbacks(&self) -> usize {
-        self.slow.qp_fallbacks()
-            + self
-                .agents
-                .iter()
-                .map(|a| a.sqp.qp_fallbacks())
-                .sum::<usize>()
-    }
-
     /// The DEMPC with `settings`.
     pub fn with_settings(setup: &Setup, settings: DempcSettings) -> Result<Self, ControlError> {
         settings
@@ -267,6 +256,7 @@ impl Dempc {
             solve_time: report.stats.total_time,
             fallback: report.is_fallback(),
             cost: report.plan.cost,
+            qp_fallbacks: report.stats.qp_fallbacks as u32,
         };
         let model = &self.slow.ocp().dynamics;
         // Steady states along the plan: references now, guesses for the next solve.
@@ -459,6 +449,7 @@ impl Dempc {
             costs: vec![f64::NAN; n],
             solve_times: vec![0.0; n],
             fallbacks: 0,
+            qp_fallbacks: 0,
             rounds: 0,
         }
     }
@@ -494,6 +485,7 @@ impl Dempc {
             .termination
             .settled(it.costs[j], cost, self.settings.psi);
         let (solve_time, fallback) = (r.stats.total_time, r.is_fallback());
+        let qp_fallbacks = r.stats.qp_fallbacks as u32;
         let prev = &it.plans[j];
         let plan = match self.settings.exchange {
             Exchange::ConvexCombination if c > 0 => {
@@ -519,6 +511,7 @@ impl Dempc {
             settled,
             solve_time,
             fallback,
+            qp_fallbacks,
         })
     }
 
@@ -532,12 +525,14 @@ impl Dempc {
         it: Iterate,
     ) -> (Action, Decision) {
         let mut decision = Decision::default();
+        let mut qp_fallbacks = it.qp_fallbacks;
         if let Some(s) = slow_solve {
             decision.solve_times.push((SLOW_AGENT.into(), s.solve_time));
             if s.fallback {
                 decision.fallbacks += 1;
             }
             decision.metrics.push(("slow cost".into(), s.cost));
+            qp_fallbacks += s.qp_fallbacks;
         }
         decision.fallbacks += it.fallbacks;
         let z = self.setup.schedule.z_at(m.t);
@@ -569,6 +564,13 @@ impl Dempc {
         }
         decision.metrics.push(("y_sp degC".into(), slow.y_sp));
         decision.metrics.push(("slow P_sl kW".into(), slow.p_sl));
+        // The QPs the condensed path sent to clarabel this sample (the slow EMPC's, if it
+        // sampled, and every round's of every agent), in one process or in many.
+        if self.settings.qp_path == QpPath::Condensed {
+            decision
+                .metrics
+                .push((QP_FALLBACKS_METRIC.into(), f64::from(qp_fallbacks)));
+        }
         (action, decision)
     }
 }
@@ -593,7 +595,6 @@ impl Controller for Dempc {
     }
 
     fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
-        let qp_fallbacks = self.qp_fallbacks();
         let slow_solve = self.slow_sample(m)?;
         let slow = self.held_slow()?;
         // The iterations of section 4.2, steps (a) to (d): the agents' rounds side by side.
@@ -622,14 +623,7 @@ impl Controller for Dempc {
                 break;
             }
         }
-        let (action, mut decision) = self.finish_sample(m, &slow, slow_solve, it);
-        if self.settings.qp_path == QpPath::Condensed {
-            let new = self.qp_fallbacks() - qp_fallbacks;
-            decision
-                .metrics
-                .push((QP_FALLBACKS_METRIC.into(), new as f64));
-        }
-        Ok((action, decision))
+        Ok(self.finish_sample(m, &slow, slow_solve, it))
     }
 }
 

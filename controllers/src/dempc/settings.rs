@@ -88,7 +88,11 @@ pub struct DempcSettings {
     pub fast_sqp_iterations: usize,
     /// SQP iterations per slow solve (1 = real-time iteration).
     pub slow_sqp_iterations: usize,
-    /// The QP path of every MPC of the DEMPC (the slow EMPC and the fast agents).
+    /// The QP path of every MPC of the DEMPC (the slow EMPC and the fast agents). Default:
+    /// [`QpPath::Condensed`], the dense dual active-set solver with clarabel as its fallback:
+    /// the path whose closed loop agrees with clarabel at a tight tolerance (1e-9), where
+    /// clarabel at its controllers' tolerance turns the termination test of the rounds once in a
+    /// day and the loop then follows another trajectory (ARCHITECTURE.md, `mpc`).
     pub qp_path: QpPath,
 }
 
@@ -118,7 +122,7 @@ impl Default for DempcSettings {
             fast_rate_fraction: 0.1,
             fast_sqp_iterations: 1,
             slow_sqp_iterations: WHOLE_PLANT_SQP_ITERATIONS,
-            qp_path: QpPath::default(),
+            qp_path: QpPath::Condensed,
         }
     }
 }

@@ -28,6 +28,9 @@ pub struct SlowSolve {
     pub fallback: bool,
     /// The plan's cost.
     pub cost: f64,
+    /// QPs of the solve that the condensed path sent to clarabel
+    /// ([`mpc::SolveStats::qp_fallbacks`]).
+    pub qp_fallbacks: u32,
 }
 
 /// One fast agent's outcome of one coordination round (section 4.2, steps b to d): its new
@@ -44,6 +47,9 @@ pub struct AgentRound {
     pub solve_time: f64,
     /// The solve fell back to the shifted previous plan.
     pub fallback: bool,
+    /// QPs of the solve that the condensed path sent to clarabel
+    /// ([`mpc::SolveStats::qp_fallbacks`]).
+    pub qp_fallbacks: u32,
 }
 
 /// The fast agents' iterate within one sample: every agent's latest trajectory and cost, and
@@ -59,6 +65,8 @@ pub struct Iterate {
     pub solve_times: Vec<f64>,
     /// Fallbacks of the rounds (solves that fell back, messages that came late).
     pub fallbacks: u32,
+    /// QPs of the rounds' solves that the condensed path sent to clarabel.
+    pub qp_fallbacks: u32,
     /// Rounds run.
     pub rounds: u32,
 }
@@ -71,6 +79,7 @@ impl Iterate {
         if round.fallback {
             self.fallbacks += 1;
         }
+        self.qp_fallbacks += round.qp_fallbacks;
         self.plans[j] = round.plan;
     }
 }

@@ -83,7 +83,7 @@ pub fn overhead(args: &Args, repeats: usize) -> Result<(), FederateCliError> {
             step_timeout_s: 600.0,
             preview: scenario::Preview::Forecast,
             scenario: scenario::DEFAULT_SCENARIO.into(),
-            qp_path: controllers::problems::QpPath::default(),
+            qp_path: None,
         })?;
         let fed_dir = root.join(format!("federated_{rep}"));
         let fed_args = Args {

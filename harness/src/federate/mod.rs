@@ -504,7 +504,7 @@ fn plant(
         step_timeout_s: 600.0,
         preview: scenario::Preview::Forecast,
         scenario: scenario::DEFAULT_SCENARIO.into(),
-        qp_path: controllers::problems::QpPath::default(),
+        qp_path: None,
     };
     let helics = helics.clone();
     let several = problems.len() > 1;
