@@ -271,13 +271,10 @@ impl PowerObjective {
     }
 }
 
-impl Objective for PowerObjective {
-    fn n_residuals(&self) -> usize {
-        1 + self.model.states.len() + self.model.inputs.len()
-    }
-    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
+impl PowerObjective {
+    /// The residuals at the grid power `y1` (kW) of the stage.
+    fn residuals_at<T: Scalar>(&self, y1: T, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
         let d = self.data(p);
-        let y1 = self.model.grid_power(x, u, p);
         // alpha_1 (y - P)^2 + alpha_2 p_pn / 1000 (y - P)^2: one residual.
         let weight = self.alpha_1 + self.alpha_2 * d.stage.p_pn / 1000.0;
         r[0] = (y1 - d.stage.p_target) * weight.max(0.0).sqrt();
@@ -289,13 +286,34 @@ impl Objective for PowerObjective {
             r[1 + nx + i] = (u[i] - d.u_ref[i]) * self.r_u[i].sqrt();
         }
     }
-    fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
+
+    /// The economic term at the grid power `y1` (kW) of the stage.
+    fn economic_at<T: Scalar>(&self, y1: T, u: &[T], p: &[f64]) -> T {
         let s = self.data(p).stage;
-        let y1 = self.model.grid_power(x, u, p);
         let p_d = HeldPlant::of(p).p_d();
         let revenue = (y1 * s.p_se + s.p_mg * p_d) / 1000.0 + s.c_cm;
         let fuel = self.gas(u, p) * (s.p_f * 3600.0);
         -(revenue - fuel) * self.alpha_2
+    }
+}
+
+impl Objective for PowerObjective {
+    fn n_residuals(&self) -> usize {
+        1 + self.model.states.len() + self.model.inputs.len()
+    }
+    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
+        let y1 = self.model.grid_power(x, u, p);
+        self.residuals_at(y1, x, u, p, r);
+    }
+    fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
+        let y1 = self.model.grid_power(x, u, p);
+        self.economic_at(y1, u, p)
+    }
+    fn stage_terms<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) -> T {
+        // Both terms read P_sl: one evaluation of the unit powers.
+        let y1 = self.model.grid_power(x, u, p);
+        self.residuals_at(y1, x, u, p, r);
+        self.economic_at(y1, u, p)
     }
 }
 

@@ -210,6 +210,18 @@ pub trait Objective: Send + Sync {
     fn economic<T: Scalar>(&self, _k: usize, _x: &[T], _u: &[T], _p: &[f64]) -> T {
         T::zero()
     }
+    /// The residuals of stage `k` (into `r`) and its economic term (zero when
+    /// [`Self::has_economic`] is false) together: the engine evaluates a stage's costs through
+    /// here, so an objective whose two parts share an evaluation (a plant's output) can do it
+    /// once. Must equal [`Self::residuals`] and [`Self::economic`]; the default calls them.
+    fn stage_terms<T: Scalar>(&self, k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) -> T {
+        self.residuals(k, x, u, p, r);
+        if self.has_economic() {
+            self.economic(k, x, u, p)
+        } else {
+            T::zero()
+        }
+    }
     /// Number of terminal least-squares residuals.
     fn n_terminal_residuals(&self) -> usize {
         0

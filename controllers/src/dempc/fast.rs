@@ -146,15 +146,9 @@ impl FastObjective {
     fn base(&self) -> usize {
         self.power.n_residuals()
     }
-}
 
-impl Objective for FastObjective {
-    fn n_residuals(&self) -> usize {
-        self.base() + self.r_2.len()
-    }
-    fn residuals<T: Scalar>(&self, k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
-        let n0 = self.base();
-        self.power.residuals(k, x, u, p, &mut r[..n0]);
+    /// The (13g) residuals `sqrt(R_2) dist(u - u^s, [du_min, du_max])` into `r`.
+    fn neighbourhood_residuals<T: Scalar>(&self, u: &[T], p: &[f64], r: &mut [T]) {
         let u_ref = self.power.data(p).u_ref;
         for (i, ui) in u.iter().enumerate() {
             let d = *ui - u_ref[i];
@@ -166,8 +160,25 @@ impl Objective for FastObjective {
             } else {
                 T::zero()
             };
-            r[n0 + i] = excess * self.r_2[i].sqrt();
+            r[i] = excess * self.r_2[i].sqrt();
         }
+    }
+}
+
+impl Objective for FastObjective {
+    fn n_residuals(&self) -> usize {
+        self.base() + self.r_2.len()
+    }
+    fn residuals<T: Scalar>(&self, k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
+        let n0 = self.base();
+        self.power.residuals(k, x, u, p, &mut r[..n0]);
+        self.neighbourhood_residuals(u, p, &mut r[n0..]);
+    }
+    fn stage_terms<T: Scalar>(&self, k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) -> T {
+        let n0 = self.base();
+        let e = self.power.stage_terms(k, x, u, p, &mut r[..n0]);
+        self.neighbourhood_residuals(u, p, &mut r[n0..]);
+        e
     }
     fn has_economic(&self) -> bool {
         self.power.has_economic()

@@ -166,3 +166,56 @@ fn fast_agents_jacobians_equal_the_whole_plant_path_and_finite_differences() {
         }
     }
 }
+
+/// `stage_terms` (one evaluation for both terms) equals `residuals` and `economic` apart, in
+/// numbers and in dual numbers, for `obj` at `(x, u)` (the first `nx` entries of `v`).
+fn assert_stage_terms_equal_the_parts<O: Objective>(obj: &O, v: &[f64], nx: usize, p: &[f64]) {
+    let nr = obj.n_residuals();
+    let vd: Vec<num_dual::DualSVec64<16>> = (0..v.len())
+        .map(|i| num_dual::DualSVec64::from_re(v[i]).derivative(i))
+        .collect();
+    let (x, u) = vd.split_at(nx);
+    let mut r_apart = vec![num_dual::DualSVec64::from_re(0.0); nr];
+    obj.residuals(0, x, u, p, &mut r_apart);
+    let e_apart = obj.economic(0, x, u, p);
+    let mut r = r_apart.clone();
+    let e = obj.stage_terms(0, x, u, p, &mut r);
+    assert_eq!(r, r_apart);
+    assert_eq!((e.re, e.eps), (e_apart.re, e_apart.eps));
+    let (x, u) = v.split_at(nx);
+    let mut r0 = vec![0.0; nr];
+    let e0 = obj.stage_terms(0, x, u, p, &mut r0);
+    let mut r1 = vec![0.0; nr];
+    obj.residuals(0, x, u, p, &mut r1);
+    assert_eq!((r0, e0), (r1, obj.economic(0, x, u, p)));
+}
+
+#[test]
+fn stage_terms_equal_residuals_and_economic_apart() {
+    let plant = Plant::default();
+    let op = plant.nominal().unwrap();
+    let settings = DempcSettings::default();
+    let d = paper_decomposition(&plant).unwrap();
+    for sub in &fast_subsystems(&d, &settings).unwrap() {
+        let ocp = fast_ocp(&plant, &op, &settings, sub).unwrap();
+        let model = ocp.dynamics.model();
+        let n_extra = model.np() - crate::prediction::P_EXTRA;
+        let (v, p) = stage_point(model, &op, n_extra);
+        assert_stage_terms_equal_the_parts(&ocp.objective, &v, model.states().len(), &p);
+    }
+    // The slow EMPC's objective, whose terms share a steady state of the fast states.
+    use super::slow::{slow_ocp, slow_stage_params, SLOW_DATA};
+    let slow_states = crate::shared::plant_indices(
+        &d,
+        &d.slow_subsystem().states,
+        decomposition::NodeKind::State,
+    );
+    let ocp = slow_ocp(&plant, &op, &slow_states, &settings).unwrap();
+    let data: [f64; SLOW_DATA] = std::array::from_fn(|i| 0.05 * i as f64 + 0.1);
+    let p = slow_stage_params(&op.x, &op.z, &op.w, &data);
+    let mut v: Vec<f64> = slow_states.iter().map(|&i| op.x[i]).collect();
+    v.extend(op.u);
+    v[slow_states.len() + 6] = 5.0;
+    v.push(op.x[22]);
+    assert_stage_terms_equal_the_parts(&ocp.objective, &v, slow_states.len(), &p);
+}

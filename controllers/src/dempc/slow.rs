@@ -307,16 +307,15 @@ impl SlowObjective {
     }
 }
 
-impl Objective for SlowObjective {
-    fn n_residuals(&self) -> usize {
-        4 + NU
+impl SlowObjective {
+    /// The stage's grid power from the model's outputs (`None` without a steady state).
+    fn p_sl<T: Scalar>(&self, x: &[T], v: &[T], p: &[f64]) -> Option<T> {
+        self.model.outputs(x, v, p).map(|y| y[0])
     }
-    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64], r: &mut [T]) {
+
+    /// The residuals at the stage's grid power `p_sl` (kW).
+    fn residuals_at<T: Scalar>(&self, p_sl: T, x: &[T], v: &[T], p: &[f64], r: &mut [T]) {
         let e = self.data(p);
-        let p_sl = match self.model.outputs(x, v, p) {
-            Some(y) => y[0],
-            None => T::from(f64::NAN),
-        };
         let w1 = self.alpha_1 + self.alpha_3 * e.stage.p_pn / 1000.0;
         r[0] = (p_sl - e.stage.p_target) * w1.max(0.0).sqrt();
         r[1] = (x[self.t_br_index] - v[Y_SP]) * self.alpha_2.sqrt();
@@ -326,16 +325,34 @@ impl Objective for SlowObjective {
             r[4 + i] = (v[i] - e.u_day[i]) * self.r_u[i].sqrt();
         }
     }
-    fn economic<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64]) -> T {
+
+    /// The economic term at the stage's grid power `p_sl` (kW).
+    fn economic_at<T: Scalar>(&self, p_sl: T, v: &[T], p: &[f64]) -> T {
         let e = self.data(p);
-        let p_sl = match self.model.outputs(x, v, p) {
-            Some(y) => y[0],
-            None => return T::from(f64::NAN),
-        };
         let (p_se, p_mg, p_f, c_cm) = (e.stage.p_se, e.stage.p_mg, e.stage.p_f, e.stage.c_cm);
         let revenue = (p_sl * p_se + p_mg * HeldPlant::of(p).p_d()) / 1000.0 + c_cm;
         let fuel = (v[0] + v[1]) * (p_f * 3600.0);
         -(revenue - fuel) * self.alpha_3
+    }
+}
+
+impl Objective for SlowObjective {
+    fn n_residuals(&self) -> usize {
+        4 + NU
+    }
+    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64], r: &mut [T]) {
+        let p_sl = self.p_sl(x, v, p).unwrap_or(T::from(f64::NAN));
+        self.residuals_at(p_sl, x, v, p, r);
+    }
+    fn economic<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64]) -> T {
+        self.p_sl(x, v, p)
+            .map_or(T::from(f64::NAN), |p_sl| self.economic_at(p_sl, v, p))
+    }
+    fn stage_terms<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64], r: &mut [T]) -> T {
+        // Both terms read P_sl: one steady state of the fast states (11c) instead of two.
+        let p_sl = self.p_sl(x, v, p);
+        self.residuals_at(p_sl.unwrap_or(T::from(f64::NAN)), x, v, p, r);
+        p_sl.map_or(T::from(f64::NAN), |p_sl| self.economic_at(p_sl, v, p))
     }
     fn n_terminal_residuals(&self) -> usize {
         2

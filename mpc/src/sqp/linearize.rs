@@ -44,23 +44,14 @@ struct StageOf<'a, O> {
     nx: usize,
 }
 
-/// The stage's least-squares residuals.
-struct ResidualsOf<'a, O>(StageOf<'a, O>);
+/// The stage's least-squares residuals, then its economic term ([`Objective::stage_terms`]).
+struct StageTermsOf<'a, O>(StageOf<'a, O>);
 
-impl<O: Objective> VectorFn for ResidualsOf<'_, O> {
+impl<O: Objective> VectorFn for StageTermsOf<'_, O> {
     fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
         let s = &self.0;
-        s.obj.residuals(s.k, &v[..s.nx], &v[s.nx..], s.p, out);
-    }
-}
-
-/// The stage's economic term.
-struct EconomicOf<'a, O>(StageOf<'a, O>);
-
-impl<O: Objective> VectorFn for EconomicOf<'_, O> {
-    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        let s = &self.0;
-        out[0] = s.obj.economic(s.k, &v[..s.nx], &v[s.nx..], s.p);
+        let (r, e) = out.split_at_mut(out.len() - 1);
+        e[0] = s.obj.stage_terms(s.k, &v[..s.nx], &v[s.nx..], s.p, r);
     }
 }
 
@@ -149,22 +140,24 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             let mut h = DMatrix::zeros(m, m);
             let mut curvature = DMatrix::zeros(m, m);
             let mut need_curv = false;
-            if nr > 0 {
-                add_least_squares(
-                    v,
-                    nr,
-                    &ResidualsOf(StageOf { obj, k, p, nx }),
-                    &mut g,
-                    &mut h,
-                );
-            }
-            if obj.has_economic() {
-                add_gradient(v, &EconomicOf(StageOf { obj, k, p, nx }), &mut g);
-                if hopt.economic_exact {
-                    curvature +=
-                        derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
-                    need_curv = true;
+            if nr > 0 || obj.has_economic() {
+                // Residuals and economic term in one pass (one evaluation of what they share).
+                let mut val = vec![0.0; nr + 1];
+                let mut jac = DMatrix::zeros(nr + 1, m);
+                let terms = StageTermsOf(StageOf { obj, k, p, nx });
+                derivatives::jacobian_of(v, nr + 1, &terms, &mut val, &mut jac);
+                if nr > 0 {
+                    add_least_squares(&val[..nr], &jac.rows(0, nr).into_owned(), &mut g, &mut h);
                 }
+                if obj.has_economic() {
+                    g.iter_mut()
+                        .zip(jac.row(nr).iter())
+                        .for_each(|(a, b)| *a += b);
+                }
+            }
+            if obj.has_economic() && hopt.economic_exact {
+                curvature += derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
+                need_curv = true;
             }
             if hopt.dynamics_exact {
                 let lk = &lam[k * nx..(k + 1) * nx];
@@ -210,7 +203,10 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let mut h = DMatrix::zeros(nx, nx);
         let nrt = obj.n_terminal_residuals();
         if nrt > 0 {
-            add_least_squares(xn, nrt, &TerminalResidualsOf { obj, p }, &mut g, &mut h);
+            let mut r = vec![0.0; nrt];
+            let mut jr = DMatrix::zeros(nrt, nx);
+            derivatives::jacobian_of(xn, nrt, &TerminalResidualsOf { obj, p }, &mut r, &mut jr);
+            add_least_squares(&r, &jr, &mut g, &mut h);
         }
         if add_gradient(xn, &TerminalEconomicOf { obj, p }, &mut g) && hopt.economic_exact {
             let mut c = derivatives::hessian(xn, |vd| obj.terminal_economic(vd, p));
@@ -237,20 +233,12 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     }
 }
 
-/// Adds the gradient `2 J^T r` and the Gauss-Newton Hessian `2 J^T J` of `||r(v)||^2`.
-fn add_least_squares(
-    v: &[f64],
-    nr: usize,
-    residuals: &impl VectorFn,
-    g: &mut [f64],
-    h: &mut DMatrix<f64>,
-) {
-    let mut r = vec![0.0; nr];
-    let mut jr = DMatrix::zeros(nr, v.len());
-    derivatives::jacobian_of(v, nr, residuals, &mut r, &mut jr);
-    let gr = jr.transpose() * nalgebra::DVector::from_column_slice(&r) * 2.0;
+/// Adds the gradient `2 J^T r` and the Gauss-Newton Hessian `2 J^T J` of `||r(v)||^2` from
+/// the residuals `r` and their Jacobian `jr`.
+fn add_least_squares(r: &[f64], jr: &DMatrix<f64>, g: &mut [f64], h: &mut DMatrix<f64>) {
+    let gr = jr.transpose() * nalgebra::DVector::from_column_slice(r) * 2.0;
     g.iter_mut().zip(gr.iter()).for_each(|(a, b)| *a += b);
-    *h += jr.transpose() * &jr * 2.0;
+    *h += jr.transpose() * jr * 2.0;
 }
 
 /// Adds the gradient of a scalar term (a [`VectorFn`] with one output); returns whether it is

@@ -17,13 +17,13 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let stage_costs: Vec<f64> = per_stage(self.settings.parallel_stages, n, |k| {
             let (x, u) = (&w[l.ix(k)..l.ix(k) + l.nx], &w[l.iu(k)..l.iu(k) + l.nu]);
             let mut cost = 0.0;
-            if o.n_residuals() > 0 {
+            if o.n_residuals() > 0 || o.has_economic() {
                 let mut r = vec![0.0; o.n_residuals()];
-                o.residuals(k, x, u, &input.params[k], &mut r);
+                let e = o.stage_terms(k, x, u, &input.params[k], &mut r);
                 cost += r.iter().map(|v| v * v).sum::<f64>();
-            }
-            if o.has_economic() {
-                cost += o.economic(k, x, u, &input.params[k]);
+                if o.has_economic() {
+                    cost += e;
+                }
             }
             cost
         });
