@@ -2,6 +2,7 @@
 //! ([`plant_model::Plant::derivatives_of`], [`PlantSubsystem::grid_power`]), against the
 //! whole-plant evaluation they replace and against central differences.
 
+use decomposition::{Decomposition, NodeKind};
 use mpc::derivatives::{jacobian_of, VectorFn};
 use mpc::problem::{ContinuousDynamics, DiscreteDynamics, Objective, Rk4};
 use mpc::Scalar;
@@ -87,12 +88,17 @@ fn jacobian(g: &impl VectorFn, v: &[f64], nout: usize) -> (Vec<f64>, DMatrix<f64
     (value, jac)
 }
 
-#[test]
-fn fast_agents_jacobians_equal_the_whole_plant_path_and_finite_differences() {
+/// The plant, its nominal point, the DEMPC's default settings and the paper's decomposition.
+fn paper_dempc() -> (Plant, OperatingPoint, DempcSettings, Decomposition) {
     let plant = Plant::default();
     let op = plant.nominal().unwrap();
-    let settings = DempcSettings::default();
     let d = paper_decomposition(&plant).unwrap();
+    (plant, op, DempcSettings::default(), d)
+}
+
+#[test]
+fn fast_agents_jacobians_equal_the_whole_plant_path_and_finite_differences() {
+    let (plant, op, settings, d) = paper_dempc();
     let subs = fast_subsystems(&d, &settings).unwrap();
     assert_eq!(subs.len(), 3);
     for sub in &subs {
@@ -192,10 +198,7 @@ fn assert_stage_terms_equal_the_parts<O: Objective>(obj: &O, v: &[f64], nx: usiz
 
 #[test]
 fn stage_terms_equal_residuals_and_economic_apart() {
-    let plant = Plant::default();
-    let op = plant.nominal().unwrap();
-    let settings = DempcSettings::default();
-    let d = paper_decomposition(&plant).unwrap();
+    let (plant, op, settings, d) = paper_dempc();
     for sub in &fast_subsystems(&d, &settings).unwrap() {
         let ocp = fast_ocp(&plant, &op, &settings, sub).unwrap();
         let model = ocp.dynamics.model();
@@ -205,11 +208,7 @@ fn stage_terms_equal_residuals_and_economic_apart() {
     }
     // The slow EMPC's objective, whose terms share a steady state of the fast states.
     use super::slow::{slow_ocp, slow_stage_params, SLOW_DATA};
-    let slow_states = crate::shared::plant_indices(
-        &d,
-        &d.slow_subsystem().states,
-        decomposition::NodeKind::State,
-    );
+    let slow_states = crate::shared::plant_indices(&d, &d.slow_subsystem().states, NodeKind::State);
     let ocp = slow_ocp(&plant, &op, &slow_states, &settings).unwrap();
     let data: [f64; SLOW_DATA] = std::array::from_fn(|i| 0.05 * i as f64 + 0.1);
     let p = slow_stage_params(&op.x, &op.z, &op.w, &data);
