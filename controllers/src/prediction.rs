@@ -121,6 +121,21 @@ impl PlantSubsystem {
         w: &[f64; NW],
         extra: &[f64],
     ) -> Result<Vec<f64>, ProblemError> {
+        self.stage_params_with_pv(x, u, z, w, self.plant.pv_power(w), extra)
+    }
+
+    /// [`Self::stage_params`] with the PV power of `w` already known (`p_pv` must be
+    /// [`Plant::pv_power`]`(w)`): for a caller that builds many stages under the same
+    /// disturbances.
+    pub fn stage_params_with_pv(
+        &self,
+        x: &[f64; NX],
+        u: &[f64; NU],
+        z: &[i32; NZ],
+        w: &[f64; NW],
+        p_pv: f64,
+        extra: &[f64],
+    ) -> Result<Vec<f64>, ProblemError> {
         if extra.len() != self.n_extra {
             return Err(ProblemError::Dimension {
                 what: "subsystem objective parameters",
@@ -130,7 +145,7 @@ impl PlantSubsystem {
         }
         let mut p = Vec::with_capacity(P_EXTRA + self.n_extra);
         HeldPlant::pack(x, u, z, w, &mut p);
-        p.push(self.plant.pv_power(w));
+        p.push(p_pv);
         p.extend_from_slice(extra);
         Ok(p)
     }

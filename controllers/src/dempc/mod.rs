@@ -289,15 +289,16 @@ impl Dempc {
         ))
     }
 
-    /// Builds agent `j`'s stage input from the others' current trajectories.
+    /// Builds agent `j`'s stage input from the others' current trajectories in `it`.
     fn fast_input(
         &self,
         j: usize,
         m: &Measurement,
         slow: &SlowDecision,
-        plans: &[Plan],
+        it: &Iterate,
         iteration: usize,
     ) -> Result<StageInput, ControlError> {
+        let plans = &it.plans;
         let a = &self.agents[j];
         let n = a.horizon;
         let dt = self.settings.fast_dt;
@@ -327,7 +328,7 @@ impl Dempc {
             let extra = PowerObjective::stage_data(&self.power_stage(t, xi), &x_ref, &u_ref);
             call.params(
                 model
-                    .stage_params(&x, &u, &z, &w, &extra)
+                    .stage_params_with_pv(&x, &u, &z, &w, it.pv_power[k], &extra)
                     .map_err(problem_error(&a.name))?,
             );
             if k < n {
@@ -444,8 +445,13 @@ impl Dempc {
     /// EMPC's references held), no costs yet.
     pub fn start_iterate(&self, m: &Measurement, slow: &SlowDecision) -> Iterate {
         let n = self.agents.len();
+        let longest = self.agents.iter().map(|a| a.horizon).max().unwrap_or(0);
+        let plant = &self.setup.plant;
         Iterate {
             plans: self.initial_plans(m, slow),
+            pv_power: stages(&self.setup, m, longest, self.settings.fast_dt)
+                .map(|s| plant.pv_power(&s.w))
+                .collect(),
             costs: vec![f64::NAN; n],
             solve_times: vec![0.0; n],
             fallbacks: 0,
@@ -464,7 +470,7 @@ impl Dempc {
         it: &Iterate,
         c: usize,
     ) -> Result<AgentRound, ControlError> {
-        let input = self.fast_input(j, m, slow, &it.plans, c)?;
+        let input = self.fast_input(j, m, slow, it, c)?;
         let report = self.agents[j].solve_round(&input, c);
         self.absorb(j, report, it, c)
     }
@@ -601,7 +607,7 @@ impl Controller for Dempc {
         let mut it = self.start_iterate(m, &slow);
         for c in 0..self.settings.c_max as usize {
             let inputs = (0..self.agents.len())
-                .map(|j| self.fast_input(j, m, &slow, &it.plans, c))
+                .map(|j| self.fast_input(j, m, &slow, &it, c))
                 .collect::<Result<Vec<_>, _>>()?;
             let reports: Vec<_> = self
                 .agents

@@ -59,6 +59,10 @@ pub struct AgentRound {
 pub struct Iterate {
     /// Latest trajectory of every agent.
     pub plans: Vec<Plan>,
+    /// The PV power (kW) of the sample's stages `0..=N` of the longest horizon: a function of
+    /// the stage's disturbances only ([`plant_model::Plant::pv_power`]), found once per sample
+    /// for every round and agent.
+    pub pv_power: Vec<f64>,
     /// Latest cost of every agent (NaN before the first round).
     pub costs: Vec<f64>,
     /// Solve time of every agent summed over the rounds, s.
