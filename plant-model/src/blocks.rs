@@ -177,6 +177,25 @@ pub(crate) fn ec_derivatives<T: Scalar>(
     chiller::derivatives(&p.ec, &x_ec(x), cp, u[4], net.t_rec)
 }
 
+/// d/dt of the electric chiller's refrigerant and shell states x10..x14 under its compressor.
+pub(crate) fn ec_refrigerant_derivatives<T: Scalar>(
+    p: &Params,
+    x: &[T; NX],
+    cp: &Compressor<T>,
+) -> [T; 5] {
+    chiller::refrigerant_derivatives(&p.ec, &x_ec(x), cp)
+}
+
+/// d/dt of the electric chiller's evaporator water temperature x15.
+pub(crate) fn ec_water_derivative<T: Scalar>(
+    p: &Params,
+    x: &[T; NX],
+    u: &[T; NU],
+    net: &Network<T>,
+) -> T {
+    chiller::water_derivative(&p.ec, &x_ec(x), u[4], net.t_rec)
+}
+
 /// The battery's applied reference and the derivatives of its states (`v_ba` from
 /// [`battery::power`]).
 pub(crate) fn ba_derivatives<T: Scalar>(

@@ -20,8 +20,10 @@ pub struct Units {
     pub fc: bool,
     /// The MT and AB, x6..x9.
     pub ma: bool,
-    /// The electric chiller, x10..x15.
+    /// The electric chiller's refrigerant side and shells, x10..x14 (with its compressor).
     pub ec: bool,
+    /// The electric chiller's evaporator water, x15.
+    pub ec_water: bool,
     /// The battery, x16..x18.
     pub ba: bool,
     /// The cold storage, x19..x21.
@@ -36,6 +38,7 @@ impl Units {
         fc: true,
         ma: true,
         ec: true,
+        ec_water: true,
         ba: true,
         st: true,
         bld: true,
@@ -49,7 +52,8 @@ impl Units {
             match i {
                 0..=4 => set.fc = true,
                 5..=8 => set.ma = true,
-                9..=14 => set.ec = true,
+                9..=13 => set.ec = true,
+                14 => set.ec_water = true,
                 15..=17 => set.ba = true,
                 18..=20 => set.st = true,
                 21..=22 => set.bld = true,
@@ -60,7 +64,7 @@ impl Units {
     }
 
     fn needs_network(&self) -> bool {
-        self.ma || self.ec || self.st || self.bld
+        self.ma || self.ec_water || self.st || self.bld
     }
 }
 
@@ -82,9 +86,12 @@ pub fn derivatives_of<T: Scalar>(
     if let (true, Some(net)) = (units.ma, &net) {
         dx[5..9].copy_from_slice(&blocks::ma_derivatives(p, x, u, net));
     }
-    if let (true, Some(net)) = (units.ec, &net) {
+    if units.ec {
         let cp = blocks::compressor(p, x, u, z);
-        dx[9..15].copy_from_slice(&blocks::ec_derivatives(p, x, u, &cp, net));
+        dx[9..14].copy_from_slice(&blocks::ec_refrigerant_derivatives(p, x, &cp));
+    }
+    if let (true, Some(net)) = (units.ec_water, &net) {
+        dx[14] = blocks::ec_water_derivative(p, x, u, net);
     }
     if units.ba {
         let (v_ba, _) = crate::units::battery::power(&p.ba, &blocks::x_ba(x));
@@ -149,6 +156,7 @@ mod tests {
             Units::owning(&[5, 6, 7, 8, 14, 21]),
             Units::owning(&[9, 10, 11, 12, 13]),
             Units::owning(&[18, 19, 20, 22]),
+            Units::owning(&[14]),
         ];
         for OperatingPoint { x, u, z, w } in points() {
             // Dual numbers seeded on a few states and inputs of every unit.
@@ -194,6 +202,7 @@ mod tests {
         (own.fc && set.fc)
             || (own.ma && set.ma)
             || (own.ec && set.ec)
+            || (own.ec_water && set.ec_water)
             || (own.ba && set.ba)
             || (own.st && set.st)
             || (own.bld && set.bld)
@@ -205,6 +214,10 @@ mod tests {
         let fc_ba = Units::owning(&[0, 4, 16]);
         assert!(fc_ba.fc && fc_ba.ba && !fc_ba.needs_network());
         assert!(Units::owning(&[22]).needs_network());
+        // The chiller's refrigerant side needs its compressor, not the network; its
+        // evaporator water the network's return temperature.
+        assert!(!Units::owning(&[9, 10, 11, 12, 13]).needs_network());
+        assert!(Units::owning(&[14]).needs_network());
         assert_eq!(Units::owning(&[NX]), Units::default());
     }
 }

@@ -164,6 +164,24 @@ pub fn derivatives<T: Scalar>(
     g_ec: T,
     t_rec: T,
 ) -> [T; 6] {
+    let [d_c, d_cs, d_cwm, d_e, d_es] = refrigerant_derivatives(p, x, cp);
+    [
+        d_c,
+        d_cs,
+        d_cwm,
+        d_e,
+        d_es,
+        water_derivative(p, x, g_ec, t_rec),
+    ]
+}
+
+/// Derivatives of the refrigerant and shell states [t_c, t_cs, t_cwm, t_e, t_es] given the
+/// compressor heat flows (the first five of [`derivatives`]).
+pub fn refrigerant_derivatives<T: Scalar>(
+    p: &ChillerParams,
+    x: &[T; 6],
+    cp: &Compressor<T>,
+) -> [T; 5] {
     let c_w = super::C_W;
     let [t_c, t_cs, t_cwm, t_e, t_es, t_ewm] = *x;
     let q_cs = (t_c - t_cs) * p.ua_cs;
@@ -176,8 +194,17 @@ pub fn derivatives<T: Scalar>(
         (q_cw - (t_cwm - p.t_cwi) * (2.0 * p.g_cw * c_w)) / p.c_cw,
         (q_es - cp.q_er) / p.c_re,
         (q_ew - q_es) / p.c_es,
-        (g_ec * (t_rec - t_ewm) * (2.0 * c_w) - q_ew) / p.c_ew,
     ]
+}
+
+/// Derivative of the evaporator water temperature t_ewm under the chilled-water flow `g_ec`
+/// (kg/s) from the return temperature `t_rec` (degC): the last of [`derivatives`], without the
+/// compressor.
+pub fn water_derivative<T: Scalar>(p: &ChillerParams, x: &[T; 6], g_ec: T, t_rec: T) -> T {
+    let c_w = super::C_W;
+    let (t_es, t_ewm) = (x[4], x[5]);
+    let q_ew = (t_ewm - t_es) * p.ua_ew;
+    (g_ec * (t_rec - t_ewm) * (2.0 * c_w) - q_ew) / p.c_ew
 }
 
 /// EC supply temperature t_ec = 2 t_ewm - t_rec, degC (paper eq. 7).
