@@ -16,10 +16,9 @@ pub mod example;
 pub mod stage_data;
 
 use nalgebra::DMatrix;
-use plant_model::{Evaluation, OperatingPoint, Plant, NU, NW, NX, NZ};
+use plant_model::{Evaluation, OperatingPoint, Plant, Units, NU, NW, NX, NZ};
 
 use plant_model::index::u::{G_FF, G_FM};
-use plant_model::index::y::P_SL;
 use plant_model::variables::INPUTS;
 
 use mpc::problem::{
@@ -39,6 +38,8 @@ pub struct PlantSubsystem {
     states: Vec<usize>,
     inputs: Vec<usize>,
     n_extra: usize,
+    /// The units that own `states`: the only ones [`ContinuousDynamics::rhs`] evaluates.
+    units: Units,
 }
 
 impl PlantSubsystem {
@@ -62,11 +63,13 @@ impl PlantSubsystem {
                 why: format!("need distinct indices below {NU}, got {inputs:?}"),
             });
         }
+        let units = Units::owning(&states);
         Ok(Self {
             plant,
             states,
             inputs,
             n_extra,
+            units,
         })
     }
 
@@ -118,6 +121,21 @@ impl PlantSubsystem {
         w: &[f64; NW],
         extra: &[f64],
     ) -> Result<Vec<f64>, ProblemError> {
+        self.stage_params_with_pv(x, u, z, w, self.plant.pv_power(w), extra)
+    }
+
+    /// [`Self::stage_params`] with the PV power of `w` already known (`p_pv` must be
+    /// [`Plant::pv_power`]`(w)`): for a caller that builds many stages under the same
+    /// disturbances.
+    pub fn stage_params_with_pv(
+        &self,
+        x: &[f64; NX],
+        u: &[f64; NU],
+        z: &[i32; NZ],
+        w: &[f64; NW],
+        p_pv: f64,
+        extra: &[f64],
+    ) -> Result<Vec<f64>, ProblemError> {
         if extra.len() != self.n_extra {
             return Err(ProblemError::Dimension {
                 what: "subsystem objective parameters",
@@ -127,7 +145,7 @@ impl PlantSubsystem {
         }
         let mut p = Vec::with_capacity(P_EXTRA + self.n_extra);
         HeldPlant::pack(x, u, z, w, &mut p);
-        p.push(self.plant.pv_power(w));
+        p.push(p_pv);
         p.extend_from_slice(extra);
         Ok(p)
     }
@@ -141,9 +159,9 @@ impl PlantSubsystem {
         self.inputs.iter().map(|&i| u[i]).collect()
     }
 
-    /// Evaluates the whole plant with the subsystem's variables taken from `x`, `u` and all
-    /// others from `p`.
-    pub fn evaluate<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64]) -> Evaluation<T> {
+    /// The full state and input vectors with the subsystem's variables taken from `x`, `u` and
+    /// all others from `p`.
+    fn full<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64]) -> ([T; NX], [T; NU]) {
         let held = HeldPlant::of(p);
         let (x_held, u_held) = (held.x(), held.u());
         let mut xf: [T; NX] = std::array::from_fn(|i| T::from(x_held[i]));
@@ -154,8 +172,25 @@ impl PlantSubsystem {
         for (&i, &v) in self.inputs.iter().zip(u) {
             uf[i] = v;
         }
+        (xf, uf)
+    }
+
+    /// Evaluates the whole plant with the subsystem's variables taken from `x`, `u` and all
+    /// others from `p`.
+    pub fn evaluate<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64]) -> Evaluation<T> {
+        let (xf, uf) = self.full(x, u, p);
+        let held = HeldPlant::of(p);
         self.plant
             .evaluate_with_pv(&xf, &uf, &held.z(), &held.w(), p[P_PV])
+    }
+
+    /// The grid power `P_sl` (kW) at the subsystem's `x`, `u` and the others' values from `p`:
+    /// [`Self::evaluate`]'s `y[P_SL]`, from the unit powers alone.
+    pub fn grid_power<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64]) -> T {
+        let (xf, uf) = self.full(x, u, p);
+        let held = HeldPlant::of(p);
+        self.plant
+            .grid_power(&xf, &uf, &held.z(), &held.w(), p[P_PV])
     }
 
     /// The objective data of a stage.
@@ -188,9 +223,14 @@ impl ContinuousDynamics for PlantSubsystem {
         P_EXTRA + self.n_extra
     }
     fn rhs<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64], dx: &mut [T]) {
-        let ev = self.evaluate(x, u, p);
+        // Only the subsystem's own units: their derivatives are the whole plant's.
+        let (xf, uf) = self.full(x, u, p);
+        let held = HeldPlant::of(p);
+        let f = self
+            .plant
+            .derivatives_of(&xf, &uf, &held.z(), &held.w(), self.units);
         for (d, &i) in dx.iter_mut().zip(&self.states) {
-            *d = ev.dx[i];
+            *d = f[i];
         }
     }
 }
@@ -246,13 +286,10 @@ impl PowerObjective {
     }
 }
 
-impl Objective for PowerObjective {
-    fn n_residuals(&self) -> usize {
-        1 + self.model.states.len() + self.model.inputs.len()
-    }
-    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
+impl PowerObjective {
+    /// The residuals at the grid power `y1` (kW) of the stage.
+    fn residuals_at<T: Scalar>(&self, y1: T, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
         let d = self.data(p);
-        let y1 = self.model.evaluate(x, u, p).y[P_SL];
         // alpha_1 (y - P)^2 + alpha_2 p_pn / 1000 (y - P)^2: one residual.
         let weight = self.alpha_1 + self.alpha_2 * d.stage.p_pn / 1000.0;
         r[0] = (y1 - d.stage.p_target) * weight.max(0.0).sqrt();
@@ -264,13 +301,34 @@ impl Objective for PowerObjective {
             r[1 + nx + i] = (u[i] - d.u_ref[i]) * self.r_u[i].sqrt();
         }
     }
-    fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
+
+    /// The economic term at the grid power `y1` (kW) of the stage.
+    fn economic_at<T: Scalar>(&self, y1: T, u: &[T], p: &[f64]) -> T {
         let s = self.data(p).stage;
-        let y1 = self.model.evaluate(x, u, p).y[P_SL];
         let p_d = HeldPlant::of(p).p_d();
         let revenue = (y1 * s.p_se + s.p_mg * p_d) / 1000.0 + s.c_cm;
         let fuel = self.gas(u, p) * (s.p_f * 3600.0);
         -(revenue - fuel) * self.alpha_2
+    }
+}
+
+impl Objective for PowerObjective {
+    fn n_residuals(&self) -> usize {
+        1 + self.model.states.len() + self.model.inputs.len()
+    }
+    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
+        let y1 = self.model.grid_power(x, u, p);
+        self.residuals_at(y1, x, u, p, r);
+    }
+    fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
+        let y1 = self.model.grid_power(x, u, p);
+        self.economic_at(y1, u, p)
+    }
+    fn stage_terms<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) -> T {
+        // Both terms read P_sl: one evaluation of the unit powers.
+        let y1 = self.model.grid_power(x, u, p);
+        self.residuals_at(y1, x, u, p, r);
+        self.economic_at(y1, u, p)
     }
 }
 

@@ -106,17 +106,6 @@ impl Dempc {
         Self::with_settings(setup, DempcSettings::default())
     }
 
-    /// QPs of the slow EMPC and the fast agents, since they were built, that the condensed path
-    /// sent to clarabel.
-    fn qp_fallbacks(&self) -> usize {
-        self.slow.qp_fallbacks()
-            + self
-                .agents
-                .iter()
-                .map(|a| a.sqp.qp_fallbacks())
-                .sum::<usize>()
-    }
-
     /// The DEMPC with `settings`.
     pub fn with_settings(setup: &Setup, settings: DempcSettings) -> Result<Self, ControlError> {
         settings
@@ -267,6 +256,7 @@ impl Dempc {
             solve_time: report.stats.total_time,
             fallback: report.is_fallback(),
             cost: report.plan.cost,
+            qp_fallbacks: report.stats.qp_fallbacks as u32,
         };
         let model = &self.slow.ocp().dynamics;
         // Steady states along the plan: references now, guesses for the next solve.
@@ -299,15 +289,16 @@ impl Dempc {
         ))
     }
 
-    /// Builds agent `j`'s stage input from the others' current trajectories.
+    /// Builds agent `j`'s stage input from the others' current trajectories in `it`.
     fn fast_input(
         &self,
         j: usize,
         m: &Measurement,
         slow: &SlowDecision,
-        plans: &[Plan],
+        it: &Iterate,
         iteration: usize,
     ) -> Result<StageInput, ControlError> {
+        let plans = &it.plans;
         let a = &self.agents[j];
         let n = a.horizon;
         let dt = self.settings.fast_dt;
@@ -337,7 +328,7 @@ impl Dempc {
             let extra = PowerObjective::stage_data(&self.power_stage(t, xi), &x_ref, &u_ref);
             call.params(
                 model
-                    .stage_params(&x, &u, &z, &w, &extra)
+                    .stage_params_with_pv(&x, &u, &z, &w, it.pv_power[k], &extra)
                     .map_err(problem_error(&a.name))?,
             );
             if k < n {
@@ -454,11 +445,17 @@ impl Dempc {
     /// EMPC's references held), no costs yet.
     pub fn start_iterate(&self, m: &Measurement, slow: &SlowDecision) -> Iterate {
         let n = self.agents.len();
+        let longest = self.agents.iter().map(|a| a.horizon).max().unwrap_or(0);
+        let plant = &self.setup.plant;
         Iterate {
             plans: self.initial_plans(m, slow),
+            pv_power: stages(&self.setup, m, longest, self.settings.fast_dt)
+                .map(|s| plant.pv_power(&s.w))
+                .collect(),
             costs: vec![f64::NAN; n],
             solve_times: vec![0.0; n],
             fallbacks: 0,
+            qp_fallbacks: 0,
             rounds: 0,
         }
     }
@@ -473,7 +470,7 @@ impl Dempc {
         it: &Iterate,
         c: usize,
     ) -> Result<AgentRound, ControlError> {
-        let input = self.fast_input(j, m, slow, &it.plans, c)?;
+        let input = self.fast_input(j, m, slow, it, c)?;
         let report = self.agents[j].solve_round(&input, c);
         self.absorb(j, report, it, c)
     }
@@ -494,6 +491,7 @@ impl Dempc {
             .termination
             .settled(it.costs[j], cost, self.settings.psi);
         let (solve_time, fallback) = (r.stats.total_time, r.is_fallback());
+        let qp_fallbacks = r.stats.qp_fallbacks as u32;
         let prev = &it.plans[j];
         let plan = match self.settings.exchange {
             Exchange::ConvexCombination if c > 0 => {
@@ -519,6 +517,7 @@ impl Dempc {
             settled,
             solve_time,
             fallback,
+            qp_fallbacks,
         })
     }
 
@@ -532,12 +531,14 @@ impl Dempc {
         it: Iterate,
     ) -> (Action, Decision) {
         let mut decision = Decision::default();
+        let mut qp_fallbacks = it.qp_fallbacks;
         if let Some(s) = slow_solve {
             decision.solve_times.push((SLOW_AGENT.into(), s.solve_time));
             if s.fallback {
                 decision.fallbacks += 1;
             }
             decision.metrics.push(("slow cost".into(), s.cost));
+            qp_fallbacks += s.qp_fallbacks;
         }
         decision.fallbacks += it.fallbacks;
         let z = self.setup.schedule.z_at(m.t);
@@ -569,6 +570,13 @@ impl Dempc {
         }
         decision.metrics.push(("y_sp degC".into(), slow.y_sp));
         decision.metrics.push(("slow P_sl kW".into(), slow.p_sl));
+        // The QPs the condensed path sent to clarabel this sample (the slow EMPC's, if it
+        // sampled, and every round's of every agent), in one process or in many.
+        if self.settings.qp_path == QpPath::Condensed {
+            decision
+                .metrics
+                .push((QP_FALLBACKS_METRIC.into(), f64::from(qp_fallbacks)));
+        }
         (action, decision)
     }
 }
@@ -593,14 +601,13 @@ impl Controller for Dempc {
     }
 
     fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
-        let qp_fallbacks = self.qp_fallbacks();
         let slow_solve = self.slow_sample(m)?;
         let slow = self.held_slow()?;
         // The iterations of section 4.2, steps (a) to (d): the agents' rounds side by side.
         let mut it = self.start_iterate(m, &slow);
         for c in 0..self.settings.c_max as usize {
             let inputs = (0..self.agents.len())
-                .map(|j| self.fast_input(j, m, &slow, &it.plans, c))
+                .map(|j| self.fast_input(j, m, &slow, &it, c))
                 .collect::<Result<Vec<_>, _>>()?;
             let reports: Vec<_> = self
                 .agents
@@ -622,16 +629,11 @@ impl Controller for Dempc {
                 break;
             }
         }
-        let (action, mut decision) = self.finish_sample(m, &slow, slow_solve, it);
-        if self.settings.qp_path == QpPath::Condensed {
-            let new = self.qp_fallbacks() - qp_fallbacks;
-            decision
-                .metrics
-                .push((QP_FALLBACKS_METRIC.into(), new as f64));
-        }
-        Ok((action, decision))
+        Ok(self.finish_sample(m, &slow, slow_solve, it))
     }
 }
 
+#[cfg(test)]
+mod jacobian_tests;
 #[cfg(test)]
 mod tests;

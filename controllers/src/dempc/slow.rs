@@ -21,7 +21,7 @@
 
 use nalgebra::{DMatrix, SVector};
 use num_dual::{jacobian, DualVec};
-use plant_model::{Plant, NU, NW, NX, NZ};
+use plant_model::{Plant, Units, NU, NW, NX, NZ};
 
 use plant_model::index::x;
 use plant_model::variables::INPUTS;
@@ -105,8 +105,8 @@ impl SlowModel {
             |v: SVector<DualVec<f64, nalgebra::Const<NX>>, NX>| {
                 let xs: [_; NX] = std::array::from_fn(|i| v[i]);
                 let us = u.map(DualVec::from);
-                let ev = self.plant.evaluate_at(&xs, &us, z, w);
-                SVector::<_, NX>::from_fn(|i, _| ev.dx[i])
+                let dx = self.plant.derivatives_of(&xs, &us, z, w, Units::ALL);
+                SVector::<_, NX>::from_fn(|i, _| dx[i])
             },
             &x0,
         );
@@ -131,11 +131,9 @@ impl SlowModel {
             x[i] = v;
         }
         let residual = |x: &[f64; NX]| -> Option<nalgebra::DVector<f64>> {
-            let ev = self.plant.evaluate_at(x, u, z, w);
-            let r = nalgebra::DVector::from_iterator(
-                self.fast.len(),
-                self.fast.iter().map(|&i| ev.dx[i]),
-            );
+            let dx = self.plant.derivatives_of(x, u, z, w, Units::ALL);
+            let r =
+                nalgebra::DVector::from_iterator(self.fast.len(), self.fast.iter().map(|&i| dx[i]));
             r.iter().all(|v| v.is_finite()).then_some(r)
         };
         let mut r = residual(&x)?;
@@ -197,13 +195,13 @@ impl SlowModel {
             x[i] = val;
         }
         let u: [T; NU] = std::array::from_fn(|i| v[i]);
-        let ev = self.plant.evaluate_at(&x, &u, &z, &w);
+        let dx = self.plant.derivatives_of(&x, &u, &z, &w, Units::ALL);
         // One Newton step in T: the real part stays (the residual is zero to rounding), the
         // derivative parts become -J_ff^{-1} (d f_f / d (x_s, u)).
         let nf = self.fast.len();
         let identity = DMatrix::<f64>::identity(nf, nf);
         let inv = lu.solve(&identity)?;
-        let r: Vec<T> = self.fast.iter().map(|&i| ev.dx[i]).collect();
+        let r: Vec<T> = self.fast.iter().map(|&i| dx[i]).collect();
         let mut out = x;
         for (a, &i) in self.fast.iter().enumerate() {
             let mut corr = T::zero();
@@ -224,8 +222,8 @@ impl SlowModel {
     pub fn outputs<T: Scalar>(&self, xs: &[T], v: &[T], p: &[f64]) -> Option<[T; 2]> {
         let x = self.full_state(xs, v, p)?;
         let (z, w) = Self::modes(p);
-        let ev = self.plant.evaluate_at(&x, &Self::inputs(v), &z, &w);
-        Some(ev.y)
+        let p_sl = (self.plant).grid_power(&x, &Self::inputs(v), &z, &w, self.plant.pv_power(&w));
+        Some([p_sl, x[x::T_BR]])
     }
 }
 
@@ -249,8 +247,8 @@ impl DiscreteDynamics for SlowModel {
         let u = Self::inputs(v);
         let h = self.dt;
         let f_s = |x: &[T; NX]| -> Vec<T> {
-            let ev = self.plant.evaluate_at(x, &u, &z, &w);
-            self.slow.iter().map(|&i| ev.dx[i]).collect()
+            let dx = self.plant.derivatives_of(x, &u, &z, &w, Units::ALL);
+            self.slow.iter().map(|&i| dx[i]).collect()
         };
         // Classical RK4 on the slow states with the fast states held (eq. 11b).
         let base: Vec<T> = xs.to_vec();
@@ -309,16 +307,15 @@ impl SlowObjective {
     }
 }
 
-impl Objective for SlowObjective {
-    fn n_residuals(&self) -> usize {
-        4 + NU
+impl SlowObjective {
+    /// The stage's grid power from the model's outputs (`None` without a steady state).
+    fn p_sl<T: Scalar>(&self, x: &[T], v: &[T], p: &[f64]) -> Option<T> {
+        self.model.outputs(x, v, p).map(|y| y[0])
     }
-    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64], r: &mut [T]) {
+
+    /// The residuals at the stage's grid power `p_sl` (kW).
+    fn residuals_at<T: Scalar>(&self, p_sl: T, x: &[T], v: &[T], p: &[f64], r: &mut [T]) {
         let e = self.data(p);
-        let p_sl = match self.model.outputs(x, v, p) {
-            Some(y) => y[0],
-            None => T::from(f64::NAN),
-        };
         let w1 = self.alpha_1 + self.alpha_3 * e.stage.p_pn / 1000.0;
         r[0] = (p_sl - e.stage.p_target) * w1.max(0.0).sqrt();
         r[1] = (x[self.t_br_index] - v[Y_SP]) * self.alpha_2.sqrt();
@@ -328,16 +325,34 @@ impl Objective for SlowObjective {
             r[4 + i] = (v[i] - e.u_day[i]) * self.r_u[i].sqrt();
         }
     }
-    fn economic<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64]) -> T {
+
+    /// The economic term at the stage's grid power `p_sl` (kW).
+    fn economic_at<T: Scalar>(&self, p_sl: T, v: &[T], p: &[f64]) -> T {
         let e = self.data(p);
-        let p_sl = match self.model.outputs(x, v, p) {
-            Some(y) => y[0],
-            None => return T::from(f64::NAN),
-        };
         let (p_se, p_mg, p_f, c_cm) = (e.stage.p_se, e.stage.p_mg, e.stage.p_f, e.stage.c_cm);
         let revenue = (p_sl * p_se + p_mg * HeldPlant::of(p).p_d()) / 1000.0 + c_cm;
         let fuel = (v[0] + v[1]) * (p_f * 3600.0);
         -(revenue - fuel) * self.alpha_3
+    }
+}
+
+impl Objective for SlowObjective {
+    fn n_residuals(&self) -> usize {
+        4 + NU
+    }
+    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64], r: &mut [T]) {
+        let p_sl = self.p_sl(x, v, p).unwrap_or(T::from(f64::NAN));
+        self.residuals_at(p_sl, x, v, p, r);
+    }
+    fn economic<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64]) -> T {
+        self.p_sl(x, v, p)
+            .map_or(T::from(f64::NAN), |p_sl| self.economic_at(p_sl, v, p))
+    }
+    fn stage_terms<T: Scalar>(&self, _k: usize, x: &[T], v: &[T], p: &[f64], r: &mut [T]) -> T {
+        // Both terms read P_sl: one steady state of the fast states (11c) instead of two.
+        let p_sl = self.p_sl(x, v, p);
+        self.residuals_at(p_sl.unwrap_or(T::from(f64::NAN)), x, v, p, r);
+        p_sl.map_or(T::from(f64::NAN), |p_sl| self.economic_at(p_sl, v, p))
     }
     fn n_terminal_residuals(&self) -> usize {
         2

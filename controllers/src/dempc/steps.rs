@@ -28,6 +28,9 @@ pub struct SlowSolve {
     pub fallback: bool,
     /// The plan's cost.
     pub cost: f64,
+    /// QPs of the solve that the condensed path sent to clarabel
+    /// ([`mpc::SolveStats::qp_fallbacks`]).
+    pub qp_fallbacks: u32,
 }
 
 /// One fast agent's outcome of one coordination round (section 4.2, steps b to d): its new
@@ -44,6 +47,9 @@ pub struct AgentRound {
     pub solve_time: f64,
     /// The solve fell back to the shifted previous plan.
     pub fallback: bool,
+    /// QPs of the solve that the condensed path sent to clarabel
+    /// ([`mpc::SolveStats::qp_fallbacks`]).
+    pub qp_fallbacks: u32,
 }
 
 /// The fast agents' iterate within one sample: every agent's latest trajectory and cost, and
@@ -53,12 +59,18 @@ pub struct AgentRound {
 pub struct Iterate {
     /// Latest trajectory of every agent.
     pub plans: Vec<Plan>,
+    /// The PV power (kW) of the sample's stages `0..=N` of the longest horizon: a function of
+    /// the stage's disturbances only ([`plant_model::Plant::pv_power`]), found once per sample
+    /// for every round and agent.
+    pub pv_power: Vec<f64>,
     /// Latest cost of every agent (NaN before the first round).
     pub costs: Vec<f64>,
     /// Solve time of every agent summed over the rounds, s.
     pub solve_times: Vec<f64>,
     /// Fallbacks of the rounds (solves that fell back, messages that came late).
     pub fallbacks: u32,
+    /// QPs of the rounds' solves that the condensed path sent to clarabel.
+    pub qp_fallbacks: u32,
     /// Rounds run.
     pub rounds: u32,
 }
@@ -71,6 +83,7 @@ impl Iterate {
         if round.fallback {
             self.fallbacks += 1;
         }
+        self.qp_fallbacks += round.qp_fallbacks;
         self.plans[j] = round.plan;
     }
 }
