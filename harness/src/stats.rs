@@ -10,17 +10,23 @@ use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use crate::results::ProblemSummary;
 
-/// How an index is read from a run's summary.
-pub type Pick = fn(&ProblemSummary) -> f64;
+/// How an index is read from a run's summary: `None` where the controller has no such index.
+pub type Pick = fn(&ProblemSummary) -> Option<f64>;
 
 /// The indices summarized over seeds, with how each is read from a run's summary.
+///
+/// `iterations` are the coordination rounds of the cooperating agents (the paper's Table 7).
+/// A controller without such rounds (the supervisory P2 to P4) has no value: not a mean of 0
+/// rounds, which would enter the statistics and the paired differences as a measurement.
 pub const INDICES: [(&str, Pick); 6] = [
-    ("E_p", |p| p.kpis.e_p),
-    ("E_t", |p| p.kpis.e_t),
-    ("E_e", |p| p.kpis.e_e),
-    ("E_glb", |p| p.kpis.e_glb),
-    ("iterations", |p| p.iterations.mean),
-    ("E_e_linear_fine", |p| p.kpis.e_e_linear_fine),
+    ("E_p", |p| Some(p.kpis.e_p)),
+    ("E_t", |p| Some(p.kpis.e_t)),
+    ("E_e", |p| Some(p.kpis.e_e)),
+    ("E_glb", |p| Some(p.kpis.e_glb)),
+    ("iterations", |p| {
+        (p.iterations.calls > 0).then_some(p.iterations.mean)
+    }),
+    ("E_e_linear_fine", |p| Some(p.kpis.e_e_linear_fine)),
 ];
 
 /// Mean, sample standard deviation (n - 1), min and max of a sample.
@@ -127,7 +133,7 @@ impl CapacityStats {
                 let values: Vec<f64> = runs
                     .iter()
                     .filter_map(|r| r.get(*name))
-                    .map(|p| pick(p))
+                    .filter_map(|p| pick(p))
                     .collect();
                 if let Some(s) = Spread::of(&values) {
                     by_index.insert(index, s);
@@ -146,8 +152,10 @@ impl CapacityStats {
                     .collect();
                 let mut by_index = BTreeMap::new();
                 for (index, pick) in INDICES {
-                    let (va, vb): (Vec<f64>, Vec<f64>) =
-                        both.iter().map(|(pa, pb)| (pick(pa), pick(pb))).unzip();
+                    let (va, vb): (Vec<f64>, Vec<f64>) = both
+                        .iter()
+                        .filter_map(|(pa, pb)| Some((pick(pa)?, pick(pb)?)))
+                        .unzip();
                     if let Some(p) = Paired::of(&va, &vb) {
                         by_index.insert(index, p);
                     }
@@ -203,5 +211,50 @@ mod tests {
         let single = Paired::of(&[1.0], &[2.0]).unwrap();
         assert_eq!(single.ci95, [None, None]);
         assert_eq!(single.ordering("A", "B"), None);
+    }
+
+    fn summary(e_p: f64, rounds: &[u32]) -> ProblemSummary {
+        let calls = rounds.len() as u64;
+        ProblemSummary {
+            kpis: crate::kpi::FinalKpis {
+                e_p,
+                e_t: 0.0,
+                e_e: 0.0,
+                e_glb: 0.0,
+                delta_c_es: 0.0,
+                e_e_linear_fine: 0.0,
+            },
+            percent_of_p4: None,
+            iterations: crate::results::IterationStats {
+                mean: rounds.iter().map(|&r| f64::from(r)).sum::<f64>() / calls.max(1) as f64,
+                min: rounds.iter().copied().min().unwrap_or(0),
+                max: rounds.iter().copied().max().unwrap_or(0),
+                calls,
+            },
+            upper_layer: None,
+            fallbacks: 0,
+            qp_fallbacks: 0,
+            power_split: None,
+            steps: 10,
+        }
+    }
+
+    #[test]
+    fn a_controller_without_coordination_rounds_has_no_iterations_index() {
+        // Two seeds: P1 iterates (3 and 5 rounds a call), P2 never does.
+        let (p1a, p1b) = (summary(10.0, &[3, 3]), summary(12.0, &[5, 5]));
+        let (p2a, p2b) = (summary(30.0, &[]), summary(31.0, &[]));
+        let runs: Vec<BTreeMap<String, &ProblemSummary>> = vec![
+            [("P1".to_string(), &p1a), ("P2".to_string(), &p2a)].into(),
+            [("P1".to_string(), &p1b), ("P2".to_string(), &p2b)].into(),
+        ];
+        let stats = CapacityStats::of(0.25, &["P1", "P2"], &runs);
+        let p1 = &stats.problems["P1"]["iterations"];
+        assert_eq!((p1.mean, p1.min, p1.max, p1.n), (4.0, 3.0, 5.0, 2));
+        assert!(!stats.problems["P2"].contains_key("iterations"));
+        assert_eq!(stats.problems["P2"]["E_p"].n, 2);
+        let pair = &stats.paired["P1-P2"];
+        assert!(!pair.contains_key("iterations"), "{pair:?}");
+        assert_eq!(pair["E_p"].mean, -19.5);
     }
 }

@@ -18,7 +18,9 @@ pub const ITERATIONS_NOTE: &str = "\n\
 The iterations are the coordination rounds c of section 4.2 at each 5 s sample, as the paper's \
 Table 7 counts them. In P1-paper each round solves every agent's NLP to convergence (the \
 paper's algorithm); in P1 each round is one SQP step (one QP) per agent, with the \
-convex-combination exchange and the absolute termination test from the second round on.\n";
+convex-combination exchange and the absolute termination test from the second round on. \
+The supervisory P2 to P4 have no coordination rounds, so they have no iterations index (their \
+upper layer's SQP iterations are a table of their own).\n";
 
 /// How every index is sampled and in which unit (printed under each table).
 pub const SAMPLING_NOTE: &str = "\

@@ -328,14 +328,21 @@ fn merged_shards_equal_one_run_and_a_rerun_shard_skips_its_runs() {
     let seeds = top["seeds"].as_array().unwrap();
     assert_eq!(seeds.len(), 2);
     assert_ne!(seeds[0], seeds[1]);
-    for name in ["schedule", "P1"] {
-        for index in ["E_p", "E_t", "E_e", "E_glb", "iterations"] {
+    for (name, indices) in [
+        ("schedule", &["E_p", "E_t", "E_e", "E_glb"][..]),
+        ("P1", &["E_p", "E_t", "E_e", "E_glb", "iterations"][..]),
+    ] {
+        for index in indices {
             let s = &top["problems"][name][index];
             assert_eq!(s["n"], 2, "{name}.{index}");
             assert!(s["min"].as_f64().unwrap() <= s["mean"].as_f64().unwrap());
             assert!(s["mean"].as_f64().unwrap() <= s["max"].as_f64().unwrap());
         }
     }
+    // The plan open loop has no coordination rounds: no iterations index, and none paired.
+    assert!(top["problems"]["schedule"].get("iterations").is_none());
+    assert!(top["paired"]["schedule-P1"].get("iterations").is_none());
+    assert!(top["problems"]["P1"]["iterations"]["min"].as_f64().unwrap() >= 1.0);
     let p = &top["paired"]["schedule-P1"]["E_p"];
     let (lo, hi) = (
         p["ci95"][0].as_f64().unwrap(),
