@@ -66,7 +66,14 @@ pub(crate) fn bounds(lines: &[Line]) -> ((f64, f64), (f64, f64)) {
     if x1 - x0 < 1e-12 {
         x1 = x0 + 1.0;
     }
-    let pad = ((y1 - y0) * 0.05).max(1e-6 * y1.abs().max(1.0));
+    let scale = y0.abs().max(y1.abs()).max(1.0);
+    // A flat series (E_t of a day without comfort violations: 0 everywhere) gets a range
+    // of its own size; a pad of a millionth labelled every tick "0.0" and "-0.0".
+    let pad = if y1 - y0 <= 1e-9 * scale {
+        0.5 * scale
+    } else {
+        (y1 - y0) * 0.05
+    };
     ((x0, x1), (y0 - pad, y1 + pad))
 }
 
@@ -161,6 +168,16 @@ pub fn file_name(number: Option<u32>, name: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_flat_series_gets_a_readable_range_and_others_a_five_percent_pad() {
+        let flat = Line::new("E_t", COLORS[0], vec![(0.0, 0.0), (30.0, 0.0)]);
+        assert_eq!(bounds(&[flat]), ((0.0, 30.0), (-0.5, 0.5)));
+        let high = Line::new("E_p", COLORS[0], vec![(0.0, 2000.0), (5.0, 2000.0)]);
+        assert_eq!(bounds(&[high]).1, (1000.0, 3000.0));
+        let rising = Line::new("E_p", COLORS[0], vec![(0.0, 10.0), (5.0, 30.0)]);
+        assert_eq!(bounds(&[rising]).1, (9.0, 31.0));
+    }
 
     #[test]
     fn figures_are_numbered_as_the_paper_numbers_them() {
