@@ -1,5 +1,6 @@
-//! The factorization of one `(H, A)`: the Cholesky factor `H = L L^T` and every constraint's
-//! normal in the transformed variables `u = L^T x + L^{-1} f`, `n_c = L^{-1} a_c`.
+//! The factorization of one `(H, A)`: the Cholesky factor `H = L L^T`, from which a
+//! constraint's normal in the transformed variables `u = L^T x + L^{-1} f`, `n_c = L^{-1} a_c`,
+//! is found when the constraint is first needed ([`crate::normals::Normals`]).
 
 use nalgebra::{Cholesky, DMatrix, DVector};
 
@@ -18,11 +19,8 @@ pub(crate) struct Factorization {
     /// Proximal weight of every variable (`L L^T = H + diag(prox)`), if any is non-zero.
     pub prox: Option<Vec<f64>>,
     l: DMatrix<f64>,
-    /// `n x (n + m)`: column `c < n` is `L^{-1} e_c` (zero above entry `c`), column `n + r` is
-    /// `L^{-1} a_r` (column-major, so every normal is one contiguous slice).
-    normals: DMatrix<f64>,
-    /// `|n_c|^2` for every constraint.
-    pub norm2: Vec<f64>,
+    /// The last row of each column of `L` that holds a non-zero below the diagonal.
+    last: Vec<usize>,
     /// `|a_c|_1` for every constraint (one for a bound): with `|x|_inf` it bounds the terms
     /// of the sum `a_c^T x`, and so the rounding of a constraint's value.
     pub norm1: Vec<f64>,
@@ -93,13 +91,7 @@ impl Factorization {
         if l.diagonal().iter().any(|d| !(d.is_finite() && *d > 0.0)) {
             return Err(QpError::NotPositiveDefinite);
         }
-        let mut normals = DMatrix::<f64>::zeros(n, n + m);
-        normals.columns_mut(0, n).fill_with_identity();
-        normals.columns_mut(n, m).copy_from(&a.transpose());
-        forward_substitute(&l, &mut normals);
-        let norm2 = (0..n + m)
-            .map(|c| normals.column(c).norm_squared())
-            .collect();
+        let last = last_nonzeros(&l);
         let mut row_start = vec![0];
         let (mut cols, mut vals) = (Vec::new(), Vec::new());
         let mut norm1 = vec![1.0; n + m];
@@ -122,21 +114,28 @@ impl Factorization {
             h: h.clone(),
             prox: prox.iter().any(|&p| p > 0.0).then(|| prox.to_vec()),
             l,
-            normals,
-            norm2,
+            last,
             norm1,
         })
-    }
-
-    /// The normal of constraint `c` (bounds `0..n`, then rows).
-    pub fn normal(&self, c: usize) -> &[f64] {
-        let n = self.n;
-        &self.normals.as_slice()[c * n..(c + 1) * n]
     }
 
     /// `H` as given (without the proximal weights; its lower triangle is the one read).
     pub fn hessian(&self) -> &DMatrix<f64> {
         &self.h
+    }
+
+    /// The normal `n_c = L^{-1} a_c` of constraint `c` (bounds `0..n`, then rows) into `out`
+    /// (`n` entries; for a bound on `x_j`, zero above entry `j`).
+    pub fn normal_into(&self, c: usize, out: &mut [f64]) {
+        out.fill(0.0);
+        if c < self.n {
+            out[c] = 1.0;
+        } else {
+            for (j, v) in self.row(c - self.n) {
+                out[j] = v;
+            }
+        }
+        forward_substitute(&self.l, &self.last, out);
     }
 
     /// The non-zeros `(column, value)` of row `r` of `A`.
@@ -155,19 +154,6 @@ impl Factorization {
         } else {
             0
         }
-    }
-
-    /// `n_c^T n_d`.
-    pub fn gram(&self, c: usize, d: usize) -> f64 {
-        let s = self.start(c).max(self.start(d));
-        dot(&self.normal(c)[s..], &self.normal(d)[s..])
-    }
-
-    /// `n_c^T u` (the solver evaluates all constraints at once with [`Self::values`]).
-    #[cfg(test)]
-    pub fn apply(&self, c: usize, u: &[f64]) -> f64 {
-        let s = self.start(c);
-        dot(&self.normal(c)[s..], &u[s..])
     }
 
     /// `a_c^T x` of every constraint `c` (bounds, then rows) into `out`.
@@ -211,34 +197,37 @@ impl Factorization {
     }
 }
 
-/// `B <- L^{-1} B` for a lower-triangular `L` with a positive diagonal, column by column, with
-/// the same operations as nalgebra's `solve_lower_triangular_mut` but none on zeros: an entry of
-/// `B` that is zero when its turn comes (the identity's columns above their one, the inputs'
-/// rows that a constraint does not reach) and the zeros of `L` below the last non-zero of each
-/// of its columns (a condensed MPC's `L` is block diagonal: the slacks' columns hold their
-/// diagonal only) are skipped. The result is the same up to the sign of zeros.
-fn forward_substitute(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
+/// The last row of each column of `L` that holds a non-zero below the diagonal (the diagonal's
+/// own row when none does).
+fn last_nonzeros(l: &DMatrix<f64>) -> Vec<usize> {
     let n = l.nrows();
     let ls = l.as_slice();
-    // The last row of each column of `L` that holds a non-zero below the diagonal.
-    let last: Vec<usize> = (0..n)
+    (0..n)
         .map(|i| {
             let col = &ls[i * n..(i + 1) * n];
             (i + 1..n).rev().find(|&r| col[r] != 0.0).unwrap_or(i)
         })
-        .collect();
-    for mut column in b.column_iter_mut() {
-        let x = column.as_mut_slice();
-        for i in 0..n {
-            if x[i] == 0.0 {
-                continue;
-            }
-            let col = &ls[i * n..(i + 1) * n];
-            let coeff = x[i] / col[i];
-            x[i] = coeff;
-            for r in i + 1..=last[i] {
-                x[r] += -coeff * col[r];
-            }
+        .collect()
+}
+
+/// `x <- L^{-1} x` for a lower-triangular `L` with a positive diagonal, with the same operations
+/// as nalgebra's `solve_lower_triangular_mut` but none on zeros: an entry of `x` that is zero
+/// when its turn comes (an identity column above its one, the inputs that a constraint does not
+/// reach) and the zeros of `L` below `last` of each of its columns (a condensed MPC's `L` is
+/// block diagonal: the slacks' columns hold their diagonal only) are skipped. The result is the
+/// same up to the sign of zeros.
+fn forward_substitute(l: &DMatrix<f64>, last: &[usize], x: &mut [f64]) {
+    let n = l.nrows();
+    let ls = l.as_slice();
+    for i in 0..n {
+        if x[i] == 0.0 {
+            continue;
+        }
+        let col = &ls[i * n..(i + 1) * n];
+        let coeff = x[i] / col[i];
+        x[i] = coeff;
+        for r in i + 1..=last[i] {
+            x[r] += -coeff * col[r];
         }
     }
 }
@@ -287,9 +276,10 @@ mod tests {
             } else {
                 (0..3).map(|j| a[(c - 3, j)] * x[j]).sum()
             };
-            let nu = fz.apply(c, u.as_slice()) - fz.apply(c, w.as_slice());
+            let mut n_c = [0.0; 3];
+            fz.normal_into(c, &mut n_c);
+            let nu = dot(&n_c, u.as_slice()) - dot(&n_c, w.as_slice());
             assert!((ax - nu).abs() < 1e-12, "constraint {c}: {ax} vs {nu}");
-            assert!((fz.gram(c, c) - fz.norm2[c]).abs() < 1e-12);
         }
         // The objective through u: 1/2 |u|^2 - 1/2 |w|^2.
         let via_u = 0.5 * u.norm_squared() - 0.5 * w.norm_squared();
@@ -332,24 +322,24 @@ mod tests {
         }
         h[(3, 3)] = 0.01;
         h[(4, 4)] = 0.02;
-        let l = Cholesky::new(h).unwrap().unpack();
-        let mut b = DMatrix::<f64>::zeros(5, 8);
-        b.columns_mut(0, 5).fill_with_identity();
+        let l = Cholesky::new(h.clone()).unwrap().unpack();
         let rows = [
             [1.0, -2.0, 0.0, 1.0, 0.0],
             [0.0, 0.3, 0.0, 0.0, -1.0],
             [0.0; 5],
         ];
-        for (j, r) in rows.iter().enumerate() {
-            for (i, v) in r.iter().enumerate() {
-                b[(i, 5 + j)] = *v;
-            }
-        }
-        let mut ours = b.clone();
-        forward_substitute(&l, &mut ours);
+        let a = DMatrix::from_fn(3, 5, |r, j| rows[r][j]);
+        let fz = Factorization::new(&h, &a, &[0.0; 5]).unwrap();
+        let mut b = DMatrix::<f64>::zeros(5, 8);
+        b.columns_mut(0, 5).fill_with_identity();
+        b.columns_mut(5, 3).copy_from(&a.transpose());
         assert!(l.solve_lower_triangular_mut(&mut b));
-        for (p, q) in ours.iter().zip(b.iter()) {
-            assert_eq!(p, q);
+        let mut ours = [0.0; 5];
+        for c in 0..8 {
+            fz.normal_into(c, &mut ours);
+            for (p, q) in ours.iter().zip(b.column(c).iter()) {
+                assert_eq!(p, q, "constraint {c}");
+            }
         }
     }
 

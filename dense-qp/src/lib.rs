@@ -22,7 +22,8 @@
 //!    the problem becomes the least-distance problem `min 1/2 |u|^2` subject to
 //!    `lower_c <= n_c^T u - (L^{-1} f)^T n_c <= upper_c`, where `n_c = L^{-1} a_c` is the normal
 //!    of constraint `c` in `u`-space (for a simple bound on `x_j`, `a_c = e_j` and `n_c` is the
-//!    `j`-th column of `L^{-1}`, zero above entry `j`).
+//!    `j`-th column of `L^{-1}`, zero above entry `j`), found when `c` first enters a working
+//!    set and kept while the matrices stay.
 //! 2. Its dual is a bound-constrained QP in the multipliers `lambda >= 0` with Gram matrix
 //!    `N_W N_W^T`. The solver keeps a working set `W` of linearly independent constraints, a
 //!    dual-feasible `lambda_W` and the factorization `N_W N_W^T = L_W D_W L_W^T`. Each iteration
@@ -65,6 +66,7 @@ mod error;
 mod factor;
 mod finish;
 mod ldl;
+mod normals;
 mod settings;
 mod solution;
 mod solver;

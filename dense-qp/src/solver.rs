@@ -6,6 +6,7 @@ use crate::error::QpError;
 use crate::factor::Factorization;
 use crate::finish;
 use crate::ldl::Ldl;
+use crate::normals::Normals;
 use crate::settings::Settings;
 use crate::solution::{ActiveConstraint, Constraint, Side, Solution, Status};
 use crate::vectors::Vectors;
@@ -37,6 +38,8 @@ struct Entry {
 /// Buffers of a solve, kept between solves to avoid allocation.
 #[derive(Debug, Clone, Default)]
 struct Work {
+    /// The normals of the constraints that entered a working set since the matrices were set.
+    normals: Normals,
     ldl: Ldl,
     entries: Vec<Entry>,
     /// Dual iterate of the working set (same order as `entries`).
@@ -137,6 +140,7 @@ impl Solver {
         {
             self.previous.clear();
         }
+        self.work.normals.reset(&fz);
         self.factor = Some(fz);
         Ok(())
     }
@@ -373,12 +377,14 @@ impl Work {
         pivot_tol: f64,
     ) -> bool {
         let k = self.entries.len();
+        self.normals.ensure(fz, c);
         for (g, e) in self.g.iter_mut().zip(&self.entries) {
-            *g = sign * e.sign * fz.gram(e.c, c);
+            *g = sign * e.sign * self.normals.gram(fz, e.c, c);
         }
         let schur = self.ldl.new_row(&self.g[..k], &mut self.r);
-        let pivot = fz.norm2[c] - schur;
-        if self.ldl.is_full() || pivot <= pivot_tol * fz.norm2[c] {
+        let norm2 = self.normals.norm2(c);
+        let pivot = norm2 - schur;
+        if self.ldl.is_full() || pivot <= pivot_tol * norm2 {
             self.ldl.back(&mut self.r[..k]);
             return false;
         }
@@ -403,7 +409,7 @@ impl Work {
         for (e, &l) in self.entries.iter().zip(&self.lambda) {
             let s = fz.start(e.c);
             let coef = -l * e.sign;
-            for (u, a) in self.u[s..].iter_mut().zip(&fz.normal(e.c)[s..]) {
+            for (u, a) in self.u[s..].iter_mut().zip(&self.normals.normal(e.c)[s..]) {
                 *u += coef * a;
             }
         }
