@@ -10,15 +10,15 @@
 //! fourth argument `trace` prints each minute's P_sl, instruction, the upper layer's planned
 //! P_sl, t_br and the tracking errors.
 
+mod common;
+
 use std::process::ExitCode;
 use std::time::Instant;
 
-use controllers::closed_loop::{run_on_plant, Action, LoopRecord};
-use controllers::problems::{Problem, Setup};
+use common::{default_day, DayStart};
+use controllers::closed_loop::{run_on_plant, LoopRecord};
+use controllers::problems::Problem;
 use controllers::supervisory::Supervisory;
-use plant_model::Plant;
-use scenario::Scenario;
-use schedule::{plan_day, ScheduleSettings};
 
 fn percentile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
@@ -44,26 +44,16 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let start_h: f64 = args.get(1).map_or(Ok(0.0), |s| s.parse())?;
     let hours: f64 = args.get(2).map_or(Ok(24.0), |s| s.parse())?;
     let trace = args.get(3).is_some_and(|s| s == "trace");
-    let step = 5.0;
-    let t0 = start_h * 3600.0;
-    let steps = (hours * 3600.0 / step).round() as usize;
 
-    let plant = Plant::default();
-    let day = Scenario::default_day()?;
-    let capacity = 0.25;
-    let realization = day.realize(capacity)?;
-    let schedule = plan_day(&plant, &day, &ScheduleSettings::for_capacity(capacity))?;
-    let setup = Setup::new(plant.clone(), day, realization, schedule)?;
-
-    let mut x = plant.nominal()?.x;
-    x[16] = setup.schedule.soc_ref_at(t0);
-    let before = Action {
-        u: setup.schedule.inputs_at(t0),
-        z: setup.schedule.z_at(t0),
-    };
-    let x0 = plant
-        .equilibrium(x, before.u, before.z, setup.realization.disturbance(t0))?
-        .x;
+    let DayStart {
+        plant,
+        setup,
+        x0,
+        before,
+        t0,
+        step,
+        steps,
+    } = default_day(start_h, hours, false)?;
 
     let baseline: Vec<String> = setup
         .schedule

@@ -277,15 +277,8 @@ fn fast_loop(
                 c as usize,
                 rounds.iter().map(|r| r.as_ref().is_some_and(|r| r.settled)),
             ) || c + 1 == c_max;
-            for (l, r) in rounds.into_iter().enumerate() {
-                match r {
-                    Some(r) => it.record(l, r),
-                    None => {
-                        it.fallbacks += 1;
-                        summary.late += 1;
-                    }
-                }
-            }
+            summary.late += rounds.iter().filter(|r| r.is_none()).count() as u64;
+            dempc.record_round(&mut it, c as usize, rounds);
             if done {
                 break;
             }

@@ -25,10 +25,12 @@
 //! --nocapture` prints how both behave on the plant.
 
 mod call;
+mod exchange;
 pub mod fast;
 pub mod settings;
 pub mod slow;
 pub mod steps;
+pub mod trace;
 
 use decomposition::NodeKind;
 use plant_model::{Plant, NU, NX, NZ};
@@ -48,6 +50,7 @@ pub use settings::{DempcSettings, Exchange, Termination, PAPER_SQP_MAX_ITER};
 use slow::{slow_ocp, slow_sqp_settings};
 use slow::{slow_stage_params, SlowModel, SlowObjective, Y_SP};
 pub use steps::{converged, AgentRound, AgentShape, Iterate, SlowDecision, SlowSolve};
+pub use trace::{AgentTrace, RoundTrace};
 
 fn failed(message: impl Into<String>) -> ControlError {
     ControlError::Failed {
@@ -384,7 +387,7 @@ impl Dempc {
 /// `federation`) with the same code as [`Controller::act`], which chains them in one process:
 /// [`Dempc::slow_sample`] (or [`Dempc::hold_slow`] with the slow EMPC's decision received),
 /// [`Dempc::start_iterate`], rounds of [`Dempc::agent_round`] recorded into the [`Iterate`]
-/// until [`converged`] or `c_max`, and [`Dempc::finish_sample`].
+/// ([`Dempc::record_round`]) until [`converged`] or `c_max`, and [`Dempc::finish_sample`].
 impl Dempc {
     /// Whether the slow EMPC samples at `t` (every `slow_dt`, and at the first call).
     pub fn slow_due(&self, t: f64) -> bool {
@@ -461,7 +464,8 @@ impl Dempc {
     }
 
     /// Agent `j`'s round `c` alone: its problem from the others' trajectories in `it`, its
-    /// solve and the exchange step.
+    /// solve and step (d); the exchange step follows with every agent's round,
+    /// [`Dempc::record_round`].
     pub fn agent_round(
         &mut self,
         j: usize,
@@ -472,16 +476,15 @@ impl Dempc {
     ) -> Result<AgentRound, ControlError> {
         let input = self.fast_input(j, m, slow, it, c)?;
         let report = self.agents[j].solve_round(&input, c);
-        self.absorb(j, report, it, c)
+        self.absorb(j, report, it)
     }
 
-    /// Step (d) and the exchange step on agent `j`'s solve of round `c`.
+    /// Step (d) on agent `j`'s solve of a round.
     fn absorb(
         &self,
         j: usize,
         report: Result<mpc::SolveReport, ProblemError>,
         it: &Iterate,
-        c: usize,
     ) -> Result<AgentRound, ControlError> {
         let r = report.map_err(problem_error(&self.agents[j].name))?;
         let cost = r.plan.cost;
@@ -492,33 +495,48 @@ impl Dempc {
             .settled(it.costs[j], cost, self.settings.psi);
         let (solve_time, fallback) = (r.stats.total_time, r.is_fallback());
         let qp_fallbacks = r.stats.qp_fallbacks as u32;
-        let prev = &it.plans[j];
-        let plan = match self.settings.exchange {
-            Exchange::ConvexCombination if c > 0 => {
-                let wgt = 1.0 / self.agents.len() as f64;
-                let mut p = r.plan;
-                for (k, u) in p.u.iter_mut().enumerate() {
-                    for (s, v) in u.iter_mut().enumerate() {
-                        *v = wgt * *v + (1.0 - wgt) * prev.u[k][s];
-                    }
-                }
-                for (k, x) in p.x.iter_mut().enumerate() {
-                    for (s, v) in x.iter_mut().enumerate() {
-                        *v = wgt * *v + (1.0 - wgt) * prev.x[k][s];
-                    }
-                }
-                p
-            }
-            _ => r.plan,
-        };
         Ok(AgentRound {
-            plan,
+            plan: r.plan,
             cost,
             settled,
             solve_time,
             fallback,
             qp_fallbacks,
         })
+    }
+
+    /// Records round `c` of every agent into `it` with the exchange step (`None`: an agent's
+    /// round did not arrive; its trajectory stays and the round counts as a fallback), the same
+    /// in one process and in each federate. Returns the weights the agents' new solutions had.
+    pub fn record_round(
+        &self,
+        it: &mut Iterate,
+        c: usize,
+        rounds: Vec<Option<AgentRound>>,
+    ) -> Vec<f64> {
+        let moves: Vec<Option<f64>> = rounds
+            .iter()
+            .enumerate()
+            .map(|(j, r)| {
+                let r = r.as_ref()?;
+                Some(exchange::input_move(
+                    &it.plans[j],
+                    &r.plan,
+                    &self.agents[j].du_c,
+                ))
+            })
+            .collect();
+        let weights = exchange::weights(self.settings.exchange, c, &moves);
+        for (j, r) in rounds.into_iter().enumerate() {
+            match r {
+                Some(r) => {
+                    let plan = exchange::combined(&it.plans[j], r.plan, weights[j]);
+                    it.record(j, AgentRound { plan, ..r });
+                }
+                None => it.fallbacks += 1,
+            }
+        }
+        weights
     }
 
     /// The sample's action from the slow EMPC's held decision and the agents' final
@@ -601,6 +619,21 @@ impl Controller for Dempc {
     }
 
     fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
+        self.act_traced(m, &mut |_| {})
+    }
+}
+
+impl Dempc {
+    /// [`Controller::act`], handing every coordination round's figures to `trace` (after the
+    /// round's exchange, before the next round starts).
+    ///
+    /// # Errors
+    /// As [`Controller::act`].
+    pub fn act_traced(
+        &mut self,
+        m: &Measurement,
+        trace: &mut dyn FnMut(RoundTrace<'_>),
+    ) -> Result<(Action, Decision), ControlError> {
         let slow_solve = self.slow_sample(m)?;
         let slow = self.held_slow()?;
         // The iterations of section 4.2, steps (a) to (d): the agents' rounds side by side.
@@ -619,12 +652,27 @@ impl Controller for Dempc {
             let rounds = reports
                 .into_iter()
                 .enumerate()
-                .map(|(j, r)| self.absorb(j, r, &it, c))
+                .map(|(j, r)| self.absorb(j, r, &it))
                 .collect::<Result<Vec<_>, _>>()?;
             let done = converged(c, rounds.iter().map(|r| r.settled));
-            for (j, r) in rounds.into_iter().enumerate() {
-                it.record(j, r);
+            let mut agents: Vec<AgentTrace> = rounds
+                .iter()
+                .enumerate()
+                .map(|(j, r)| {
+                    let before = (&it.plans[j], it.costs[j]);
+                    trace::agent(self.settings.termination, before, r, &self.agents[j].du_c)
+                })
+                .collect();
+            let weights = self.record_round(&mut it, c, rounds.into_iter().map(Some).collect());
+            for (a, w) in agents.iter_mut().zip(weights) {
+                a.exchanged = a.step * w;
             }
+            trace(RoundTrace {
+                t: m.t,
+                round: c,
+                agents: &agents,
+                last: done || c + 1 == self.settings.c_max as usize,
+            });
             if done {
                 break;
             }

@@ -13,6 +13,11 @@ pub enum Exchange {
     Jacobi,
     /// Each agent moves to `w u_new + (1 - w) u_prev` with `w = 1 / (number of agents)`.
     ConvexCombination,
+    /// A convex combination whose weights follow the agents' moves: each agent's weight is its
+    /// largest input change of the round (in 13h half-widths) over the sum of every agent's,
+    /// so an agent that did not move leaves its weight to those that did (equal weights when
+    /// none moved).
+    WeightedByMove,
 }
 
 /// When the fast agents' iterations stop (besides `c_max`), step (d) of section 4.2.
@@ -30,11 +35,16 @@ impl Termination {
     /// Whether an agent whose cost went from `before` (NaN at the first iteration) to `after`
     /// has settled. NaN never passes.
     pub fn settled(self, before: f64, after: f64, psi: f64) -> bool {
-        let change = match self {
+        self.change(before, after) <= psi
+    }
+
+    /// The measure that [`Termination::settled`] compares with `psi` (NaN at the first
+    /// iteration).
+    pub fn change(self, before: f64, after: f64) -> f64 {
+        match self {
             Termination::Absolute => (after - before).abs() / before.abs().max(1.0),
             Termination::PaperSigned => (after - before) / before,
-        };
-        change <= psi
+        }
     }
 }
 

@@ -34,10 +34,11 @@ pub struct SlowSolve {
 }
 
 /// One fast agent's outcome of one coordination round (section 4.2, steps b to d): its new
-/// trajectory after the exchange step, what the other agents receive.
+/// solution, what the other agents receive; the exchange step is taken when the round is
+/// recorded ([`super::Dempc::record_round`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AgentRound {
-    /// The agent's trajectory after the exchange step (its own states and inputs).
+    /// The agent's new solution (its own states and inputs), before the exchange step.
     pub plan: Plan,
     /// The solve's cost.
     pub cost: f64,
@@ -54,7 +55,8 @@ pub struct AgentRound {
 
 /// The fast agents' iterate within one sample: every agent's latest trajectory and cost, and
 /// the sample's running figures. Each agent's round reads the others' entries
-/// ([`super::Dempc::agent_round`]) and its result is [`Iterate::record`]ed, in one process or in many.
+/// ([`super::Dempc::agent_round`]) and every agent's result is recorded with the exchange step
+/// ([`super::Dempc::record_round`]), in one process or in many.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Iterate {
     /// Latest trajectory of every agent.
@@ -76,8 +78,8 @@ pub struct Iterate {
 }
 
 impl Iterate {
-    /// Takes agent `j`'s round.
-    pub fn record(&mut self, j: usize, round: AgentRound) {
+    /// Takes agent `j`'s round (after the exchange step).
+    pub(super) fn record(&mut self, j: usize, round: AgentRound) {
         self.costs[j] = round.cost;
         self.solve_times[j] += round.solve_time;
         if round.fallback {
