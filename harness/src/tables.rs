@@ -18,7 +18,8 @@ pub const ITERATIONS_NOTE: &str = "\n\
 The iterations are the coordination rounds c of section 4.2 at each 5 s sample, as the paper's \
 Table 7 counts them. In P1-paper each round solves every agent's NLP to convergence (the \
 paper's algorithm); in P1 each round is one SQP step (one QP) per agent, with the \
-convex-combination exchange and the absolute termination test from the second round on.\n";
+convex-combination exchange (weights following the agents' moves) and the absolute \
+termination test from the second round on.\n";
 
 /// How every index is sampled and in which unit (printed under each table).
 pub const SAMPLING_NOTE: &str = "\

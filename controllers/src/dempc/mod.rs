@@ -11,11 +11,14 @@
 //!
 //! Two variants, both with the (13h) iteration bound and the soft state bounds (11h, 13f):
 //!
-//! - `P1` ([`DempcSettings::default`], the project's default): the convex combination of
-//!   Stewart, Venkat, Rawlings et al. as the exchange step (each agent moves to
-//!   `w_j u_new + (1 - w_j) u_prev`, weights summing to one), one SQP step (a QP) per agent and
-//!   iteration, two SQP steps per slow sample, and an absolute termination test
-//!   ([`Termination::Absolute`], from the second iteration on).
+//! - `P1` ([`DempcSettings::default`], the project's default): a convex combination in the
+//!   manner of Stewart, Venkat, Rawlings et al. as the exchange step (each agent moves to
+//!   `w_j u_new + (1 - w_j) u_prev`, weights summing to one), the weights following the
+//!   agents' moves of the round ([`Exchange::WeightedByMove`]: an agent alone in moving takes
+//!   its whole step, where equal weights passed a third of it on and kept the others' costs
+//!   changing for rounds), one SQP step (a QP) per agent and iteration, two SQP steps per slow
+//!   sample, and an absolute termination test ([`Termination::Absolute`], from the second
+//!   iteration on).
 //! - `P1-paper` ([`DempcSettings::paper`]): section 4.2 as written: plain exchange of the newly
 //!   optimized sequences (Jacobi), each agent's NLP solved to convergence at every iteration,
 //!   and the paper's signed test ([`Termination::PaperSigned`], or `c_max`).

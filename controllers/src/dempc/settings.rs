@@ -49,7 +49,7 @@ impl Termination {
 }
 
 /// Tuning of the DEMPC. Defaults: Table 4 (60 s / N 12 slow; 5 s / N 10, 12, 10 fast),
-/// `c_max = 12`, `psi = 5 %`.
+/// `c_max = 12`, `psi = 5 %`; the exchange weighted by the agents' moves.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DempcSettings {
     /// Slow sampling time, s.
@@ -115,7 +115,7 @@ impl Default for DempcSettings {
             fast_horizons: vec![10, 12, 10],
             c_max: 12,
             psi: 0.05,
-            exchange: Exchange::ConvexCombination,
+            exchange: Exchange::WeightedByMove,
             termination: Termination::Absolute,
             name: "P1".into(),
             slow_alpha: ECONOMIC_WEIGHTS.alpha,

@@ -257,6 +257,7 @@ fn a_step_of_the_instruction_is_tracked() {
 #[ignore = "measurement, prints a comparison (about a minute)"]
 fn exchange_variants_compared() {
     let variants = [
+        ("weighted by move, 13h 10 %", Exchange::WeightedByMove, 0.1),
         (
             "convex combination, 13h 10 %",
             Exchange::ConvexCombination,

@@ -32,8 +32,8 @@ use crate::closed_loop::ControlError;
 /// One of the paper's control problems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 pub enum Problem {
-    /// The proposed DEMPC (the project's variant: convex-combination exchange, one QP per agent
-    /// and iteration).
+    /// The proposed DEMPC (the project's variant: convex-combination exchange weighted by the
+    /// agents' moves, one QP per agent and iteration).
     P1,
     /// The proposed DEMPC as section 4.2 writes it (`DempcSettings::paper`).
     P1Paper,
