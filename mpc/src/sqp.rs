@@ -92,6 +92,9 @@ pub struct Sqp<D, O, S = ClarabelQp> {
     p_slot: Vec<usize>,
     a_slot: Vec<usize>,
     qp: Option<QpData>,
+    /// `qp` is not this iteration's: the condensed path took the step without it (a real-time
+    /// iteration needs the sparse QP only when the condensed one fails).
+    qp_stale: bool,
     /// Scale of each QP row (see [`SqpSettings::scale_qp`]), fixed when the structure is
     /// recorded.
     row_scale: Vec<f64>,
@@ -184,6 +187,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             p_slot: Vec::new(),
             a_slot: Vec::new(),
             qp: None,
+            qp_stale: false,
             row_scale: Vec::new(),
             scaled: None,
             backend_ready: false,
@@ -230,7 +234,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     pub fn qp_fallbacks(&self) -> usize {
         self.qp_fallbacks
     }
-    /// The QP of the last iteration (for diagnostics and tests).
+    /// The sparse QP of the last iteration that assembled it (for diagnostics and tests; a
+    /// real-time iteration on the condensed path assembles it only when its condensed QP fails).
     pub fn last_qp(&self) -> Option<&QpData> {
         self.qp.as_ref()
     }
@@ -402,7 +407,17 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 status = SolveStatus::Fallback(FailureKind::NonFinite);
                 break;
             };
-            self.assemble(&w, input, &lin);
+            // The sparse QP: for the sparse path, the KKT test, an observer and the first
+            // iteration ever (its structure); otherwise only if the condensed QP fails.
+            let sparse_needed = self.settings.qp_path != QpPath::Condensed
+                || self.qp.is_none()
+                || mode == Mode::Converged
+                || observer.is_some();
+            if sparse_needed {
+                self.assemble(&w, input, &lin);
+            } else {
+                self.qp_stale = true;
+            }
             stats.linearize_time += t_lin.elapsed().as_secs_f64();
             // The KKT test at the new iterate, on its linearization, before its QP.
             if let (Mode::Converged, Some(y)) = (mode, qp_y.as_deref()) {
@@ -450,9 +465,11 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             }
             let infeas = parts.infeasibility();
             let qd: f64 = self
-                .qp
-                .as_ref()
-                .map_or(0.0, |qp| qp.q.iter().zip(d).map(|(a, b)| a * b).sum());
+                .qp_gradient(&lin)
+                .iter()
+                .zip(d)
+                .map(|(a, b)| a * b)
+                .sum();
             let slope = qd - mu * infeas;
             let small = self.step_is_small(step, &w);
             let search = line_search::Search {

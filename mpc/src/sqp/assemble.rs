@@ -30,13 +30,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 }
             }
         }
-        let mut q = vec![0.0; l.n];
-        for (k, g) in lin.grad.iter().enumerate() {
-            q[l.ix(k)..l.ix(k) + g.len()].copy_from_slice(g);
-        }
-        for v in &mut q[l.n_states_inputs()..] {
-            *v = self.ocp.constraints.slack_weight;
-        }
+        let q = self.qp_gradient(lin);
 
         // Equalities: initial state, then the linearized dynamics.
         let mut b = Vec::new();
@@ -103,6 +97,20 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         }
         self.p_entries = pe;
         self.a_entries = ae;
+        self.qp_stale = false;
+    }
+
+    /// The linear term of the QP of `lin`: the stages' gradients, the slacks' weight.
+    pub(super) fn qp_gradient(&self, lin: &Linearization) -> Vec<f64> {
+        let l = self.layout;
+        let mut q = vec![0.0; l.n];
+        for (k, g) in lin.grad.iter().enumerate() {
+            q[l.ix(k)..l.ix(k) + g.len()].copy_from_slice(g);
+        }
+        for v in &mut q[l.n_states_inputs()..] {
+            *v = self.ocp.constraints.slack_weight;
+        }
+        q
     }
 
     pub(super) fn solve_qp(&mut self) -> Result<QpSolution, QpError> {

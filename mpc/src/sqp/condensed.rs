@@ -109,6 +109,9 @@ pub(super) struct StageData<'a> {
 pub(super) struct CondensedQp {
     shape: Shape,
     solver: Solver,
+    /// The sparse inequality rows (their coefficients; the right-hand sides change with each
+    /// QP).
+    rows: Vec<Vec<(usize, f64)>>,
     targets: Vec<Target>,
     n_rows: usize,
     /// Stage and ordinal in the stage of every condensed constraint, and back (for the shifted
@@ -241,6 +244,7 @@ impl CondensedQp {
         Ok(Self {
             shape,
             solver,
+            rows: rows.to_vec(),
             targets,
             n_rows,
             keys,
@@ -274,15 +278,15 @@ impl CondensedQp {
 
     /// Condenses, solves and expands one QP.
     ///
-    /// `rows`: the sparse inequality rows with their right-hand sides in step form
-    /// (`a^T d <= rhs - a^T w`, already subtracted); `var_scale` and `row_scale`: the typical
+    /// `rhs`: the right-hand sides of the sparse inequality rows of [`CondensedQp::new`] in step
+    /// form (`a^T d <= rhs - a^T w`, already subtracted); `var_scale` and `row_scale`: the typical
     /// magnitude of every sparse column and row (inequality rows only); `start`: where the dense
     /// solver starts.
     #[allow(clippy::too_many_lines)]
     pub fn solve(
         &mut self,
         data: &StageData<'_>,
-        rows: &[(Vec<(usize, f64)>, f64)],
+        rhs: &[f64],
         var_scale: &[f64],
         row_scale: &[f64],
         start: QpStart,
@@ -358,7 +362,10 @@ impl CondensedQp {
         let mut row_lower = vec![-inf; self.n_rows];
         let mut row_upper = vec![inf; self.n_rows];
         let mut row_sc = vec![1.0; self.n_rows];
-        for (((row, rhs), target), rs) in rows.iter().zip(&self.targets).zip(row_scale) {
+        let mut coef = DVector::<f64>::zeros(nv);
+        for (((row, rhs), target), rs) in
+            self.rows.iter().zip(rhs).zip(&self.targets).zip(row_scale)
+        {
             match *target {
                 Target::Bound { var, coef } => {
                     let v = rhs / coef;
@@ -370,7 +377,7 @@ impl CondensedQp {
                 }
                 Target::Row { row: r, upper: up } => {
                     let mut constant = 0.0;
-                    let mut coef = DVector::<f64>::zeros(nv);
+                    coef.fill(0.0);
                     for &(c, v) in row {
                         match sh.column(c) {
                             Column::Var(j) => coef[j] += v,
@@ -382,7 +389,9 @@ impl CondensedQp {
                         }
                     }
                     if up {
-                        a.row_mut(r).copy_from(&coef.transpose());
+                        for (j, v) in coef.iter().enumerate() {
+                            a[(r, j)] = *v;
+                        }
                         row_upper[r] = rhs - constant;
                         row_sc[r] = *rs;
                     } else {
@@ -473,7 +482,7 @@ impl CondensedQp {
         // (the dense solver's value carries the rounding of its transformed variables, in which
         // the slacks' proximal weight makes the Hessian ill-conditioned).
         let mut least = vec![f64::NEG_INFINITY; sh.ns * n];
-        for (row, rhs) in rows {
+        for (row, rhs) in self.rows.iter().zip(rhs) {
             let Some(&(cs, a)) = row.iter().find(|&&(c, _)| c >= n_xu) else {
                 continue;
             };
@@ -494,7 +503,7 @@ impl CondensedQp {
         }
 
         // The inequality multipliers, row by row.
-        let mut y_in = vec![0.0; rows.len()];
+        let mut y_in = vec![0.0; self.rows.len()];
         for (i, target) in self.targets.iter().enumerate() {
             y_in[i] = match *target {
                 Target::Bound { var, coef } => {
@@ -529,7 +538,7 @@ impl CondensedQp {
                 g.rows(0, nx).into_owned()
             })
             .collect();
-        for ((row, _), y) in rows.iter().zip(&y_in) {
+        for (row, y) in self.rows.iter().zip(&y_in) {
             if *y == 0.0 {
                 continue;
             }
@@ -547,7 +556,7 @@ impl CondensedQp {
         }
         let a0 = data.jac[0].columns(0, nx);
         let y_x0 = -(&gx[0] + a0.transpose() * &y_dyn[0]);
-        let mut y = Vec::with_capacity((n + 1) * nx + rows.len());
+        let mut y = Vec::with_capacity((n + 1) * nx + self.rows.len());
         y.extend_from_slice(y_x0.as_slice());
         for yk in &y_dyn {
             y.extend_from_slice(yk.as_slice());

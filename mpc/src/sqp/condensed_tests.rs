@@ -154,3 +154,35 @@ fn an_infeasible_qp_goes_to_clarabel_which_agrees() {
         SolveStatus::Fallback(FailureKind::Qp(QpStatus::PrimalInfeasible))
     );
 }
+
+#[test]
+fn a_real_time_iteration_assembles_the_sparse_qp_only_for_a_fallback() {
+    let case = ReactorCase::standard();
+    let real_time = |qp_path, condensed_max_iter| SqpSettings {
+        mode: Mode::RealTime,
+        qp_path,
+        condensed_max_iter,
+        ..converged_settings(false)
+    };
+    // Two samples each: the first call converges (no plan to warm start from), the second is
+    // one real-time iteration.
+    let run = |settings: SqpSettings| {
+        let mut sqp = Sqp::new(case.ocp(), settings).unwrap();
+        let first = sqp.solve(&case.input(&case.x0, case.u_prev, 0)).unwrap();
+        let assembled = sqp.last_qp().cloned();
+        let input = case.input(&first.plan.x[1], first.plan.u[0][0], 1);
+        let second = sqp.solve(&input).unwrap();
+        (second, assembled, sqp.last_qp().cloned())
+    };
+    let (sparse, _, sparse_qp) = run(real_time(QpPath::Sparse, 200));
+    // The condensed QP solves: the step is taken without assembling the sparse QP again.
+    let (fast, before, after) = run(real_time(QpPath::Condensed, 200));
+    assert_eq!(fast.stats.qp_fallbacks, 0);
+    assert_eq!(before, after);
+    assert_ne!(after, sparse_qp);
+    // It fails: the sparse QP is assembled then, and clarabel gives the sparse path's step.
+    let (starved, _, starved_qp) = run(real_time(QpPath::Condensed, 1));
+    assert_eq!(starved.stats.qp_fallbacks, 1);
+    assert_eq!(starved_qp, sparse_qp);
+    assert_eq!(starved.plan, sparse.plan);
+}

@@ -9,9 +9,9 @@ use crate::problem::{DiscreteDynamics, Objective, StageInput};
 use crate::qp::{QpError, QpSolution, QpSolver};
 
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
-    /// The QP of the iteration at `w` (linearization `lin`, already assembled): on the condensed
-    /// path if it is on and solves it, otherwise (or after its failure, counted) on the sparse
-    /// backend. With an `observer`, a QP the condensed path solves is solved by the sparse
+    /// The QP of the iteration at `w` (linearization `lin`; its sparse QP assembled, or left for
+    /// this to assemble if the condensed path fails): on the condensed path if it is on and
+    /// solves it, otherwise (or after its failure, counted) on the sparse backend. With an `observer`, a QP the condensed path solves is solved by the sparse
     /// backend too and both are handed to it.
     pub(super) fn solve_step_qp(
         &mut self,
@@ -42,6 +42,9 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     return Ok(sol);
                 }
                 Err(failure) => {
+                    if self.qp_stale {
+                        self.assemble(w, input, lin);
+                    }
                     stats.qp_fallbacks += 1;
                     self.qp_fallbacks += 1;
                     if let Some(obs) = observer {
@@ -67,19 +70,22 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     ) -> Result<QpSolution, CondensedFailure> {
         let l = self.layout;
         let n = self.ocp.horizon;
-        let mut rows = Vec::new();
-        self.for_each_linear_row(input, |row, rhs| {
+        let mut rhs = Vec::new();
+        let mut structure: Option<Vec<Vec<(usize, f64)>>> = self.condensed.is_none().then(Vec::new);
+        self.for_each_linear_row(input, |row, b| {
             let lhs: f64 = row.iter().map(|&(c, a)| a * w[c]).sum();
-            rows.push((row.to_vec(), rhs - lhs));
+            rhs.push(b - lhs);
+            if let Some(s) = structure.as_mut() {
+                s.push(row.to_vec());
+            }
         });
-        if self.condensed.is_none() {
+        if let Some(structure) = structure {
             let shape = Shape {
                 nx: l.nx,
                 nu: l.nu,
                 ns: l.ns,
                 horizon: n,
             };
-            let structure: Vec<Vec<(usize, f64)>> = rows.iter().map(|r| r.0.clone()).collect();
             let c = CondensedQp::new(
                 shape,
                 &structure,
@@ -118,10 +124,12 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             (true, true) => QpStart::NewSample,
         };
         let mut sol = match self.condensed.as_mut() {
-            Some(c) => c.solve(&data, &rows, &self.w_scale, row_scale, start)?,
+            Some(c) => c.solve(&data, &rhs, &self.w_scale, row_scale, start)?,
             None => return Err(CondensedFailure::Data("condensed QP not set up".into())),
         };
-        if let Some(qp) = self.qp.as_ref() {
+        // The sparse QP's objective when it is this iteration's (reports and comparisons; the
+        // iteration itself does not read it).
+        if let Some(qp) = self.qp.as_ref().filter(|_| !self.qp_stale) {
             sol.objective = qp.objective(&sol.x);
         }
         Ok(sol)
