@@ -10,8 +10,8 @@ pub use mpc::QpPath;
 
 use crate::closed_loop::{ControlError, Controller};
 
-/// Builds the controller of `problem` with its default settings, the QP path included (P1 and
-/// P1-paper condensed, P2 to P4 sparse).
+/// Builds the controller of `problem` with its default settings, the QP path included (every
+/// controller's MPCs on the condensed path).
 pub fn build(problem: Problem, setup: &Setup) -> Result<Box<dyn Controller>, ControlError> {
     build_on(problem, setup, None)
 }
@@ -36,7 +36,7 @@ pub fn build_on(
     };
     match problem {
         Problem::P2 | Problem::P3 | Problem::P4 => {
-            crate::supervisory::build(problem, setup, qp_path.unwrap_or_default())
+            crate::supervisory::build(problem, setup, qp_path)
         }
         Problem::P1 => dempc(DempcSettings::default()),
         Problem::P1Paper => dempc(DempcSettings::paper()),

@@ -78,8 +78,8 @@ pub struct StudyDef {
     #[serde(default = "default_scenario")]
     pub scenario: String,
     /// The QP path of the controllers' MPCs (`sparse` or `condensed` for every one, `default`
-    /// for each controller's own: condensed for P1, sparse for P2 to P4; absent before it was
-    /// selectable: `sparse`).
+    /// for each controller's own: condensed for every controller since P2 to P4 joined P1 on
+    /// it; absent before it was selectable: `sparse`).
     #[serde(default = "default_qp_path")]
     pub qp_path: String,
     /// GUID of the FMU.

@@ -108,8 +108,8 @@ pub struct Args {
     /// The QP path of every MPC of the controllers (P1's slow EMPC and fast agents, P2 to P4's
     /// upper layer and lower trackers): `sparse` (clarabel) or `condensed` (the dense dual
     /// active-set solver, clarabel when it fails: counted as `qp_fallbacks` in run.json and
-    /// summary.json). Default: each controller's own, condensed for P1 and P1-paper, sparse for
-    /// P2 to P4 (recorded as `default`).
+    /// summary.json). Default: each controller's own, condensed for every one (recorded as
+    /// `default`).
     #[arg(long)]
     pub qp_path: Option<QpPath>,
 }

@@ -41,7 +41,7 @@ fn instances() -> &'static [BenchInstance] {
             repeats: None,
             fmu: None,
             python: None,
-            qp_path: QpPath::default(),
+            qp_path: None,
         };
         let fmu = locate_fmu(None).expect("ies.fmu");
         let t = default_time(&scenario);

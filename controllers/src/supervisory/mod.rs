@@ -32,9 +32,7 @@ use std::sync::Arc;
 use plant_model::{Integrator, ModelError, Plant};
 use scenario::{Predictor, Scenario};
 
-use crate::closed_loop::{
-    Action, ControlError, Controller, Decision, Measurement, QP_FALLBACKS_METRIC,
-};
+use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement};
 use crate::shared::settings_check::{check_fields, multiple_of, sqp_settings};
 use crate::shared::{input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup};
 use mpc::{
@@ -93,7 +91,7 @@ pub const UPPER_REGULARIZATION: f64 = 1e-6;
 /// squared magnitude on the heat contents, a proximal term that held the night's solves at a
 /// linear rate (P2 00:10-00:30: 29 iterations median, 5 with it).
 pub fn upper_sqp_settings() -> SqpSettings {
-    let base = whole_plant_sqp_settings(UPPER_SQP_MAX_ITER, QpPath::default());
+    let base = whole_plant_sqp_settings(UPPER_SQP_MAX_ITER, QpPath::Condensed);
     SqpSettings {
         tol_stationarity: UPPER_KKT_TOL,
         tol_complementarity: UPPER_KKT_TOL,
@@ -134,6 +132,7 @@ impl Default for SupervisorySettings {
                 tol_step: 1e-4,
                 tol_feas: 1e-4,
                 qp_tol: mpc::CONTROLLER_QP_TOL,
+                qp_path: QpPath::Condensed,
                 ..SqpSettings::default()
             },
         }
@@ -231,17 +230,6 @@ impl Supervisory {
     pub fn for_problem(problem: Problem, setup: &Setup) -> Result<Self, SupervisoryError> {
         let config = configuration(problem, setup)?;
         Self::new(&config, setup, SupervisorySettings::default())
-    }
-
-    /// QPs of the upper layer and the lower trackers, since they were built, that the condensed
-    /// path sent to clarabel.
-    fn qp_fallbacks(&self) -> usize {
-        self.upper.qp_fallbacks()
-            + self
-                .lowers
-                .iter()
-                .map(|l| l.sqp.qp_fallbacks())
-                .sum::<usize>()
     }
 
     /// The controller of any checked configuration.
@@ -423,7 +411,6 @@ impl Controller for Supervisory {
 
     fn act(&mut self, m: &Measurement) -> Result<(Action, Decision), ControlError> {
         // The public steps in turn (the federation runs them in separate processes).
-        let qp_fallbacks = self.qp_fallbacks();
         let upper = if self.upper_due(m.t) {
             Some(self.upper_sample(m)?)
         } else {
@@ -432,25 +419,22 @@ impl Controller for Supervisory {
         let lowers = (0..self.lowers.len())
             .map(|i| self.lower_sample(i, m))
             .collect::<Result<Vec<_>, _>>()?;
-        let (action, mut decision) = self.finish_sample(m, upper, &lowers)?;
-        let s = &self.settings;
-        if [s.upper_sqp.qp_path, s.lower_sqp.qp_path].contains(&QpPath::Condensed) {
-            let new = self.qp_fallbacks() - qp_fallbacks;
-            decision
-                .metrics
-                .push((QP_FALLBACKS_METRIC.into(), new as f64));
-        }
-        Ok((action, decision))
+        self.finish_sample(m, upper, &lowers)
     }
 }
 
-/// The controller of `problem` with every MPC on `qp_path`, for [`crate::problems::build_on`].
+/// The controller of `problem` with every MPC on `qp_path` (`None`: the default settings'
+/// path, condensed), for [`crate::problems::build_on`].
 pub fn build(
     problem: Problem,
     setup: &Setup,
-    qp_path: QpPath,
+    qp_path: Option<QpPath>,
 ) -> Result<Box<dyn Controller>, ControlError> {
-    let settings = SupervisorySettings::default().on_qp_path(qp_path);
+    let defaults = SupervisorySettings::default();
+    let settings = match qp_path {
+        Some(p) => defaults.on_qp_path(p),
+        None => defaults,
+    };
     configuration(problem, setup)
         .and_then(|config| Supervisory::new(&config, setup, settings))
         .map(|c| Box::new(c) as Box<dyn Controller>)

@@ -16,6 +16,9 @@ pub struct UpperSolve {
     /// The plan was refined at the lower instants (else it is read linearly between its
     /// points).
     pub refined: bool,
+    /// QPs of the solve that the condensed path sent to clarabel
+    /// ([`mpc::SolveStats::qp_fallbacks`]).
+    pub qp_fallbacks: u32,
 }
 
 /// One lower tracker's outcome at a sample.
@@ -28,4 +31,7 @@ pub struct LowerStep {
     pub solve_time: f64,
     /// The solve fell back to the shifted previous plan.
     pub fallback: bool,
+    /// QPs of the solve that the condensed path sent to clarabel
+    /// ([`mpc::SolveStats::qp_fallbacks`]).
+    pub qp_fallbacks: u32,
 }

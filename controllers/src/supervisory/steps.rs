@@ -20,11 +20,16 @@ use plant_model::NU;
 
 use super::{lower, Supervisory};
 use crate::closed_loop::{
-    Action, ControlError, Decision, Measurement, UPPER_AGENT, UPPER_CONVERGED_METRIC,
-    UPPER_ITERATIONS_METRIC, UPPER_PLAN_METRIC,
+    Action, ControlError, Decision, Measurement, QP_FALLBACKS_METRIC, UPPER_AGENT,
+    UPPER_CONVERGED_METRIC, UPPER_ITERATIONS_METRIC, UPPER_PLAN_METRIC,
 };
 use crate::shared::input_bounds;
-use mpc::SolveStatus;
+use mpc::{QpPath, SolveStatus};
+
+/// A count as the steps' data carry it (saturating).
+fn count(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
+}
 
 use super::step_data::{LowerStep, UpperSolve};
 use super::upper::UpperPlan;
@@ -47,9 +52,10 @@ impl Supervisory {
         Ok(UpperSolve {
             solve_time: report.stats.total_time,
             fallback: report.is_fallback(),
-            iterations: u32::try_from(report.stats.sqp_iterations).unwrap_or(u32::MAX),
+            iterations: count(report.stats.sqp_iterations),
             converged: report.status == SolveStatus::Converged,
             refined,
+            qp_fallbacks: count(report.stats.qp_fallbacks),
         })
     }
 
@@ -127,6 +133,7 @@ impl Supervisory {
             inputs,
             solve_time: report.stats.total_time,
             fallback: report.is_fallback(),
+            qp_fallbacks: count(report.stats.qp_fallbacks),
         })
     }
 
@@ -159,7 +166,9 @@ impl Supervisory {
         // did not run at this call.
         let (mut upper_iterations, mut upper_fallback, mut upper_converged) = (0.0, 0.0, 0.0);
         let mut unrefined = 0.0;
+        let mut qp_fallbacks = lowers.iter().map(|s| s.qp_fallbacks).sum::<u32>();
         if let Some(s) = upper {
+            qp_fallbacks += s.qp_fallbacks;
             unrefined = f64::from(u8::from(!s.refined));
             decision
                 .solve_times
@@ -210,6 +219,12 @@ impl Supervisory {
         decision
             .metrics
             .push(("upper y_sp degC".into(), plan.y_sp_at(m.t)));
+        let paths = [&self.settings.upper_sqp, &self.settings.lower_sqp].map(|s| s.qp_path);
+        if paths.contains(&QpPath::Condensed) {
+            decision
+                .metrics
+                .push((QP_FALLBACKS_METRIC.into(), f64::from(qp_fallbacks)));
+        }
         let action = Action { u, z };
         self.last = Some(action);
         Ok((action, decision))

@@ -67,6 +67,7 @@ impl PlanMsg {
         w.u32(s.iterations);
         w.bool(s.converged);
         w.bool(s.refined);
+        w.u32(s.qp_fallbacks);
         w.into_bytes()
     }
 
@@ -114,6 +115,7 @@ impl PlanMsg {
             iterations: r.u32("iterations")?,
             converged: r.bool("converged")?,
             refined: r.bool("refined")?,
+            qp_fallbacks: r.u32("QP fallbacks")?,
         };
         r.finish()?;
         Ok(Self {
@@ -152,6 +154,7 @@ impl LowerMsg {
         w.f64s(&self.step.inputs);
         w.f64(self.step.solve_time);
         w.bool(self.step.fallback);
+        w.u32(self.step.qp_fallbacks);
         w.into_bytes()
     }
 
@@ -177,6 +180,7 @@ impl LowerMsg {
             inputs,
             solve_time: r.f64("solve time")?,
             fallback: r.bool("fallback")?,
+            qp_fallbacks: r.u32("QP fallbacks")?,
         };
         r.finish()?;
         Ok(Self {
@@ -221,6 +225,7 @@ mod tests {
                 iterations: 17,
                 converged: true,
                 refined: true,
+                qp_fallbacks: 3,
             },
         };
         let back = PlanMsg::decode(&msg.encode()).unwrap();
@@ -236,6 +241,7 @@ mod tests {
                 inputs: vec![0.1, 1.0 / 3.0],
                 solve_time: 0.01,
                 fallback: true,
+                qp_fallbacks: 2,
             },
         };
         assert_eq!(LowerMsg::decode(&lower.encode(), 2, 2).unwrap(), lower);
@@ -257,6 +263,7 @@ mod tests {
                 iterations: 0,
                 converged: false,
                 refined: false,
+                qp_fallbacks: 0,
             },
         };
         let e = PlanMsg::decode(&msg.encode()).unwrap_err().to_string();
@@ -269,6 +276,7 @@ mod tests {
                 inputs: vec![],
                 solve_time: 0.0,
                 fallback: false,
+                qp_fallbacks: 0,
             },
         };
         let e = PlanMsg::decode(&lower.encode()).unwrap_err().to_string();

@@ -105,6 +105,7 @@ fn plan_of(
         iterations: 0,
         converged: false,
         refined: true,
+        qp_fallbacks: 0,
     };
     Ok((Some(fallback), true))
 }
@@ -176,6 +177,7 @@ fn step_of(
             inputs,
             solve_time: 0.0,
             fallback: true,
+            qp_fallbacks: 0,
         },
         true,
     ))

@@ -46,10 +46,11 @@ pub struct Args {
     #[arg(long)]
     pub python: Option<PathBuf>,
     /// The QP path of our timed solves (`sparse`: clarabel, `condensed`: the dense dual
-    /// active-set solver); the closed loops the instances are taken from keep the controllers'
-    /// default, so both paths time the same instances.
-    #[arg(long, default_value_t = mpc::QpPath::default())]
-    pub qp_path: mpc::QpPath,
+    /// active-set solver; default: each kind's controller's own, condensed); the closed loops
+    /// the instances are taken from keep the controllers' default, so both paths time the same
+    /// instances.
+    #[arg(long)]
+    pub qp_path: Option<mpc::QpPath>,
 }
 
 /// Instance kinds `ies bench` knows.

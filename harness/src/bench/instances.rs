@@ -437,7 +437,8 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), BenchError>
 }
 
 /// The instances `args` asks for (all of [`DEFAULT_KINDS`] without `--kinds`), in the order
-/// fast agents, `upper`, `slow`, `upper_cold`, `slow_cold`; our solves on `args.qp_path`.
+/// fast agents, `upper`, `slow`, `upper_cold`, `slow_cold`; our solves on `args.qp_path` (or
+/// each controller's own).
 pub fn collect_instances(
     args: &Args,
     plant: &Plant,
@@ -497,11 +498,13 @@ pub fn collect_instances(
     Ok(on_qp_path(instances, args.qp_path))
 }
 
-/// `instances` with our solves on `qp_path` (the closed loops they were taken from ran on the
-/// controllers' own paths).
-fn on_qp_path(mut instances: Vec<BenchInstance>, qp_path: QpPath) -> Vec<BenchInstance> {
-    for inst in &mut instances {
-        inst.settings.qp_path = qp_path;
+/// `instances` with our solves on `qp_path`, or on the path of the controller each was taken
+/// from when `None` (the closed loops ran on the controllers' own paths).
+fn on_qp_path(mut instances: Vec<BenchInstance>, qp_path: Option<QpPath>) -> Vec<BenchInstance> {
+    if let Some(p) = qp_path {
+        for inst in &mut instances {
+            inst.settings.qp_path = p;
+        }
     }
     instances
 }
