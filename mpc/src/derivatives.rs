@@ -3,11 +3,14 @@
 //! First derivatives use vector duals with [`CHUNK`] directions per pass, so a Jacobian with `m`
 //! columns costs `ceil(m / CHUNK)` evaluations of the function (the integrator included);
 //! [`jacobian_of`] picks the width from `m`, so that the MPCs' stage Jacobians take one pass.
+//! A Jacobian whose sparsity is known goes by column compression ([`Compression`]): as many
+//! directions as groups of columns that share no row.
 //! Second derivatives use hyper-dual numbers, one pass per entry of the upper triangle.
 
 use nalgebra::{Const, DMatrix, SymmetricEigen, U1};
 use num_dual::{DualSVec64, HyperDual64};
 
+use crate::problem::{ContinuousDynamics, DiscreteDynamics};
 use plant_model::Scalar;
 
 /// Directions per forward pass of a Jacobian whose input is wider than one pass of
@@ -46,12 +49,42 @@ pub fn jacobian_of(
     ) {
         chunked::<W>(v, nout, |vd, out| g.eval(vd, out), value, jac);
     }
-    match v.len() {
-        0..=8 => pass::<8>(v, nout, g, value, jac),
-        9..=10 => pass::<10>(v, nout, g, value, jac),
-        11..=13 => pass::<13>(v, nout, g, value, jac),
+    match dense_width(v.len()) {
+        8 => pass::<8>(v, nout, g, value, jac),
+        10 => pass::<10>(v, nout, g, value, jac),
+        13 => pass::<13>(v, nout, g, value, jac),
         _ => pass::<CHUNK>(v, nout, g, value, jac),
     }
+}
+
+/// The directions per pass [`jacobian_of`] takes for `m` columns: one pass up to 13, passes
+/// of [`CHUNK`] beyond.
+pub fn dense_width(m: usize) -> usize {
+    match m {
+        0..=8 => 8,
+        9..=10 => 10,
+        11..=13 => 13,
+        _ => CHUNK,
+    }
+}
+
+/// `F(x, u; p)` into `value` and `[dF/dx dF/du]` into `jac` by [`jacobian_of`] through the
+/// whole step (the default [`DiscreteDynamics::step_jacobian`]).
+pub fn forward_step_jacobian<D: DiscreteDynamics>(
+    dynm: &D,
+    x: &[f64],
+    u: &[f64],
+    p: &[f64],
+    value: &mut [f64],
+    jac: &mut DMatrix<f64>,
+) {
+    let v: Vec<f64> = x.iter().chain(u).copied().collect();
+    let step = StepOf {
+        dynm,
+        p,
+        nx: x.len(),
+    };
+    jacobian_of(&v, x.len(), &step, value, jac);
 }
 
 /// The forward passes with `W` directions each.
@@ -89,6 +122,173 @@ fn chunked<const W: usize>(
             break;
         }
         c0 = c1;
+    }
+}
+
+/// One stage's discrete dynamics `F(x, u; p)` as a function of `v = [x; u]`.
+pub struct StepOf<'a, D> {
+    /// The dynamics.
+    pub dynm: &'a D,
+    /// The stage's parameters.
+    pub p: &'a [f64],
+    /// Number of states (`v[..nx]` is `x`).
+    pub nx: usize,
+}
+
+impl<D: DiscreteDynamics> VectorFn for StepOf<'_, D> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        self.dynm.step(&v[..self.nx], &v[self.nx..], self.p, out);
+    }
+}
+
+/// A model's right-hand side `f(x, u; p)` as a function of `v = [x; u]`.
+pub struct RhsOf<'a, M> {
+    /// The model.
+    pub model: &'a M,
+    /// The parameters.
+    pub p: &'a [f64],
+    /// Number of states (`v[..nx]` is `x`).
+    pub nx: usize,
+}
+
+impl<M: ContinuousDynamics> VectorFn for RhsOf<'_, M> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        self.model.rhs(&v[..self.nx], &v[self.nx..], self.p, out);
+    }
+}
+
+/// Column compression of a Jacobian whose sparsity is known (Curtis, Powell and Reid 1974):
+/// columns that share no row are seeded in one direction of the dual numbers, so a pass of
+/// [`CHUNK`] directions finds [`CHUNK`] groups of columns at once. The groups are a greedy
+/// colouring of the columns, the densest first; no fewer groups than the densest row has
+/// entries are possible.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Compression {
+    rows: Vec<Vec<usize>>,
+    group: Vec<usize>,
+    groups: usize,
+}
+
+impl Compression {
+    /// The compression of a Jacobian with `cols` columns whose row `r` may be non-zero only in
+    /// the columns `rows[r]`; `None` when a row names a column outside `0..cols`.
+    pub fn new(mut rows: Vec<Vec<usize>>, cols: usize) -> Option<Self> {
+        for r in &mut rows {
+            r.sort_unstable();
+            r.dedup();
+        }
+        if rows.iter().flatten().any(|&c| c >= cols) {
+            return None;
+        }
+        let mut degree = vec![0usize; cols];
+        for &c in rows.iter().flatten() {
+            degree[c] += 1;
+        }
+        let mut order: Vec<usize> = (0..cols).collect();
+        order.sort_by_key(|&c| std::cmp::Reverse(degree[c]));
+        // Each row's groups so far; a column takes the first group none of its rows holds.
+        let mut taken: Vec<Vec<usize>> = vec![Vec::new(); rows.len()];
+        let mut col_rows: Vec<Vec<usize>> = vec![Vec::new(); cols];
+        for (r, row) in rows.iter().enumerate() {
+            for &c in row {
+                col_rows[c].push(r);
+            }
+        }
+        let mut group = vec![usize::MAX; cols];
+        let mut groups = 0;
+        for c in order {
+            if col_rows[c].is_empty() {
+                continue;
+            }
+            let g = (0..)
+                .find(|g| col_rows[c].iter().all(|&r| !taken[r].contains(g)))
+                .unwrap_or(0);
+            for &r in &col_rows[c] {
+                taken[r].push(g);
+            }
+            group[c] = g;
+            groups = groups.max(g + 1);
+        }
+        Some(Self {
+            rows,
+            group,
+            groups,
+        })
+    }
+
+    /// The columns row `r` may be non-zero in (sorted).
+    pub fn rows(&self) -> &[Vec<usize>] {
+        &self.rows
+    }
+
+    /// Directions of the dual numbers a Jacobian takes (the groups of columns).
+    pub fn directions(&self) -> usize {
+        self.groups
+    }
+
+    /// Value and Jacobian of `g: R^m -> R^nout` at `v` (`nout` the pattern's rows): `value`
+    /// gets `g(v)`, `entries[r][i]` the derivative of output `r` by column `rows()[r][i]`.
+    /// Up to 12 groups in one pass of as many directions, more by passes of [`CHUNK`] (the
+    /// whole plant's 12 groups under RK4 in the upper layer: one pass of 12 against three of
+    /// four, `ies bench --kinds upper` at 13:30 alternating, 44.0 / 40.5 ms against 71.5 /
+    /// 72.2, where the dense forward mode takes 69.9 / 59.1).
+    pub fn jacobian(
+        &self,
+        v: &[f64],
+        g: &impl VectorFn,
+        value: &mut [f64],
+        entries: &mut [Vec<f64>],
+    ) {
+        match self.groups {
+            0..=4 => self.passes::<4>(v, g, value, entries),
+            5..=8 => self.passes::<8>(v, g, value, entries),
+            9..=12 => self.passes::<12>(v, g, value, entries),
+            _ => self.passes::<CHUNK>(v, g, value, entries),
+        }
+    }
+
+    /// [`Self::jacobian`] by passes of `W` groups.
+    fn passes<const W: usize>(
+        &self,
+        v: &[f64],
+        g: &impl VectorFn,
+        value: &mut [f64],
+        entries: &mut [Vec<f64>],
+    ) {
+        let nout = self.rows.len();
+        let mut vd: Vec<DualSVec64<W>> = v.iter().map(|&x| DualSVec64::from_re(x)).collect();
+        let mut out = vec![DualSVec64::<W>::from_re(0.0); nout];
+        let mut g0 = 0;
+        loop {
+            let g1 = g0 + W;
+            for ((d, &x), &gi) in vd.iter_mut().zip(v).zip(&self.group) {
+                *d = DualSVec64::from_re(x);
+                if gi >= g0 && gi < g1 {
+                    *d = d.derivative(gi - g0);
+                }
+            }
+            g.eval(&vd, &mut out);
+            for ((o, row), (e, val)) in out
+                .iter()
+                .zip(&self.rows)
+                .zip(entries.iter_mut().zip(value.iter_mut()))
+            {
+                if g0 == 0 {
+                    *val = o.re;
+                }
+                let eps = o.eps.unwrap_generic(Const::<W>, U1);
+                for (e, &c) in e.iter_mut().zip(row) {
+                    let gc = self.group[c];
+                    if gc >= g0 && gc < g1 {
+                        *e = eps[gc - g0];
+                    }
+                }
+            }
+            if g1 >= self.groups {
+                break;
+            }
+            g0 = g1;
+        }
     }
 }
 
@@ -189,6 +389,48 @@ mod tests {
             assert_eq!(got_val, want_val, "m = {m}");
             assert_eq!(got, want, "m = {m}");
             assert!(got.row(0).iter().all(|d| *d != 0.0), "m = {m}: {got}");
+        }
+    }
+
+    #[test]
+    fn the_compression_groups_columns_that_share_no_row() {
+        // Rows {0, 1}, {1, 2}, {3}: columns 0 and 2 (and 3) can share a direction.
+        let c = Compression::new(vec![vec![1, 0], vec![1, 2], vec![3]], 5).unwrap();
+        assert_eq!(c.directions(), 2);
+        assert_eq!(c.rows()[0], vec![0, 1]);
+        for (r, row) in c.rows().iter().enumerate() {
+            for (i, &a) in row.iter().enumerate() {
+                for &b in &row[i + 1..] {
+                    assert_ne!(c.group[a], c.group[b], "row {r}");
+                }
+            }
+        }
+        assert_eq!(
+            c.group[4],
+            usize::MAX,
+            "a column no row reads takes no direction"
+        );
+        assert!(Compression::new(vec![vec![5]], 5).is_none());
+        // The compressed Jacobian of a function with that pattern is the dense one's entries.
+        struct H;
+        impl VectorFn for H {
+            fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+                out[0] = v[0] * v[1];
+                out[1] = v[1].sin() + v[2].powi(2);
+                out[2] = v[3].exp();
+            }
+        }
+        let v = [0.3, -1.1, 0.7, 0.2, 9.0];
+        let (mut val, mut dense) = ([0.0; 3], DMatrix::zeros(3, 5));
+        jacobian_of(&v, 3, &H, &mut val, &mut dense);
+        let mut got = [0.0; 3];
+        let mut entries: Vec<Vec<f64>> = c.rows().iter().map(|r| vec![0.0; r.len()]).collect();
+        c.jacobian(&v, &H, &mut got, &mut entries);
+        assert_eq!(got, val);
+        for (r, row) in c.rows().iter().enumerate() {
+            for (&col, &e) in row.iter().zip(&entries[r]) {
+                assert_eq!(e, dense[(r, col)]);
+            }
         }
     }
 

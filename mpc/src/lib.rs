@@ -22,6 +22,7 @@
 pub mod derivatives;
 pub mod problem;
 pub mod qp;
+mod sensitivity;
 pub mod sqp;
 
 pub use problem::{

@@ -23,7 +23,10 @@
 
 use thiserror::Error;
 
+use nalgebra::DMatrix;
+
 use super::Scalar;
+use crate::derivatives::{dense_width, forward_step_jacobian, Compression, CHUNK};
 
 /// Errors in the description of a problem or in the data of one solve call (caller bugs: a failed
 /// *solve* is not an error, see [`super::SolveReport`]).
@@ -89,6 +92,13 @@ pub trait ContinuousDynamics: Send + Sync {
     fn np(&self) -> usize;
     /// Writes `f(x, u, p)` (state units per second) into `dx`.
     fn rhs<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64], dx: &mut [T]);
+    /// The structural sparsity of `df/d[x; u]`, if known: for each state, the columns
+    /// (`0..nx` states, `nx..nx + nu` inputs) its derivative may depend on at any point and
+    /// parameters (a superset of the non-zeros). [`Rk4`] then finds its sensitivities from
+    /// compressed Jacobians of `f` ([`crate::derivatives::Compression`]). `None`: dense.
+    fn jacobian_pattern(&self) -> Option<Vec<Vec<usize>>> {
+        None
+    }
 }
 
 /// A discrete-time prediction model `x_{k+1} = F(x_k, u_k, p_k)`, written once for every [`Scalar`]
@@ -102,6 +112,21 @@ pub trait DiscreteDynamics: Send + Sync {
     fn np(&self) -> usize;
     /// Writes `F(x, u, p)` into `x_next`.
     fn step<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64], x_next: &mut [T]);
+    /// Writes `F(x, u, p)` into `value` and `[dF/dx dF/du]` (`nx x (nx + nu)`) into `jac`.
+    /// Default: forward-mode AD through [`DiscreteDynamics::step`]
+    /// ([`forward_step_jacobian`]).
+    fn step_jacobian(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        p: &[f64],
+        value: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) where
+        Self: Sized,
+    {
+        forward_step_jacobian(self, x, u, p, value, jac);
+    }
 }
 
 /// Fixed-step classical Runge-Kutta discretization of a [`ContinuousDynamics`] over the sample
@@ -111,6 +136,9 @@ pub struct Rk4<M> {
     model: M,
     dt: f64,
     substeps: usize,
+    /// The model's Jacobians by column compression, when it gives its pattern and the
+    /// compression takes fewer passes than the dense forward mode ([`crate::sensitivity`]).
+    compression: Option<Compression>,
 }
 
 impl<M: ContinuousDynamics> Rk4<M> {
@@ -126,10 +154,27 @@ impl<M: ContinuousDynamics> Rk4<M> {
         if substeps == 0 {
             return Err(invalid("Rk4 substeps", "must be at least 1"));
         }
+        let cols = model.nx() + model.nu();
+        let compression = match model.jacobian_pattern() {
+            Some(rows) if rows.len() == model.nx() => {
+                Some(Compression::new(rows, cols).ok_or_else(|| {
+                    invalid("Rk4 model's Jacobian pattern", "a column out of range")
+                })?)
+            }
+            Some(rows) => {
+                return Err(invalid(
+                    "Rk4 model's Jacobian pattern",
+                    format!("{} rows for {} states", rows.len(), model.nx()),
+                ))
+            }
+            None => None,
+        }
+        .filter(|c| passes(c.directions(), CHUNK) < passes(cols, dense_width(cols)));
         Ok(Self {
             model,
             dt,
             substeps,
+            compression,
         })
     }
 
@@ -147,6 +192,18 @@ impl<M: ContinuousDynamics> Rk4<M> {
     pub fn substeps(&self) -> usize {
         self.substeps
     }
+
+    /// Whether the sensitivities go by the chain rule through the stages with compressed
+    /// Jacobians of the model ([`crate::sensitivity`]) rather than by forward mode through
+    /// the whole step.
+    pub fn compresses(&self) -> bool {
+        self.compression.is_some()
+    }
+}
+
+/// Forward passes of `width` directions for `directions` directions.
+fn passes(directions: usize, width: usize) -> usize {
+    directions.div_ceil(width)
 }
 
 impl<M: ContinuousDynamics> DiscreteDynamics for Rk4<M> {
@@ -187,6 +244,30 @@ impl<M: ContinuousDynamics> DiscreteDynamics for Rk4<M> {
             for i in 0..nx {
                 x_next[i] += (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (h / 6.0);
             }
+        }
+    }
+
+    fn step_jacobian(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        p: &[f64],
+        value: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) {
+        match &self.compression {
+            Some(c) => crate::sensitivity::rk4_step_jacobian(
+                &self.model,
+                c,
+                self.dt,
+                self.substeps,
+                x,
+                u,
+                p,
+                value,
+                jac,
+            ),
+            None => forward_step_jacobian(self, x, u, p, value, jac),
         }
     }
 }

@@ -36,6 +36,7 @@ pub mod integrate;
 pub mod model;
 pub mod params;
 pub mod partial;
+pub mod pattern;
 pub mod plant;
 mod scalar;
 pub mod units;

@@ -3,6 +3,7 @@ use super::*;
 use crate::closed_loop::{run_on_plant, LoopRecord, UPPER_CONVERGED_METRIC};
 use crate::shared::paper_decomposition;
 use crate::shared::settings_check::first_refused;
+use mpc::DiscreteDynamics;
 use plant_model::variables::{state_index, INPUTS, STATES};
 use plant_model::{NU, NX};
 use schedule::{plan_day, ScheduleSettings};
@@ -168,6 +169,17 @@ pub(super) fn closed_loop(
         5.0,
     )
     .unwrap()
+}
+
+/// The measurement of the state `x` at `t` (the realized disturbances and xi).
+fn measured(setup: &Setup, t: f64, x: [f64; NX]) -> Measurement {
+    Measurement {
+        t,
+        x,
+        y: [0.0, x[plant_model::index::x::T_BR]],
+        w: setup.realization.disturbance(t),
+        xi: setup.realization.xi(t),
+    }
 }
 
 fn metric(r: &LoopRecord, name: &str) -> f64 {
@@ -355,13 +367,7 @@ fn the_upper_layer_converges_every_sample_and_the_lower_layer_tracks_its_own_pre
     // horizon, the plan's own points at the 60 s instants.
     let (x0, _) = initial_state(&setup, t0);
     let mut c = Supervisory::for_problem(Problem::P2, &setup).unwrap();
-    let m = Measurement {
-        t: t0,
-        x: x0,
-        y: [0.0, x0[plant_model::index::x::T_BR]],
-        w: setup.realization.disturbance(t0),
-        xi: setup.realization.xi(t0),
-    };
+    let m = measured(&setup, t0, x0);
     c.act(&m).unwrap();
     let plan = c.plan.clone().unwrap();
     let n = plan.u.len();
@@ -382,4 +388,43 @@ fn the_upper_layer_converges_every_sample_and_the_lower_layer_tracks_its_own_pre
         .fold(0.0, f64::max);
     eprintln!("largest scaled distance of the 5 s reference from the chord: {off_chord:.2e}");
     assert!(off_chord > 1e-6);
+}
+
+/// The upper layer's stage Jacobians by the chain rule through RK4's stages with the plant's
+/// compressed Jacobians are forward mode's through the whole step: at the stages of a closed
+/// loop's call and of its warm start, the same values and the same derivatives to rounding.
+#[test]
+fn the_upper_layers_compressed_sensitivities_are_forward_modes() {
+    let setup = case1_setup();
+    let t0 = 13.5 * 3600.0;
+    let (x0, _) = initial_state(&setup, t0);
+    let c = Supervisory::for_problem(Problem::P2, &setup).unwrap();
+    let m = measured(&setup, t0, x0);
+    let call = c.next_upper_call(&m).unwrap();
+    let dynamics = &c.upper_solver().ocp().dynamics;
+    assert!(dynamics.compresses());
+    let m_cols = NX + NU + 1;
+    for k in 0..call.warm_start.u.len() {
+        let (x, u, p) = (
+            &call.warm_start.x[k],
+            &call.warm_start.u[k],
+            &call.input.params[k],
+        );
+        let (mut v0, mut v1) = (vec![0.0; NX], vec![0.0; NX]);
+        let (mut j0, mut j1) = (
+            nalgebra::DMatrix::zeros(NX, m_cols),
+            nalgebra::DMatrix::zeros(NX, m_cols),
+        );
+        mpc::derivatives::forward_step_jacobian(dynamics, x, u, p, &mut v0, &mut j0);
+        dynamics.step_jacobian(x, u, p, &mut v1, &mut j1);
+        assert_eq!(v0, v1, "stage {k}");
+        for r in 0..NX {
+            let scale = j0.row(r).amax().max(1e-300);
+            let diff = (j0.row(r) - j1.row(r)).amax();
+            assert!(
+                diff <= 1e-12 * scale,
+                "stage {k}, row {r}: {diff:e} of {scale:e}"
+            );
+        }
+    }
 }

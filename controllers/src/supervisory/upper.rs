@@ -70,6 +70,12 @@ impl ContinuousDynamics for UpperModel {
     fn rhs<T: Scalar>(&self, x: &[T], u: &[T], p: &[f64], dx: &mut [T]) {
         self.plant.rhs(x, &u[..NU], p, dx);
     }
+    /// The plant's ([`plant_model::pattern::derivative_pattern`]); the set-point enters no
+    /// derivative. Its 12 groups of columns take three passes of four where the 31 columns
+    /// take eight ([`mpc::Rk4::compresses`]).
+    fn jacobian_pattern(&self) -> Option<Vec<Vec<usize>>> {
+        Some(plant_model::pattern::derivative_pattern())
+    }
 }
 
 /// Weights of the upper layer's objective.
@@ -98,14 +104,11 @@ pub struct UpperObjective {
     pub weights: UpperWeights,
 }
 
-impl Objective for UpperObjective {
-    fn n_residuals(&self) -> usize {
-        4 + NU
-    }
-    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
+impl UpperObjective {
+    /// The residuals of a stage at its grid power `p_sl`.
+    fn residuals_at<T: Scalar>(&self, p_sl: T, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
         let w = &self.weights;
         let e = EconomicData::unpack(self.model.extra(p));
-        let p_sl = self.model.evaluate(x, &u[..NU], p).y[0];
         // alpha_1 (P_sl - P)^2 and alpha_3 p_pn / 1000 (P_sl - P)^2 in one residual.
         let weight = (w.alpha_1 + w.alpha_3 * e.stage.p_pn / 1000.0).max(0.0);
         r[0] = (p_sl - e.stage.p_target) * weight.sqrt();
@@ -116,14 +119,35 @@ impl Objective for UpperObjective {
             r[4 + i] = (u[i] - e.u_day[i]) * w.r_u[i].sqrt();
         }
     }
-    fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
+
+    /// The economic term of a stage at its grid power `p_sl`.
+    fn economic_at<T: Scalar>(&self, p_sl: T, u: &[T], p: &[f64]) -> T {
         let e = EconomicData::unpack(self.model.extra(p)).stage;
-        let p_sl = self.model.evaluate(x, &u[..NU], p).y[0];
         let (p_se, p_mg, p_f, c_cm) = (e.p_se, e.p_mg, e.p_f, e.c_cm);
         let w3 = HeldPlant::of(p).p_d();
         let revenue = (p_sl * p_se + p_mg * w3) / 1000.0 + c_cm;
         let fuel = (u[0] + u[1]) * (p_f * 3600.0);
         -(revenue - fuel) * self.weights.alpha_3
+    }
+}
+
+impl Objective for UpperObjective {
+    fn n_residuals(&self) -> usize {
+        4 + NU
+    }
+    fn residuals<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) {
+        let p_sl = self.model.grid_power(x, &u[..NU], p);
+        self.residuals_at(p_sl, x, u, p, r);
+    }
+    fn economic<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64]) -> T {
+        let p_sl = self.model.grid_power(x, &u[..NU], p);
+        self.economic_at(p_sl, u, p)
+    }
+    fn stage_terms<T: Scalar>(&self, _k: usize, x: &[T], u: &[T], p: &[f64], r: &mut [T]) -> T {
+        // Both terms read P_sl: one evaluation of the unit powers.
+        let p_sl = self.model.grid_power(x, &u[..NU], p);
+        self.residuals_at(p_sl, x, u, p, r);
+        self.economic_at(p_sl, u, p)
     }
     fn n_terminal_residuals(&self) -> usize {
         2

@@ -23,19 +23,6 @@ pub(super) struct Linearization {
     pub hess: Vec<DMatrix<f64>>,
 }
 
-/// One stage's discrete dynamics `F(x, u; p)` of `v = [x; u]`.
-pub(super) struct StepOf<'a, D> {
-    pub dynm: &'a D,
-    pub p: &'a [f64],
-    pub nx: usize,
-}
-
-impl<D: DiscreteDynamics> VectorFn for StepOf<'_, D> {
-    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        self.dynm.step(&v[..self.nx], &v[self.nx..], self.p, out);
-    }
-}
-
 /// Stage `k` of an objective, as a function of `v = [x; u]`.
 struct StageOf<'a, O> {
     obj: &'a O,
@@ -135,7 +122,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             let p = &input.params[k];
             let mut fk = vec![0.0; nx];
             let mut jk = DMatrix::zeros(nx, m);
-            derivatives::jacobian_of(v, nx, &StepOf { dynm, p, nx }, &mut fk, &mut jk);
+            dynm.step_jacobian(&v[..nx], &v[nx..], p, &mut fk, &mut jk);
             let mut g = vec![0.0; m];
             let mut h = DMatrix::zeros(m, m);
             let mut curvature = DMatrix::zeros(m, m);

@@ -1,9 +1,9 @@
 //! The SQP on a nonlinear economic problem, the reactor: sensitivities, convergence, scaling,
 //! and the optimum against CasADi + IPOPT.
 
-use super::super::linearize::StepOf;
 use super::super::*;
 use crate::derivatives;
+use crate::derivatives::StepOf;
 use crate::problem::{Constraints, ContinuousDynamics, RateLimit, Rk4, StateBound};
 use crate::Scalar;
 use nalgebra::DMatrix;
