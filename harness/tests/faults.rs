@@ -467,8 +467,16 @@ fn a_real_mpc_whose_qps_fail_falls_back_at_each_failing_call_and_the_run_complet
     // solved within it, and the backend ends each without a usable solution (the SQP's status
     // Fallback). No wrapper: the failure comes from the engine, at the controller's real calls
     // through ies.fmu. (A Hessian made indefinite by a negative regularization did this before;
-    // such settings are refused now, `SqpSettings::validate`.)
-    let out = p2_with(|s| s.upper_sqp.qp_max_iter = 1, 4.0);
+    // such settings are refused now, `SqpSettings::validate`.) On the sparse path, where the
+    // QPs are clarabel's: P2's default, the condensed path, sends a QP to clarabel only when the
+    // dense solver fails, and that hand-over is mpc's own test.
+    let out = p2_with(
+        |s| {
+            s.upper_sqp.qp_path = controllers::problems::QpPath::Sparse;
+            s.upper_sqp.qp_max_iter = 1;
+        },
+        4.0,
+    );
     // The run completes: 4 minutes of 5 s steps.
     assert_eq!(out.records.len(), 49);
     let metric = |r: &harness::closed_loop::Record, name: &str| {

@@ -50,6 +50,11 @@ fn every_controller_for_ten_minutes_through_the_fmu() {
     assert_eq!(top["complete"], true);
     for name in NAMES {
         for (index, _) in INDICES {
+            // Coordination rounds are P1's alone (Table 7).
+            if index == "iterations" && !name.starts_with("P1") {
+                assert!(top["problems"][name].get(index).is_none(), "{name}");
+                continue;
+            }
             let s = &top["problems"][name][index];
             for key in ["mean", "std", "min", "max"] {
                 assert!(s[key].is_number(), "problems.{name}.{index}.{key}: {s}");
