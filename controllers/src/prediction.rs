@@ -22,8 +22,9 @@ use plant_model::index::u::{G_FF, G_FM};
 use plant_model::variables::INPUTS;
 
 use mpc::problem::{
-    bad_index, Constraints, ContinuousDynamics, Objective, Ocp, ProblemError, RateLimit, Rk4,
+    bad_index, Constraints, ContinuousDynamics, Objective, Ocp, ProblemError, RateLimit,
 };
+use mpc::Rk4;
 use mpc::Scalar;
 
 pub use stage_data::{
@@ -442,8 +443,9 @@ pub fn power_agent(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use mpc::problem::{Rk4, StageInput};
+    use mpc::problem::StageInput;
     use mpc::sqp::{SolveStatus, Sqp, SqpSettings};
+    use mpc::Rk4;
 
     use example::{INPUTS as F1_INPUTS, STATES as F1_STATES};
 

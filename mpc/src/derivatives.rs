@@ -10,7 +10,6 @@
 use nalgebra::{Const, DMatrix, SymmetricEigen, U1};
 use num_dual::{DualSVec64, HyperDual64};
 
-use crate::problem::{ContinuousDynamics, DiscreteDynamics};
 use plant_model::Scalar;
 
 /// Directions per forward pass of a Jacobian whose input is wider than one pass of
@@ -68,25 +67,6 @@ pub fn dense_width(m: usize) -> usize {
     }
 }
 
-/// `F(x, u; p)` into `value` and `[dF/dx dF/du]` into `jac` by [`jacobian_of`] through the
-/// whole step (the default [`DiscreteDynamics::step_jacobian`]).
-pub fn forward_step_jacobian<D: DiscreteDynamics>(
-    dynm: &D,
-    x: &[f64],
-    u: &[f64],
-    p: &[f64],
-    value: &mut [f64],
-    jac: &mut DMatrix<f64>,
-) {
-    let v: Vec<f64> = x.iter().chain(u).copied().collect();
-    let step = StepOf {
-        dynm,
-        p,
-        nx: x.len(),
-    };
-    jacobian_of(&v, x.len(), &step, value, jac);
-}
-
 /// The forward passes with `W` directions each.
 fn chunked<const W: usize>(
     v: &[f64],
@@ -122,38 +102,6 @@ fn chunked<const W: usize>(
             break;
         }
         c0 = c1;
-    }
-}
-
-/// One stage's discrete dynamics `F(x, u; p)` as a function of `v = [x; u]`.
-pub struct StepOf<'a, D> {
-    /// The dynamics.
-    pub dynm: &'a D,
-    /// The stage's parameters.
-    pub p: &'a [f64],
-    /// Number of states (`v[..nx]` is `x`).
-    pub nx: usize,
-}
-
-impl<D: DiscreteDynamics> VectorFn for StepOf<'_, D> {
-    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        self.dynm.step(&v[..self.nx], &v[self.nx..], self.p, out);
-    }
-}
-
-/// A model's right-hand side `f(x, u; p)` as a function of `v = [x; u]`.
-pub struct RhsOf<'a, M> {
-    /// The model.
-    pub model: &'a M,
-    /// The parameters.
-    pub p: &'a [f64],
-    /// Number of states (`v[..nx]` is `x`).
-    pub nx: usize,
-}
-
-impl<M: ContinuousDynamics> VectorFn for RhsOf<'_, M> {
-    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
-        self.model.rhs(&v[..self.nx], &v[self.nx..], self.p, out);
     }
 }
 

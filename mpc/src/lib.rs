@@ -22,14 +22,16 @@
 pub mod derivatives;
 pub mod problem;
 pub mod qp;
+mod rk4;
 mod sensitivity;
 pub mod sqp;
 
 pub use problem::{
     Constraints, ContinuousDynamics, DiscreteDynamics, Objective, Ocp, ProblemError, RateLimit,
-    Rk4, StageInput, StateBound,
+    StageInput, StateBound,
 };
 pub use qp::{ClarabelQp, CscMatrix, QpData, QpError, QpSolution, QpSolver, QpStatus};
+pub use rk4::Rk4;
 pub use sqp::{
     compare_qp_paths, ConvergenceTest, FailureKind, HessianOptions, KktResidual, Mode, NextCall,
     Plan, QpComparison, QpPath, SolveReport, SolveStats, SolveStatus, Sqp, SqpSettings,

@@ -23,8 +23,9 @@
 
 use nalgebra::DMatrix;
 
-use crate::derivatives::{Compression, RhsOf};
+use crate::derivatives::{Compression, VectorFn};
 use crate::problem::ContinuousDynamics;
+use crate::Scalar;
 
 /// `F(x, u; p)` of `substeps` RK4 steps of `h = dt / substeps` into `value` and its Jacobian
 /// `[dF/dx dF/du]` (`nx x (nx + nu)`) into `jac`, the model's Jacobians by `compression`
@@ -114,10 +115,26 @@ pub(crate) fn rk4_step_jacobian<M: ContinuousDynamics>(
     }
 }
 
+/// A model's right-hand side `f(x, u; p)` as a function of `v = [x; u]`.
+pub struct RhsOf<'a, M> {
+    /// The model.
+    pub model: &'a M,
+    /// The parameters.
+    pub p: &'a [f64],
+    /// Number of states (`v[..nx]` is `x`).
+    pub nx: usize,
+}
+
+impl<M: ContinuousDynamics> VectorFn for RhsOf<'_, M> {
+    fn eval<T: Scalar>(&self, v: &[T], out: &mut [T]) {
+        self.model.rhs(&v[..self.nx], &v[self.nx..], self.p, out);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::derivatives::forward_step_jacobian;
+    use crate::problem::forward_step_jacobian;
     use crate::problem::DiscreteDynamics;
     use crate::{Rk4, Scalar};
 

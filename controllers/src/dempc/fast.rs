@@ -8,7 +8,8 @@
 //! bounds that the coordinator sets at every solve ([`stage_bounds`]).
 
 use decomposition::{Decomposition, NodeKind};
-use mpc::problem::{Objective, Ocp, ProblemError, Rk4};
+use mpc::problem::{Objective, Ocp, ProblemError};
+use mpc::Rk4;
 use mpc::{Scalar, SqpSettings};
 use plant_model::{OperatingPoint, Plant};
 

@@ -4,7 +4,8 @@
 
 use decomposition::{Decomposition, NodeKind};
 use mpc::derivatives::{jacobian_of, VectorFn};
-use mpc::problem::{ContinuousDynamics, DiscreteDynamics, Objective, Rk4};
+use mpc::problem::{ContinuousDynamics, DiscreteDynamics, Objective};
+use mpc::Rk4;
 use mpc::Scalar;
 use nalgebra::DMatrix;
 use plant_model::index::y::P_SL;

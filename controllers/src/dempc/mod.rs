@@ -47,7 +47,8 @@ use crate::shared::{gated_bounds, input_range, plant_indices, power_stage, Setup
 use call::{stages, CallBuilder, Stage};
 use fast::{fast_ocp, fast_sqp_settings, fast_subsystems};
 use fast::{stage_bounds, FastObjective};
-use mpc::problem::{ProblemError, Rk4, StageInput};
+use mpc::problem::{ProblemError, StageInput};
+use mpc::Rk4;
 use mpc::{NextCall, Plan, QpPath, Sqp};
 pub use settings::{DempcSettings, Exchange, Termination, PAPER_SQP_MAX_ITER};
 use slow::{slow_ocp, slow_sqp_settings};

@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 use crate::dempc::slow::{SlowModel, Y_SP as SLOW_Y_SP};
 use crate::prediction::{HeldPlant, PlantSubsystem};
 use crate::supervisory::upper::{UpperModel, Y_SP as UPPER_Y_SP};
-use mpc::problem::{DiscreteDynamics, Rk4};
+use mpc::problem::DiscreteDynamics;
+use mpc::Rk4;
 
 use super::cost::StageSignals;
 use super::objectives::Y_SP_NAME;

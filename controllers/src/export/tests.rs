@@ -8,8 +8,9 @@ use crate::dempc::slow::{SlowModel, SlowObjective};
 use crate::prediction::{example, power_agent, EconomicData, PowerStage};
 use crate::prediction::{PlantSubsystem, PowerObjective};
 use mpc::problem::StateBound;
-use mpc::problem::{DiscreteDynamics, Objective, Ocp, Rk4, StageInput};
+use mpc::problem::{DiscreteDynamics, Objective, Ocp, StageInput};
 use mpc::sqp::SqpSettings;
+use mpc::Rk4;
 
 /// Fast subsystem 1 of Table 3 (x1..x5, x16, x18; u1, u7), a 5 kW step of the instruction,
 /// a soft upper bound on the battery current (inactive: with an active soft bound the engine

@@ -415,7 +415,7 @@ fn the_upper_layers_compressed_sensitivities_are_forward_modes() {
             nalgebra::DMatrix::zeros(NX, m_cols),
             nalgebra::DMatrix::zeros(NX, m_cols),
         );
-        mpc::derivatives::forward_step_jacobian(dynamics, x, u, p, &mut v0, &mut j0);
+        mpc::problem::forward_step_jacobian(dynamics, x, u, p, &mut v0, &mut j0);
         dynamics.step_jacobian(x, u, p, &mut v1, &mut j1);
         assert_eq!(v0, v1, "stage {k}");
         for r in 0..NX {

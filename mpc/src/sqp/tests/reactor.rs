@@ -3,8 +3,9 @@
 
 use super::super::*;
 use crate::derivatives;
-use crate::derivatives::StepOf;
-use crate::problem::{Constraints, ContinuousDynamics, RateLimit, Rk4, StateBound};
+use crate::problem::StepOf;
+use crate::problem::{Constraints, ContinuousDynamics, RateLimit, StateBound};
+use crate::Rk4;
 use crate::Scalar;
 use nalgebra::DMatrix;
 

@@ -5,7 +5,8 @@
 
 use super::super::*;
 use super::reactor::{converged_settings, Reactor, ReactorCase, ReactorCost};
-use crate::problem::{ContinuousDynamics, Rk4};
+use crate::problem::ContinuousDynamics;
+use crate::Rk4;
 use crate::Scalar;
 
 /// Units of the concentrations: 1e5 per unit of the reactor's own.
