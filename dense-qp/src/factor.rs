@@ -118,6 +118,24 @@ impl Factorization {
             norm1,
         })
     }
+    /// The same `H` and `A` with every proximal weight `factor` times stronger: a
+    /// better-conditioned transformed problem for a solve that stalled (with weights far below
+    /// a variable's linear cost, the unconstrained minimizer and every constraint's shift in the
+    /// transformed variables are that many times the solution's scale, and the working-set
+    /// tests lose as many digits).
+    pub fn with_stronger_prox(&self, factor: f64) -> Result<Self, QpError> {
+        let prox: Vec<f64> = match &self.prox {
+            Some(p) => p.iter().map(|w| w * factor).collect(),
+            None => vec![0.0; self.n],
+        };
+        let mut a = DMatrix::zeros(self.m, self.n);
+        for r in 0..self.m {
+            for (j, v) in self.row(r) {
+                a[(r, j)] = v;
+            }
+        }
+        Self::new(&self.h, &a, &prox)
+    }
 
     /// `H` as given (without the proximal weights; its lower triangle is the one read).
     pub fn hessian(&self) -> &DMatrix<f64> {

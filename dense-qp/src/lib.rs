@@ -44,6 +44,14 @@
 //! degenerate vertex that are consistent to rounding only can trade places in the working set
 //! without end.
 //!
+//! Variables without curvature (exact-penalty slacks) take proximal-point iterations on
+//! `H + diag(prox)` ([`Solver::set_matrices_proximal`]). Weights far below such a variable's
+//! linear cost put the unconstrained minimizer, and with it every constraint's shift in the
+//! transformed variables, that many times beyond the solution's scale; at a degenerate vertex
+//! the working-set tests then resolve rounding only and can cycle. A solve that ends at its
+//! iteration limit is therefore started again with the weights escalated
+//! ([`Settings::prox_escalations`]).
+//!
 //! A solve may start from any working set ([`WarmStart`]): the constraints of the set are
 //! brought in (dependent ones skipped) with zero multipliers, and the iteration continues from
 //! there; a set close to the optimal one (the previous solve's, or a controller's previous plan

@@ -31,6 +31,15 @@ pub struct Settings {
     /// holds to `finish_tol (1 + |a^T x|)` and every inequality multiplier has its side's sign to
     /// `finish_tol (1 + max |y|)`.
     pub finish_tol: f64,
+    /// With proximal weights: how many times a solve that ends at an iteration limit is
+    /// started again, each time with the weights [`Settings::prox_escalation_factor`] times
+    /// stronger (a new factorization of the same `H` and `A`; the limits apply to each attempt).
+    /// Weights far below a variable's linear cost leave the transformed problem's shifts that
+    /// many times the solution's scale, and the working-set tests of a degenerate vertex then
+    /// cycle on rounding.
+    pub prox_escalations: usize,
+    /// The factor of each escalation of the proximal weights.
+    pub prox_escalation_factor: f64,
 }
 
 impl Default for Settings {
@@ -43,6 +52,8 @@ impl Default for Settings {
             proximal_tol: 1e-11,
             max_proximal: 200,
             finish_tol: 1e-9,
+            prox_escalations: 2,
+            prox_escalation_factor: 100.0,
         }
     }
 }
@@ -61,6 +72,9 @@ pub enum SettingsError {
     /// `pivot_tol` must be below one (a pivot is at most the squared normal).
     #[error("setting pivot_tol must be below 1, got {0}")]
     PivotTolTooLarge(f64),
+    /// `prox_escalation_factor` must exceed one (and be finite).
+    #[error("setting prox_escalation_factor must be finite and above 1, got {0}")]
+    EscalationFactor(f64),
     /// `max_iter` or `max_proximal` of zero.
     #[error("settings max_iter and max_proximal must be at least 1")]
     NoIterations,
@@ -82,6 +96,9 @@ impl Settings {
         }
         if self.pivot_tol >= 1.0 {
             return Err(SettingsError::PivotTolTooLarge(self.pivot_tol));
+        }
+        if !(self.prox_escalation_factor.is_finite() && self.prox_escalation_factor > 1.0) {
+            return Err(SettingsError::EscalationFactor(self.prox_escalation_factor));
         }
         if self.max_iter == 0 || self.max_proximal == 0 {
             return Err(SettingsError::NoIterations);
@@ -129,5 +146,10 @@ mod tests {
             ..Settings::default()
         };
         assert_eq!(bad.validate(), Err(SettingsError::NoIterations));
+        let bad = Settings {
+            prox_escalation_factor: 1.0,
+            ..Settings::default()
+        };
+        assert_eq!(bad.validate(), Err(SettingsError::EscalationFactor(1.0)));
     }
 }

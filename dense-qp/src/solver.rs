@@ -4,12 +4,13 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::QpError;
 use crate::factor::Factorization;
-use crate::finish;
 use crate::ldl::Ldl;
 use crate::normals::Normals;
 use crate::settings::Settings;
 use crate::solution::{ActiveConstraint, Constraint, Side, Solution, Status};
 use crate::vectors::Vectors;
+
+mod proximal;
 
 /// Where a solve starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -173,67 +174,26 @@ impl Solver {
         let work = &mut self.work;
         let solution = match &fz.prox {
             None => work.solve_once(fz, &settings, v, v.f, Start::Set(&start), settings.max_iter),
-            Some(prox) => {
-                let tol =
-                    settings.proximal_tol * (1.0 + v.f.iter().fold(0.0f64, |a, b| a.max(b.abs())));
-                let mut centre = vec![0.0; n];
-                let mut shifted = v.f.to_vec();
-                let mut iterations = 0;
-                let mut outer = 0;
-                // The working set of the proximal iteration before, sorted, and whether the QP
-                // was already tried on a settled working set (once per solve).
-                let mut before: Option<Vec<(Constraint, bool)>> = None;
-                let mut tried = false;
-                loop {
-                    for ((s, f), (p, c)) in
-                        shifted.iter_mut().zip(v.f).zip(prox.iter().zip(&centre))
-                    {
-                        *s = f - p * c;
+            Some(_) => {
+                let mut solution = work.proximal(fz, &settings, v, &start);
+                let mut iterations = solution.iterations;
+                // A stalled solve again with stronger proximal weights ([`Settings::
+                // prox_escalations`]), on the same H and A, from the same start.
+                for _ in 0..settings.prox_escalations {
+                    if solution.status != Status::IterationLimit {
+                        break;
                     }
-                    let budget = settings.max_iter - iterations.min(settings.max_iter);
-                    let from = if outer == 0 {
-                        Start::Set(&start)
-                    } else {
-                        Start::Resume
+                    let Some(fz) = self.factor.as_ref() else {
+                        break;
                     };
-                    let mut s = work.solve_once(fz, &settings, v, &shifted, from, budget.max(1));
-                    iterations += s.iterations;
-                    outer += 1;
-                    let change =
-                        s.x.iter()
-                            .zip(&centre)
-                            .zip(prox)
-                            .fold(0.0f64, |a, ((x, c), p)| a.max(p * (x - c).abs()));
-                    s.iterations = iterations;
-                    if s.status == Status::PrimalInfeasible
-                        || (s.status == Status::Optimal && change <= tol)
-                    {
-                        break s;
-                    }
-                    let set = sorted_set(&s.active_set);
-                    let settled = !tried && before.as_ref() == Some(&set);
-                    let limit = s.status == Status::IterationLimit
-                        || outer >= settings.max_proximal
-                        || iterations >= settings.max_iter;
-                    if settled || limit {
-                        tried = true;
-                        if let Some(done) = finish::on_working_set(
-                            fz,
-                            v,
-                            &s.active_set,
-                            settings.finish_tol,
-                            iterations,
-                        ) {
-                            break done;
-                        }
-                    }
-                    if limit {
-                        s.status = Status::IterationLimit;
-                        break s;
-                    }
-                    before = Some(set);
-                    centre.copy_from_slice(&s.x);
+                    let stronger = fz.with_stronger_prox(settings.prox_escalation_factor)?;
+                    work.normals.reset(&stronger);
+                    let fz = self.factor.insert(stronger);
+                    solution = work.proximal(fz, &settings, v, &start);
+                    iterations += solution.iterations;
                 }
+                solution.iterations = iterations;
+                solution
             }
         };
         self.previous.clone_from(&solution.active_set);
