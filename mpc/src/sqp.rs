@@ -55,8 +55,8 @@ mod warm_start;
 use std::time::Instant;
 
 use super::problem::{DiscreteDynamics, Objective, Ocp, ProblemError, StageInput};
-use super::qp::{ClarabelQp, QpData, QpSolver, ENGINE_QP_TOL};
-use compare::Observer;
+use super::qp::{ClarabelQp, QpData, QpSolver};
+use compare::{Observer, ORACLE_QP_TOL};
 use condensed::CondensedQp;
 use entries::Entries;
 use layout::Layout;
@@ -563,7 +563,7 @@ pub fn compare_qp_paths<D: DiscreteDynamics, O: Objective>(
         (0..=sqp.ocp.horizon)
             .flat_map(|_| sqp.ocp.x_scale.iter().copied())
             .collect(),
-        settings.qp_tol.min(ENGINE_QP_TOL),
+        settings.qp_tol.min(ORACLE_QP_TOL),
     );
     let report = sqp.solve_observed(input, Some(&mut observer))?;
     Ok(observer.finish(&report))

@@ -22,11 +22,11 @@ pub struct QpComparison {
     pub sparse_time: f64,
     /// Largest difference of the two steps over the QPs, `||d_c - d_s||_inf / (1 +
     /// ||d_s||_inf)` in the problem's typical magnitudes. The differences are taken against
-    /// clarabel at the engine's tolerance [`ENGINE_QP_TOL`](crate::qp::ENGINE_QP_TOL) (or the
-    /// SQP's, if tighter), the oracle, and against the timed solve at the SQP's own tolerance
-    /// where the oracle does not solve a QP. Along the nearly flat directions of the Gauss-Newton Hessians (an input with
-    /// curvature from the regularization only) an interior point stopped at 1e-9 leaves step
-    /// errors far above its tolerance, at the same objective to 1e-10.
+    /// clarabel at [`ORACLE_QP_TOL`] (or the SQP's tolerance, if tighter), the oracle, and
+    /// against the timed solve at the SQP's own tolerance where the oracle does not solve a QP.
+    /// Along the nearly flat directions of the Gauss-Newton Hessians (an input with curvature
+    /// from the regularization only) an interior point stopped at 1e-9 leaves step errors far
+    /// above its tolerance, at the same objective to 1e-10.
     pub max_rel_diff: f64,
     /// Largest relative difference of the two QP objectives.
     pub max_rel_objective_diff: f64,
@@ -41,6 +41,12 @@ pub struct QpComparison {
     /// How the solve ended.
     pub status: SolveStatus,
 }
+
+/// The tolerance of the oracle the condensed steps are compared with: a decade below the
+/// engine's [`ENGINE_QP_TOL`](crate::qp::ENGINE_QP_TOL). At 1e-9 clarabel's own error was the
+/// difference: `ies bench --kinds fast1` 3.1e-7 against the oracle at 1e-9, 3.1e-9 at 1e-10,
+/// 3.1e-11 at 1e-12, the condensed QP's objective the lower one (by 1.2e-10 relative).
+pub const ORACLE_QP_TOL: f64 = 1e-10;
 
 /// Collects the pairs of solutions of one solve.
 #[derive(Debug)]
