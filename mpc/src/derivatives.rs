@@ -49,7 +49,10 @@ pub fn jacobian_of(
         chunked::<W>(v, nout, |vd, out| g.eval(vd, out), value, jac);
     }
     match dense_width(v.len()) {
+        6 => pass::<6>(v, nout, g, value, jac),
+        7 => pass::<7>(v, nout, g, value, jac),
         8 => pass::<8>(v, nout, g, value, jac),
+        9 => pass::<9>(v, nout, g, value, jac),
         10 => pass::<10>(v, nout, g, value, jac),
         13 => pass::<13>(v, nout, g, value, jac),
         _ => pass::<CHUNK>(v, nout, g, value, jac),
@@ -57,11 +60,16 @@ pub fn jacobian_of(
 }
 
 /// The directions per pass [`jacobian_of`] takes for `m` columns: one pass up to 13, passes
-/// of [`CHUNK`] beyond.
+/// of [`CHUNK`] beyond. Every dual operation costs its width, so the fast agents' stages (6, 7
+/// and 9 columns, terminal 5 to 7) take their own width rather than the next of 8, 10, 13
+/// (the derivatives are the same to the bit: each direction's arithmetic is its own).
 pub fn dense_width(m: usize) -> usize {
     match m {
-        0..=8 => 8,
-        9..=10 => 10,
+        0..=6 => 6,
+        7 => 7,
+        8 => 8,
+        9 => 9,
+        10 => 10,
         11..=13 => 13,
         _ => CHUNK,
     }
@@ -327,8 +335,8 @@ mod tests {
 
     #[test]
     fn every_width_gives_the_same_jacobian() {
-        // Widths 8, 10 and 13 in one pass, and 31 inputs in chunks.
-        for m in [3, 8, 9, 10, 12, 13, 31] {
+        // Widths 6 to 10 and 13 in one pass, and 31 inputs in chunks: the same to the bit.
+        for m in [3, 6, 7, 8, 9, 10, 12, 13, 31] {
             let v: Vec<f64> = (0..m).map(|i| 0.05 * i as f64 - 0.4).collect();
             let (mut want_val, mut got_val) = ([0.0; 2], [0.0; 2]);
             let (mut want, mut got) = (DMatrix::zeros(2, m), DMatrix::zeros(2, m));
