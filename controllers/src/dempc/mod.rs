@@ -32,6 +32,7 @@ mod exchange;
 pub mod fast;
 pub mod settings;
 pub mod slow;
+mod steady_cache;
 pub mod steps;
 pub mod trace;
 

@@ -27,6 +27,7 @@ use plant_model::index::x;
 use plant_model::variables::INPUTS;
 
 use super::settings::DempcSettings;
+use super::steady_cache::{Key, SteadyCache};
 use crate::prediction::{rate_limits, EconomicData, HeldPlant, HELD_LEN};
 use crate::shared::{input_range, own_state_bounds, whole_plant_sqp_settings, SLACK_WEIGHT};
 use mpc::problem::{Constraints, DiscreteDynamics, Objective, Ocp, ProblemError};
@@ -57,6 +58,8 @@ pub struct SlowModel {
     /// Newton convergence scale per state (typical magnitudes at the nominal point).
     scale: [f64; NX],
     pub(crate) dt: f64,
+    /// The last steady states found (the same point's dynamics and objective need it twice).
+    steady: SteadyCache,
 }
 
 impl SlowModel {
@@ -70,6 +73,7 @@ impl SlowModel {
             fast,
             scale,
             dt,
+            steady: SteadyCache::default(),
         }
     }
 
@@ -189,7 +193,15 @@ impl SlowModel {
         let guess = HeldPlant::of(p).x_array();
         let xs_re: Vec<f64> = xs.iter().map(|a| a.re()).collect();
         let u_re: [f64; NU] = std::array::from_fn(|i| v[i].re());
-        let (x_re, lu) = self.steady_state(&xs_re, &u_re, &z, &w, &guess)?;
+        let key = Key::new(&xs_re, &u_re, &z, &w, &guess);
+        let (x_re, lu) = match self.steady.get(&key) {
+            Some(kept) => kept,
+            None => {
+                let solved = self.steady_state(&xs_re, &u_re, &z, &w, &guess);
+                self.steady.put(key, solved.clone());
+                solved
+            }
+        }?;
         let mut x: [T; NX] = x_re.map(T::from);
         for (&i, &val) in self.slow.iter().zip(xs) {
             x[i] = val;
