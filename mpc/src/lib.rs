@@ -33,8 +33,8 @@ pub use problem::{
 pub use qp::{ClarabelQp, CscMatrix, QpData, QpError, QpSolution, QpSolver, QpStatus};
 pub use rk4::Rk4;
 pub use sqp::{
-    compare_qp_paths, ConvergenceTest, FailureKind, HessianOptions, KktResidual, Mode, NextCall,
-    Plan, QpComparison, QpPath, SolveReport, SolveStats, SolveStatus, Sqp, SqpSettings,
+    compare_qp_paths, ConvergenceTest, Convexity, FailureKind, HessianOptions, KktResidual, Mode,
+    NextCall, Plan, QpComparison, QpPath, SolveReport, SolveStats, SolveStatus, Sqp, SqpSettings,
     SqpSettingsError, StepCorrection, UnknownQpPath, CONTROLLER_QP_TOL,
 };
 

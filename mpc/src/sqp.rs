@@ -66,8 +66,8 @@ pub use report::{
     ConvergenceTest, FailureKind, KktResidual, NextCall, Plan, SolveReport, SolveStats, SolveStatus,
 };
 pub use settings::{
-    HessianOptions, Mode, QpPath, SqpSettings, SqpSettingsError, StepCorrection, UnknownQpPath,
-    CONTROLLER_QP_TOL,
+    Convexity, HessianOptions, Mode, QpPath, SqpSettings, SqpSettingsError, StepCorrection,
+    UnknownQpPath, CONTROLLER_QP_TOL,
 };
 
 /// An initial guess set by the caller for the next call.
@@ -113,6 +113,9 @@ pub struct Sqp<D, O, S = ClarabelQp> {
     fallbacks: usize,
     /// QPs the condensed path did not solve (sent to the sparse backend), over every call.
     qp_fallbacks: usize,
+    /// This solve's QPs go without the curvature: one was not convex with it as it is
+    /// ([`Convexity::Condensed`]).
+    curvature_dropped: bool,
 }
 
 impl<D, O, S> std::fmt::Debug for Sqp<D, O, S> {
@@ -199,6 +202,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             calls: 0,
             fallbacks: 0,
             qp_fallbacks: 0,
+            curvature_dropped: false,
         })
     }
 
@@ -359,6 +363,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         input.validate(&self.ocp)?;
         let start = Instant::now();
         self.calls += 1;
+        self.curvature_dropped = false;
         let mut stats = SolveStats::default();
         let mut w = self.initial_point(input, self.same_sample);
         let same_sample = std::mem::take(&mut self.same_sample);
@@ -403,7 +408,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 None if iteration == 0 => None,
                 None => self.linearize(&w, input, &lam),
             };
-            let Some(lin) = lin else {
+            let Some(mut lin) = lin else {
                 status = SolveStatus::Fallback(FailureKind::NonFinite);
                 break;
             };
@@ -444,6 +449,11 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     break;
                 }
             };
+            if stats.indefinite_qps > 0 && !self.curvature_dropped {
+                // The step came from the QP without the curvature; so do the rest.
+                self.curvature_dropped = true;
+                lin = lin.without_curvature();
+            }
             stats.sqp_iterations += 1;
             stats.qp_iterations += sol.iterations;
             if !sol.status.is_usable() {

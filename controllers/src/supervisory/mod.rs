@@ -36,8 +36,8 @@ use crate::closed_loop::{Action, ControlError, Controller, Decision, Measurement
 use crate::shared::settings_check::{check_fields, multiple_of, sqp_settings};
 use crate::shared::{input_bounds, whole_plant_sqp_settings, Problem, SettingsError, Setup};
 use mpc::{
-    HessianOptions, Mode, NextCall, ProblemError, QpPath, Rk4, SolveReport, Sqp, SqpSettings,
-    StageInput,
+    Convexity, HessianOptions, Mode, NextCall, ProblemError, QpPath, Rk4, SolveReport, Sqp,
+    SqpSettings, StageInput,
 };
 use schedule::Schedule;
 
@@ -89,7 +89,14 @@ pub const UPPER_REGULARIZATION: f64 = 1e-6;
 /// the Hessian's regularization per squared typical magnitude ([`UPPER_REGULARIZATION`],
 /// [`mpc::HessianOptions::scaled_regularization`]): 1e-8 per unit squared weighs 900 per
 /// squared magnitude on the heat contents, a proximal term that held the night's solves at a
-/// linear rate (P2 00:10-00:30: 29 iterations median, 5 with it).
+/// linear rate (P2 00:10-00:30: 29 iterations median, 5 with it); the exact curvature of the
+/// economic terms as it is ([`Convexity::Condensed`]): without it the steps overshoot and the
+/// active set toggles between iterations, clipped per stage the saddles of the grid power (a
+/// voltage times a current, a compressor's speed times its condensing temperature) get
+/// curvature they do not have and the steps crawl (the calls of a 24 h P2 at 09:10 and 00:08:
+/// 81 and 107 iterations without, 200 and 200 clipped, 8 and 14 as it is, the same cost to
+/// 2e-12). From about 11:50 to 16:50 the condensed QP is not convex with it (the electric
+/// chiller runs) and those solves go on without it, as before.
 pub fn upper_sqp_settings() -> SqpSettings {
     let base = whole_plant_sqp_settings(UPPER_SQP_MAX_ITER, QpPath::Condensed);
     SqpSettings {
@@ -98,6 +105,8 @@ pub fn upper_sqp_settings() -> SqpSettings {
         hessian: HessianOptions {
             scaled_regularization: true,
             regularization: UPPER_REGULARIZATION,
+            economic_exact: true,
+            convexity: Convexity::Condensed,
             ..base.hessian
         },
         ..base
@@ -121,7 +130,6 @@ impl Default for SupervisorySettings {
     fn default() -> Self {
         Self {
             upper: UpperSettings::default(),
-            // No curvature from the economic terms, as the slow EMPC.
             upper_sqp: upper_sqp_settings(),
             lower: LowerSettings::default(),
             // Tracking problems are nearly quadratic: a few Gauss-Newton steps converge. The

@@ -145,7 +145,9 @@ pub(super) enum QpStart {
 /// Why the condensed path did not give a step (the SQP then solves the sparse QP with clarabel).
 #[derive(Debug, Clone, PartialEq)]
 pub(super) enum CondensedFailure {
-    /// The dense solver rejected the data (e.g. a Hessian that is not positive definite).
+    /// The condensed Hessian is not positive definite (the dense solver's Cholesky failed).
+    NotConvex,
+    /// The dense solver rejected the data.
     Data(String),
     /// The dense solver ended without an optimum, after `iterations` working-set changes with
     /// `working_set` constraints in its last working set.
@@ -427,7 +429,10 @@ impl CondensedQp {
             .collect();
         self.solver
             .set_matrices_proximal(&hs, &a, &prox)
-            .map_err(|e| CondensedFailure::Data(e.to_string()))?;
+            .map_err(|e| match e {
+                dense_qp::QpError::NotPositiveDefinite => CondensedFailure::NotConvex,
+                e => CondensedFailure::Data(e.to_string()),
+            })?;
         let v = Vectors {
             f: &fs,
             row_lower: &row_lower,

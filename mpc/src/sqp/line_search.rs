@@ -157,6 +157,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             jac: lin.jac.clone(),
             grad: lin.grad.clone(),
             hess: lin.hess.clone(),
+            convex_hess: lin.convex_hess.clone(),
         }
     }
 }

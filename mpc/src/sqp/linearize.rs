@@ -5,6 +5,7 @@ use nalgebra::DMatrix;
 use num_dual::HyperDual64;
 use rayon::prelude::*;
 
+use super::settings::{Convexity, QpPath};
 use super::Sqp;
 use crate::derivatives::{self, VectorFn};
 use crate::problem::{DiscreteDynamics, Objective, StageInput};
@@ -21,6 +22,27 @@ pub(super) struct Linearization {
     pub grad: Vec<Vec<f64>>,
     /// Hessian blocks (stages and terminal).
     pub hess: Vec<DMatrix<f64>>,
+    /// The Hessian blocks without the curvature of the economic terms and of the dynamics,
+    /// when `hess` holds that curvature as it is ([`Convexity::Condensed`]): what a QP whose
+    /// Hessian is not positive definite is solved with instead.
+    pub convex_hess: Option<Vec<DMatrix<f64>>>,
+}
+
+impl Linearization {
+    /// This linearization with the Hessian blocks without the curvature (itself if it holds
+    /// none as it is).
+    pub fn without_curvature(&self) -> Linearization {
+        Linearization {
+            f: self.f.clone(),
+            jac: self.jac.clone(),
+            grad: self.grad.clone(),
+            hess: self
+                .convex_hess
+                .clone()
+                .unwrap_or_else(|| self.hess.clone()),
+            convex_hess: None,
+        }
+    }
 }
 
 /// Stage `k` of an objective, as a function of `v = [x; u]`.
@@ -85,6 +107,8 @@ struct StageLinearization {
     jac: DMatrix<f64>,
     grad: Vec<f64>,
     hess: DMatrix<f64>,
+    /// `hess` without the curvature, when it holds the curvature as it is.
+    convex: Option<DMatrix<f64>>,
 }
 
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
@@ -102,6 +126,11 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let obj = &self.ocp.objective;
         let hopt = self.settings.hessian;
         let nr = obj.n_residuals();
+        // The curvature as it is (`Convexity::Condensed` on the condensed path, until a QP of
+        // this solve was not convex with it), or clipped per stage; or none at all.
+        let unclipped =
+            hopt.convexity == Convexity::Condensed && self.settings.qp_path == QpPath::Condensed;
+        let curvature_on = !self.curvature_dropped;
         // The diagonal regularization of `[x; u]` (`HessianOptions::scaled_regularization`).
         let reg: Vec<f64> = self
             .ocp
@@ -142,11 +171,11 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                         .for_each(|(a, b)| *a += b);
                 }
             }
-            if obj.has_economic() && hopt.economic_exact {
+            if curvature_on && obj.has_economic() && hopt.economic_exact {
                 curvature += derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
                 need_curv = true;
             }
-            if hopt.dynamics_exact {
+            if curvature_on && hopt.dynamics_exact {
                 let lk = &lam[k * nx..(k + 1) * nx];
                 if lk.iter().any(|&x| x != 0.0) {
                     curvature += derivatives::hessian(v, |vd| {
@@ -157,18 +186,30 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     need_curv = true;
                 }
             }
-            if need_curv {
-                derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
+            let mut convex = None;
+            if need_curv && unclipped {
+                let mut without = h.clone();
                 h += curvature;
-            }
-            for (i, r) in reg.iter().enumerate() {
-                h[(i, i)] += r;
+                for (i, r) in reg.iter().enumerate() {
+                    without[(i, i)] += r;
+                    h[(i, i)] += r;
+                }
+                convex = Some(without);
+            } else {
+                if need_curv {
+                    derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
+                    h += curvature;
+                }
+                for (i, r) in reg.iter().enumerate() {
+                    h[(i, i)] += r;
+                }
             }
             StageLinearization {
                 f: fk,
                 jac: jk,
                 grad: g,
                 hess: h,
+                convex,
             }
         });
         let mut lin = Linearization {
@@ -176,8 +217,17 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             jac: Vec::with_capacity(n),
             grad: Vec::with_capacity(n + 1),
             hess: Vec::with_capacity(n + 1),
+            convex_hess: None,
         };
+        // The blocks without the curvature, if any stage holds it as it is.
+        let mut convex: Option<Vec<DMatrix<f64>>> = stages
+            .iter()
+            .any(|st| st.convex.is_some())
+            .then(|| Vec::with_capacity(n + 1));
         for st in stages {
+            if let Some(c) = convex.as_mut() {
+                c.push(st.convex.unwrap_or_else(|| st.hess.clone()));
+            }
             lin.f.push(st.f);
             lin.jac.push(st.jac);
             lin.grad.push(st.grad);
@@ -204,6 +254,11 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             h[(i, i)] += r;
         }
         lin.grad.push(g);
+        // The terminal curvature stays clipped: the convex blocks share it.
+        if let Some(mut c) = convex {
+            c.push(h.clone());
+            lin.convex_hess = Some(c);
+        }
         lin.hess.push(h);
         let finite = lin
             .f

@@ -41,6 +41,16 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     }
                     return Ok(sol);
                 }
+                Err(CondensedFailure::NotConvex) if lin.convex_hess.is_some() => {
+                    // The curvature as it is made the QP non-convex: the QP again without it
+                    // (its sparse form too, if it was assembled, for a fallback or observer).
+                    stats.indefinite_qps += 1;
+                    let convex = lin.without_curvature();
+                    if !self.qp_stale {
+                        self.assemble(w, input, &convex);
+                    }
+                    return self.solve_step_qp(w, input, &convex, new_sample, stats, observer);
+                }
                 Err(failure) => {
                     if self.qp_stale {
                         self.assemble(w, input, lin);

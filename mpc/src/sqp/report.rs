@@ -103,6 +103,10 @@ pub struct SolveStats {
     /// QPs solved for second-order corrections (in [`Self::qp_time`] and
     /// [`Self::qp_iterations`], not in [`Self::sqp_iterations`]).
     pub correction_qps: usize,
+    /// Condensed QPs whose Hessian with the curvature as it is was not positive definite
+    /// ([`super::Convexity::Condensed`]): each solved again without the curvature, as was the
+    /// rest of the solve (0 or 1 per call).
+    pub indefinite_qps: usize,
     /// The test that ended a converged solve.
     pub converged_by: Option<ConvergenceTest>,
     /// The KKT residual last measured (at the final iterate when the KKT test ended the

@@ -84,6 +84,26 @@ pub enum StepCorrection {
     SimulatedStates,
 }
 
+/// How the QP Hessian is kept convex when the curvature of the economic terms or of the
+/// dynamics ([`HessianOptions::economic_exact`], [`HessianOptions::dynamics_exact`]) is
+/// indefinite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Convexity {
+    /// Each stage's curvature clipped to positive semidefinite (its eigenvalues raised to
+    /// [`HessianOptions::eig_floor`]) before it is added: every QP is convex, but a saddle of a
+    /// stage (a product of a state and an input, such as a power read from a voltage and a
+    /// current) gains, in its negative direction, the curvature of its positive one, and the
+    /// steps crawl.
+    ClipPerStage,
+    /// The curvature as it is on the condensed path ([`QpPath::Condensed`]), whose QP is convex
+    /// when its Hessian in the inputs (the states eliminated through the dynamics) is positive
+    /// definite, which the stage blocks need not be. A condensed QP whose Hessian is not (the
+    /// dense solver's Cholesky fails) is solved again without the curvature (Gauss-Newton and
+    /// regularization only), and so are the solve's remaining iterations (counted in
+    /// [`super::SolveStats::indefinite_qps`]). The sparse path cannot tell and clips per stage.
+    Condensed,
+}
+
 /// Choice of the QP Hessian.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HessianOptions {
@@ -106,6 +126,8 @@ pub struct HessianOptions {
     ///
     /// [`Ocp::with_scaling`]: crate::Ocp::with_scaling
     pub scaled_regularization: bool,
+    /// How an indefinite curvature is kept convex.
+    pub convexity: Convexity,
 }
 
 impl Default for HessianOptions {
@@ -116,6 +138,7 @@ impl Default for HessianOptions {
             eig_floor: 0.0,
             regularization: 1e-8,
             scaled_regularization: false,
+            convexity: Convexity::ClipPerStage,
         }
     }
 }
