@@ -127,10 +127,11 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let hopt = self.settings.hessian;
         let nr = obj.n_residuals();
         // The curvature as it is (`Convexity::Condensed` on the condensed path, until a QP of
-        // this solve was not convex with it), or clipped per stage; or none at all.
-        let unclipped =
-            hopt.convexity == Convexity::Condensed && self.settings.qp_path == QpPath::Condensed;
-        let curvature_on = !self.curvature_dropped;
+        // this solve was not convex with it; the sparse path cannot tell and goes without it),
+        // or clipped per stage.
+        let unclipped = hopt.convexity == Convexity::Condensed;
+        let sparse_path = unclipped && self.settings.qp_path == QpPath::Sparse;
+        let curvature_on = !(self.curvature_dropped || sparse_path);
         // The diagonal regularization of `[x; u]` (`HessianOptions::scaled_regularization`).
         let reg: Vec<f64> = self
             .ocp

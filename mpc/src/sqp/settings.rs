@@ -100,7 +100,7 @@ pub enum Convexity {
     /// definite, which the stage blocks need not be. A condensed QP whose Hessian is not (the
     /// dense solver's Cholesky fails) is solved again without the curvature (Gauss-Newton and
     /// regularization only), and so are the solve's remaining iterations (counted in
-    /// [`super::SolveStats::indefinite_qps`]). The sparse path cannot tell and clips per stage.
+    /// [`super::SolveStats::indefinite_qps`]). The sparse path cannot tell and goes without it.
     Condensed,
 }
 

@@ -1,6 +1,7 @@
 //! The curvature of the economic terms as it is ([`Convexity::Condensed`]) against clipped per
 //! stage ([`Convexity::ClipPerStage`]), on a scalar problem whose stage cost is a saddle
-//! (`c x u`) that the dynamics make convex over the horizon, and on one that stays concave.
+//! (`c x u`) that the dynamics make convex over the horizon, and on one that stays concave; the
+//! sparse path, which cannot tell a non-convex QP, goes without it.
 
 use super::super::*;
 use crate::problem::Constraints;
@@ -144,9 +145,11 @@ fn a_condensed_qp_that_is_not_convex_is_solved_without_the_curvature() {
 }
 
 #[test]
-fn the_sparse_path_clips_per_stage() {
+fn the_sparse_path_goes_without_the_curvature() {
     let a = solve(saddle(), Convexity::Condensed, QpPath::Sparse, true);
-    let b = solve(saddle(), Convexity::ClipPerStage, QpPath::Sparse, true);
+    let b = solve(saddle(), Convexity::Condensed, QpPath::Sparse, false);
+    let clipped = solve(saddle(), Convexity::ClipPerStage, QpPath::Sparse, true);
+    assert_ne!(a.plan, clipped.plan);
     assert_eq!(a.plan, b.plan);
     assert_eq!(a.stats.sqp_iterations, b.stats.sqp_iterations);
     assert_eq!(a.stats.indefinite_qps, 0);
