@@ -8,7 +8,7 @@
 //! Second derivatives use hyper-dual numbers, one pass per entry of the upper triangle.
 
 use nalgebra::{Const, DMatrix, SymmetricEigen, U1};
-use num_dual::{DualSVec64, HyperDual64};
+use num_dual::{DualSVec64, HyperDual64, HyperDualSVec64};
 
 use plant_model::Scalar;
 
@@ -240,6 +240,51 @@ impl Compression {
     }
 }
 
+/// A function `R^m -> R` written once for every scalar type, so that [`hessian_of`] can choose
+/// the hyper-dual numbers' width.
+pub trait ScalarFn {
+    /// `g(v)`.
+    fn eval<T: Scalar>(&self, v: &[T]) -> T;
+}
+
+/// Rows and columns per block of [`hessian_of`]: one pass of hyper-dual numbers with
+/// `HESSIAN_BLOCK` directions in each of its two parts finds a block of
+/// `HESSIAN_BLOCK x HESSIAN_BLOCK` entries.
+pub const HESSIAN_BLOCK: usize = 8;
+
+/// Exact Hessian of a scalar `g` at `v` (symmetric, both triangles filled), by blocks of
+/// [`HESSIAN_BLOCK`] rows and columns: the blocks on and above the diagonal, one pass each (the
+/// supervisory upper layer's stages, 31 variables: 10 passes instead of the 496 of
+/// [`hessian`], the same entries).
+pub fn hessian_of(v: &[f64], g: &impl ScalarFn) -> DMatrix<f64> {
+    const B: usize = HESSIAN_BLOCK;
+    let m = v.len();
+    let mut h = DMatrix::zeros(m, m);
+    let mut vd: Vec<HyperDualSVec64<B, B>> =
+        v.iter().map(|&x| HyperDualSVec64::from_re(x)).collect();
+    for r0 in (0..m).step_by(B) {
+        for c0 in (r0..m).step_by(B) {
+            for (l, d) in vd.iter_mut().enumerate() {
+                *d = HyperDualSVec64::from_re(v[l]);
+                if (r0..r0 + B).contains(&l) {
+                    *d = d.derivative1(l - r0);
+                }
+                if (c0..c0 + B).contains(&l) {
+                    *d = d.derivative2(l - c0);
+                }
+            }
+            let block = g.eval(&vd).eps1eps2.unwrap_generic(Const::<B>, Const::<B>);
+            for i in 0..B.min(m - r0) {
+                for j in 0..B.min(m - c0) {
+                    h[(r0 + i, c0 + j)] = block[(i, j)];
+                    h[(c0 + j, r0 + i)] = block[(i, j)];
+                }
+            }
+        }
+    }
+    h
+}
+
 /// Exact Hessian of a scalar `g` at `v` (symmetric, both triangles filled).
 pub fn hessian(v: &[f64], g: impl Fn(&[HyperDual64]) -> HyperDual64) -> DMatrix<f64> {
     let m = v.len();
@@ -380,6 +425,26 @@ mod tests {
                 assert_eq!(e, dense[(r, col)]);
             }
         }
+    }
+
+    struct Wide;
+    impl ScalarFn for Wide {
+        fn eval<T: Scalar>(&self, v: &[T]) -> T {
+            let mut out = [T::from(0.0); 2];
+            g(&v[..10], &mut out);
+            out[0] * out[1] + v[12] * v[3] * v[19] + (v[17] * v[11]).sin()
+        }
+    }
+
+    #[test]
+    fn the_blocked_hessian_is_the_entrywise_one() {
+        // 20 variables: blocks of 8 on and above the diagonal, the last ones partial.
+        let v: Vec<f64> = (0..20).map(|i| 0.07 * i as f64 - 0.4).collect();
+        let blocked = hessian_of(&v, &Wide);
+        let entrywise = hessian(&v, |w| Wide.eval(w));
+        assert!(entrywise.amax() > 0.1);
+        assert!((&blocked - &entrywise).amax() <= 1e-14 * entrywise.amax());
+        assert_eq!(blocked, blocked.transpose());
     }
 
     #[test]

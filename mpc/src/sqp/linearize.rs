@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::settings::{Convexity, QpPath};
 use super::Sqp;
-use crate::derivatives::{self, VectorFn};
+use crate::derivatives::{self, ScalarFn, VectorFn};
 use crate::problem::{DiscreteDynamics, Objective, StageInput};
 use crate::qp::QpSolver;
 use crate::Scalar;
@@ -61,6 +61,16 @@ impl<O: Objective> VectorFn for StageTermsOf<'_, O> {
         let s = &self.0;
         let (r, e) = out.split_at_mut(out.len() - 1);
         e[0] = s.obj.stage_terms(s.k, &v[..s.nx], &v[s.nx..], s.p, r);
+    }
+}
+
+/// The stage's economic term ([`Objective::economic`]).
+struct EconomicOf<'a, O>(StageOf<'a, O>);
+
+impl<O: Objective> ScalarFn for EconomicOf<'_, O> {
+    fn eval<T: Scalar>(&self, v: &[T]) -> T {
+        let s = &self.0;
+        s.obj.economic(s.k, &v[..s.nx], &v[s.nx..], s.p)
     }
 }
 
@@ -173,7 +183,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 }
             }
             if curvature_on && obj.has_economic() && hopt.economic_exact {
-                curvature += derivatives::hessian(v, |vd| obj.economic(k, &vd[..nx], &vd[nx..], p));
+                curvature += derivatives::hessian_of(v, &EconomicOf(StageOf { obj, k, p, nx }));
                 need_curv = true;
             }
             if curvature_on && hopt.dynamics_exact {
