@@ -25,7 +25,7 @@ use serde::Serialize;
 use super::args::{Args, DEFAULT_KINDS, RUN_LEAD_S};
 use super::error::BenchError;
 use super::ipopt::IpoptHessian;
-use super::ours::{time_ours, OursFigures};
+use super::ours::{median, time_ours, OursFigures};
 use crate::closed_loop::{run as run_closed_loop, RunInputs, RunSettings};
 
 /// SQP iteration limit of our converged solves of the upper layer and the slow EMPC: from the
@@ -104,6 +104,23 @@ impl BenchInstance {
             &self.input,
             self.start.as_ref(),
         ))?)
+    }
+
+    /// [`Self::compare_qp_paths`] over `repeats` solves. Each QP is timed once on each path, so
+    /// one solve's ratio is a median of a few single shots (the slow EMPC has 3 QPs); the
+    /// returned speed-up is the median over the solves of their medians. The solutions and
+    /// their differences do not change between the solves: they are the first solve's.
+    pub fn compare_qp_paths_repeated(&self, repeats: usize) -> Result<QpComparison, BenchError> {
+        let mut first = self.compare_qp_paths()?;
+        let mut speedups = vec![first.speedup];
+        for _ in 1..repeats {
+            speedups.push(self.compare_qp_paths()?.speedup);
+        }
+        speedups.retain(|s| s.is_finite());
+        if !speedups.is_empty() {
+            first.speedup = median(&speedups);
+        }
+        Ok(first)
     }
 
     /// One of our solves from the instance's start with the instance's SQP settings changed by

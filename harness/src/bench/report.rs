@@ -38,9 +38,10 @@ pub struct InstanceRow {
     /// IPOPT's Hessian setting in these figures (`exact` or `limited-memory`, see
     /// [`super::IpoptHessian`]).
     pub ipopt_hessian: Option<String>,
-    /// Median over the QPs of one of our solves of clarabel's time on the sparse QP over the
-    /// condensed path's (condensing and expansion included) on the same QP, both solved in this
-    /// run ([`mpc::compare_qp_paths`]); `None` when no QP took the condensed path.
+    /// Clarabel's time on the sparse QP over the condensed path's (condensing and expansion
+    /// included) on the same QP, both solved in this run ([`mpc::compare_qp_paths`]): the median
+    /// over the QPs of one of our solves, and of that the median over the run's repeats
+    /// ([`BenchInstance::compare_qp_paths_repeated`]); `None` when no QP took the condensed path.
     pub qp_speedup_vs_clarabel: Option<f64>,
     /// Largest relative difference of the two paths' QP steps over those QPs, in the problem's
     /// typical magnitudes ([`mpc::QpComparison::max_rel_diff`]).
@@ -102,7 +103,7 @@ pub fn rows(
         let ipopt_cost = ip.and_then(|v| v["cost"].as_f64());
         let cost_rel_diff = ipopt_cost.map(|c| (c - ours.cost).abs() / ours.cost.abs().max(1e-12));
         let comparable = cost_rel_diff.is_some_and(|d| d < COST_TOL);
-        let paths = inst.compare_qp_paths()?;
+        let paths = inst.compare_qp_paths_repeated(repeats)?;
         let measured = paths.qps > 0;
         if paths.fallbacks > 0 {
             notes.push(format!(
