@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex};
 use nalgebra::{Dyn, LU};
 use plant_model::{NU, NW, NX, NZ};
 
-/// Entries kept (the stages linearized at once on rayon's threads each keep theirs).
+/// Entries kept (the stages linearized at once on rayon's threads put theirs in one list).
 const ENTRIES: usize = 8;
 
 /// The inputs of one steady-state solve, compared bit for bit.

@@ -197,22 +197,19 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     need_curv = true;
                 }
             }
+            // With the curvature as it is, the block without it is kept beside.
             let mut convex = None;
-            if need_curv && unclipped {
-                let mut without = h.clone();
-                h += curvature;
-                for (i, r) in reg.iter().enumerate() {
-                    without[(i, i)] += r;
-                    h[(i, i)] += r;
-                }
-                convex = Some(without);
-            } else {
-                if need_curv {
+            if need_curv {
+                if unclipped {
+                    convex = Some(h.clone());
+                } else {
                     derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
-                    h += curvature;
                 }
+                h += curvature;
+            }
+            for block in std::iter::once(&mut h).chain(convex.as_mut()) {
                 for (i, r) in reg.iter().enumerate() {
-                    h[(i, i)] += r;
+                    block[(i, i)] += r;
                 }
             }
             StageLinearization {
