@@ -16,7 +16,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::factor::Factorization;
-use crate::solution::{ActiveConstraint, Constraint, Side, Solution, Status};
+use crate::solution::{ActiveConstraint, Constraint, Solution};
 use crate::vectors::Vectors;
 
 /// The QP's optimum on the working set `set` if it is one (to `tol`, see
@@ -43,20 +43,8 @@ pub(crate) fn on_working_set(
     }
     let mut equality = Vec::with_capacity(k);
     for (p, a) in set.iter().enumerate() {
-        let c = match a.constraint {
-            Constraint::Bound(j) if j < n => j,
-            Constraint::Row(r) if r < m => n + r,
-            _ => return None,
-        };
-        let (lo, up) = v.bounds_of(c);
-        let b = match a.side {
-            Side::Upper => up,
-            Side::Lower => lo,
-        };
-        if !b.is_finite() {
-            return None;
-        }
-        equality.push(lo == up);
+        let (c, b, eq) = v.held(a, n, m)?;
+        equality.push(eq);
         rhs[n + p] = b;
         if c < n {
             kkt[(n + p, c)] = 1.0;
@@ -105,15 +93,14 @@ pub(crate) fn on_working_set(
         }
     }
     let objective = fz.objective(&x, v.f);
-    Some(Solution {
-        status: Status::Optimal,
+    Some(Solution::optimal(
         x,
         row_multipliers,
         bound_multipliers,
-        active_set: set.to_vec(),
+        set,
         objective,
         iterations,
-    })
+    ))
 }
 
 #[cfg(test)]

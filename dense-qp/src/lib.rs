@@ -73,6 +73,7 @@
 mod error;
 mod factor;
 mod finish;
+mod guess;
 mod ldl;
 mod normals;
 mod settings;

@@ -68,3 +68,25 @@ pub struct Solution {
     /// Iterations (constraints added or removed).
     pub iterations: usize,
 }
+
+impl Solution {
+    /// An optimal solution on the working set `active_set`.
+    pub(crate) fn optimal(
+        x: Vec<f64>,
+        row_multipliers: Vec<f64>,
+        bound_multipliers: Vec<f64>,
+        active_set: &[ActiveConstraint],
+        objective: f64,
+        iterations: usize,
+    ) -> Self {
+        Self {
+            status: Status::Optimal,
+            x,
+            row_multipliers,
+            bound_multipliers,
+            active_set: active_set.to_vec(),
+            objective,
+            iterations,
+        }
+    }
+}

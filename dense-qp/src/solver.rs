@@ -146,6 +146,36 @@ impl Solver {
         Ok(())
     }
 
+    /// The optimum of the QP `(h, a, v)` if the working set `guess` is optimal for it, found by
+    /// one KKT system in the variables the guess leaves free ([`crate::guess`]), without
+    /// factoring `h`; `None` when the guess is not optimal (then [`Solver::set_matrices`] and
+    /// [`Solver::solve`], warm started from the guess, solve it). The solver's matrices and
+    /// working set are left as they are.
+    ///
+    /// `h` must be positive semidefinite (its lower triangle is read): this is not checked, and
+    /// on a non-convex QP a guess that passes is a KKT point only.
+    pub fn solve_on_guess(
+        &self,
+        h: &DMatrix<f64>,
+        a: &DMatrix<f64>,
+        v: &Vectors<'_>,
+        guess: &[ActiveConstraint],
+    ) -> Result<Option<Solution>, QpError> {
+        let n = h.nrows();
+        if h.ncols() != n || a.ncols() != n {
+            let (what, m) = if h.ncols() == n { ("A", a) } else { ("H", h) };
+            return Err(QpError::Shape {
+                what,
+                rows: m.nrows(),
+                cols: m.ncols(),
+                expected_rows: if what == "H" { n } else { a.nrows() },
+                expected_cols: n,
+            });
+        }
+        v.check(n, a.nrows())?;
+        Ok(crate::guess::on_guess(h, a, v, guess, &self.settings))
+    }
+
     /// Variables and rows of the matrices set, if any.
     pub fn dimensions(&self) -> Option<(usize, usize)> {
         self.factor.as_ref().map(|f| (f.n, f.m))

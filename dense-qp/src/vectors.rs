@@ -1,6 +1,7 @@
 //! The vector data of one solve: linear cost and bounds.
 
 use crate::error::QpError;
+use crate::solution::{ActiveConstraint, Constraint, Side};
 
 /// Linear cost and bounds of one QP (the matrices are given to [`crate::Solver::set_matrices`]).
 /// Bounds may be infinite; lower bound equal to upper bound makes an equality.
@@ -59,5 +60,27 @@ impl Vectors<'_> {
         } else {
             (self.row_lower[c - n], self.row_upper[c - n])
         }
+    }
+
+    /// Constraint `act` held at its side: its index in the solver's numbering, the finite bound
+    /// it is held at and whether it is an equality; `None` when it is outside a problem of `n`
+    /// variables and `m` rows or that bound is infinite.
+    pub(crate) fn held(
+        &self,
+        act: &ActiveConstraint,
+        n: usize,
+        m: usize,
+    ) -> Option<(usize, f64, bool)> {
+        let c = match act.constraint {
+            Constraint::Bound(j) if j < n => j,
+            Constraint::Row(r) if r < m => n + r,
+            _ => return None,
+        };
+        let (lo, up) = self.bounds_of(c);
+        let b = match act.side {
+            Side::Upper => up,
+            Side::Lower => lo,
+        };
+        b.is_finite().then_some((c, b, lo == up))
     }
 }

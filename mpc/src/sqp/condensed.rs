@@ -28,6 +28,8 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::qp::{QpSolution, QpStatus};
 
+mod cost;
+
 /// Proximal weight of the slacks, in the scaled QP.
 const SLACK_PROX: f64 = 1e-2;
 
@@ -103,6 +105,9 @@ pub(super) struct StageData<'a> {
     pub x0_step: Vec<f64>,
     /// Cost of every slack.
     pub slack_weight: f64,
+    /// Every Hessian block is positive semidefinite (the curvature clipped per stage, or none),
+    /// so the condensed QP is convex without a factorization to tell.
+    pub convex: bool,
 }
 
 /// The condensed QP's structure, buffers, solver and warm start.
@@ -293,7 +298,6 @@ impl CondensedQp {
         row_scale: &[f64],
         start: QpStart,
     ) -> Result<QpSolution, CondensedFailure> {
-        let shift = start == QpStart::NewSample;
         let clock = std::time::Instant::now();
         let sh = self.shape;
         let (nx, nu, n) = (sh.nx, sh.nu, sh.horizon);
@@ -330,31 +334,7 @@ impl CondensedQp {
         }
 
         // Hessian and linear term.
-        let mut h = DMatrix::<f64>::zeros(nv, nv);
-        let mut f = DVector::<f64>::zeros(nv);
-        for k in 0..=n {
-            let dim = if k < n { nx + nu } else { nx };
-            let cols = if k < n { (k + 1) * nu } else { nuv };
-            let mut t = DMatrix::<f64>::zeros(dim, cols);
-            t.rows_mut(0, nx).copy_from(&gam[k].columns(0, cols));
-            if k < n {
-                for i in 0..nu {
-                    t[(nx + i, k * nu + i)] = 1.0;
-                }
-            }
-            let hk = &data.hess[k];
-            let ht = hk * &t;
-            let mut block = h.view_mut((0, 0), (cols, cols));
-            block += t.transpose() * &ht;
-            let mut z0 = DVector::<f64>::zeros(dim);
-            z0.rows_mut(0, nx).copy_from(&xi[k]);
-            let lin = hk * z0 + DVector::from_column_slice(&data.grad[k]);
-            let mut fr = f.rows_mut(0, cols);
-            fr += t.transpose() * lin;
-        }
-        for j in nuv..nv {
-            f[j] = data.slack_weight;
-        }
+        let (h, f) = cost::condensed_cost(data, &xi, &gam, (nx, nu, n, nv));
 
         // Constraints.
         let inf = f64::INFINITY;
@@ -424,15 +404,6 @@ impl CondensedQp {
             lower[j] /= vscale[j];
             upper[j] /= vscale[j];
         }
-        let prox: Vec<f64> = (0..nv)
-            .map(|j| if j < nuv { 0.0 } else { SLACK_PROX })
-            .collect();
-        self.solver
-            .set_matrices_proximal(&hs, &a, &prox)
-            .map_err(|e| match e {
-                dense_qp::QpError::NotPositiveDefinite => CondensedFailure::NotConvex,
-                e => CondensedFailure::Data(e.to_string()),
-            })?;
         let v = Vectors {
             f: &fs,
             row_lower: &row_lower,
@@ -440,16 +411,42 @@ impl CondensedQp {
             lower: &lower,
             upper: &upper,
         };
-        let warm_set = if shift { self.shifted() } else { Vec::new() };
-        let warm = match (&self.last, start) {
-            (Some(_), QpStart::SameSample) => WarmStart::Previous,
-            (Some(_), QpStart::NewSample) => WarmStart::ActiveSet(&warm_set),
-            (None, _) | (_, QpStart::Cold) => WarmStart::Cold,
+        // The warm start: the working set of the QP before, or shifted by a stage.
+        let guess = match (&self.last, start) {
+            (Some(last), QpStart::SameSample) => Some(last.clone()),
+            (Some(_), QpStart::NewSample) => Some(self.shifted()),
+            (None, _) | (_, QpStart::Cold) => None,
         };
-        let sol = self
-            .solver
-            .solve(&v, warm)
-            .map_err(|e| CondensedFailure::Data(e.to_string()))?;
+        // A convex QP whose warm start is its optimal working set needs one small KKT system
+        // (`Solver::solve_on_guess`), neither the Cholesky factorization nor the dual iteration.
+        let on_guess = match &guess {
+            Some(g) if data.convex && !g.is_empty() => {
+                self.solver
+                    .solve_on_guess(&hs, &a, &v, g)
+                    .map_err(|e| CondensedFailure::Data(e.to_string()))?
+            }
+            _ => None,
+        };
+        let sol = match on_guess {
+            Some(sol) => sol,
+            None => {
+                let prox: Vec<f64> = (0..nv)
+                    .map(|j| if j < nuv { 0.0 } else { SLACK_PROX })
+                    .collect();
+                self.solver
+                    .set_matrices_proximal(&hs, &a, &prox)
+                    .map_err(|e| match e {
+                        dense_qp::QpError::NotPositiveDefinite => CondensedFailure::NotConvex,
+                        e => CondensedFailure::Data(e.to_string()),
+                    })?;
+                let warm = guess
+                    .as_deref()
+                    .map_or(WarmStart::Cold, WarmStart::ActiveSet);
+                self.solver
+                    .solve(&v, warm)
+                    .map_err(|e| CondensedFailure::Data(e.to_string()))?
+            }
+        };
         if sol.status != Status::Optimal {
             self.last = None;
             return Err(CondensedFailure::Status {

@@ -125,6 +125,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 .map(|(a, b)| a - b)
                 .collect(),
             slack_weight: self.ocp.constraints.slack_weight,
+            convex: lin.convex_hess.is_none(),
         };
         let n_eq = (n + 1) * l.nx;
         let row_scale = &self.row_scale[n_eq..];
