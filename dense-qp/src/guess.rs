@@ -65,7 +65,9 @@ pub(crate) fn on_guess(
     let hl = |i: usize, j: usize| if i >= j { h[(i, j)] } else { h[(j, i)] };
     let mut x: Vec<f64> = fixed.iter().map(|b| b.unwrap_or(0.0)).collect();
 
-    // The reduced KKT system.
+    // The reduced KKT system, its right-hand side less the fixed variables' part.
+    let hx_fixed = symmetric_times(h, &x);
+    let ax_fixed = times(a, &x);
     let dim = nf + nr;
     let mut kkt = DMatrix::<f64>::zeros(dim, dim);
     let mut rhs = DVector::<f64>::zeros(dim);
@@ -73,18 +75,14 @@ pub(crate) fn on_guess(
         for (q, &j) in free.iter().enumerate() {
             kkt[(p, q)] = hl(i, j);
         }
-        let coupled: f64 = (0..n).filter_map(|j| fixed[j].map(|b| hl(i, j) * b)).sum();
-        rhs[p] = -v.f[i] - coupled;
+        rhs[p] = -v.f[i] - hx_fixed[i];
     }
     for (p, &(r, b)) in rows.iter().enumerate() {
         for (q, &j) in free.iter().enumerate() {
             kkt[(nf + p, q)] = a[(r, j)];
             kkt[(q, nf + p)] = a[(r, j)];
         }
-        let coupled: f64 = (0..n)
-            .filter_map(|j| fixed[j].map(|bj| a[(r, j)] * bj))
-            .sum();
-        rhs[nf + p] = b - coupled;
+        rhs[nf + p] = b - ax_fixed[r];
     }
     let sol = if dim == 0 {
         DVector::zeros(0)
@@ -108,14 +106,12 @@ pub(crate) fn on_guess(
         row_multipliers[r] = sol[nf + p];
     }
     // The bounds' multipliers: z = -(H x + f + A^T y) on the fixed variables.
+    let hx = symmetric_times(h, &x);
     let mut bound_multipliers = vec![0.0; n];
     for j in (0..n).filter(|&j| fixed[j].is_some()) {
-        let hx: f64 = (0..n).map(|i| hl(j, i) * x[i]).sum();
-        let ay: f64 = rows
-            .iter()
-            .map(|&(r, _)| a[(r, j)] * row_multipliers[r])
-            .sum();
-        bound_multipliers[j] = -(hx + v.f[j] + ay);
+        let col = a.column(j);
+        let ay: f64 = rows.iter().map(|&(r, _)| col[r] * row_multipliers[r]).sum();
+        bound_multipliers[j] = -(hx[j] + v.f[j] + ay);
     }
     // Multipliers of the right sign: `>= 0` on an upper side, `<= 0` on a lower one.
     let y_max = row_multipliers
@@ -143,23 +139,19 @@ pub(crate) fn on_guess(
     for &(r, _) in &rows {
         in_guess[r] = true;
     }
+    let values = times(a, &x);
+    let mut norm1 = vec![0.0; m];
+    for col in a.column_iter() {
+        for (s, c) in norm1.iter_mut().zip(col.iter()) {
+            *s += c.abs();
+        }
+    }
     for r in (0..m).filter(|&r| !in_guess[r]) {
-        let row = a.row(r);
-        let value: f64 = row.iter().zip(&x).map(|(c, x)| c * x).sum();
-        let norm1: f64 = row.iter().map(|c| c.abs()).sum();
-        if !within(
-            value,
-            v.row_lower[r],
-            v.row_upper[r],
-            norm1 * x_max,
-            settings,
-        ) {
+        let (lo, up) = (v.row_lower[r], v.row_upper[r]);
+        if !within(values[r], lo, up, norm1[r] * x_max, settings) {
             return None;
         }
     }
-    let hx: Vec<f64> = (0..n)
-        .map(|i| (0..n).map(|j| hl(i, j) * x[j]).sum())
-        .collect();
     let objective = 0.5 * dot(&x, &hx) + dot(&x, v.f);
     Some(Solution::optimal(
         x,
@@ -176,4 +168,34 @@ pub(crate) fn on_guess(
 fn within(value: f64, lo: f64, up: f64, scale: f64, settings: &Settings) -> bool {
     let floor = |b: f64| settings.primal_tol + ROUNDINGS * f64::EPSILON * (scale + b.abs());
     value - up <= floor(up) && lo - value <= floor(lo)
+}
+
+/// `H x` from the lower triangle of the symmetric `H`, by columns.
+fn symmetric_times(h: &DMatrix<f64>, x: &[f64]) -> Vec<f64> {
+    let n = h.nrows();
+    let mut y = vec![0.0; n];
+    for (j, col) in h.column_iter().enumerate() {
+        let col = &col.as_slice()[j..];
+        y[j] += col[0] * x[j];
+        let (mut acc, xj) = (0.0, x[j]);
+        for ((yi, xi), c) in y[j + 1..].iter_mut().zip(&x[j + 1..]).zip(&col[1..]) {
+            *yi += c * xj;
+            acc += c * xi;
+        }
+        y[j] += acc;
+    }
+    y
+}
+
+/// `A x`, by columns.
+fn times(a: &DMatrix<f64>, x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; a.nrows()];
+    for (col, &xj) in a.column_iter().zip(x) {
+        if xj != 0.0 {
+            for (yi, c) in y.iter_mut().zip(col.iter()) {
+                *yi += c * xj;
+            }
+        }
+    }
+    y
 }

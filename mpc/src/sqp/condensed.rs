@@ -358,21 +358,29 @@ impl CondensedQp {
                     }
                 }
                 Target::Row { row: r, upper: up } => {
-                    let mut constant = 0.0;
-                    coef.fill(0.0);
-                    for &(c, v) in row {
-                        match sh.column(c) {
-                            Column::Var(j) => coef[j] += v,
-                            Column::State(k, i) => {
-                                constant += v * xi[k][i];
-                                coef.rows_mut(0, nuv)
-                                    .axpy(v, &gam[k].row(i).transpose(), 1.0);
+                    let constant: f64 = row
+                        .iter()
+                        .map(|&(c, v)| match sh.column(c) {
+                            Column::Var(_) => 0.0,
+                            Column::State(k, i) => v * xi[k][i],
+                        })
+                        .sum();
+                    if up {
+                        // The coefficients, scaled: `v_j / s_j` for the variables, the row over
+                        // its scale (the lower side of a pair is this row negated).
+                        coef.fill(0.0);
+                        for &(c, v) in row {
+                            match sh.column(c) {
+                                Column::Var(j) => coef[j] += v,
+                                Column::State(k, i) => {
+                                    coef.rows_mut(0, nuv)
+                                        .axpy(v, &gam[k].row(i).transpose(), 1.0)
+                                }
                             }
                         }
-                    }
-                    if up {
-                        for (j, v) in coef.iter().enumerate() {
-                            a[(r, j)] = *v;
+                        let inv = 1.0 / rs;
+                        for (j, (v, s)) in coef.iter().zip(&vscale).enumerate() {
+                            a[(r, j)] = v * s * inv;
                         }
                         row_upper[r] = rhs - constant;
                         row_sc[r] = *rs;
@@ -383,19 +391,15 @@ impl CondensedQp {
             }
         }
 
-        // Scaled: e = v / s, rows / their scale.
+        // Scaled: e = v / s, rows / their scale (`a` is, already).
         let mut hs = h;
-        for j in 0..nv {
-            for i in 0..nv {
-                hs[(i, j)] *= vscale[i] * vscale[j];
+        for (j, mut col) in hs.column_iter_mut().enumerate() {
+            let sj = vscale[j];
+            for (hij, si) in col.iter_mut().zip(&vscale) {
+                *hij *= si * sj;
             }
         }
         let fs: Vec<f64> = f.iter().zip(&vscale).map(|(a, s)| a * s).collect();
-        for j in 0..nv {
-            for r in 0..self.n_rows {
-                a[(r, j)] *= vscale[j] / row_sc[r];
-            }
-        }
         for r in 0..self.n_rows {
             row_lower[r] /= row_sc[r];
             row_upper[r] /= row_sc[r];
