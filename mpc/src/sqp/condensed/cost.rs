@@ -28,30 +28,84 @@ pub(super) fn condensed_cost(
     (nx, nu, n, nv): (usize, usize, usize, usize),
 ) -> (DMatrix<f64>, DVector<f64>) {
     let nuv = n * nu;
+    let m = nx + nu;
     let mut h = DMatrix::<f64>::zeros(nv, nv);
     let mut f = DVector::<f64>::zeros(nv);
-    let hn = &data.hess[n];
-    let mut p_mat = hn.clone();
-    let mut p_vec = hn * &xi[n] + DVector::from_column_slice(&data.grad[n]);
+    // `P_(k+1)` (`nx x nx`) and `p_(k+1)`, column-major, and the stage's products (the
+    // matrices are small: plain loops, no allocation per stage).
+    let hn = data.hess[n].as_slice();
+    let mut p_mat = hn.to_vec();
+    let mut p_vec: Vec<f64> = (0..nx)
+        .map(|i| data.grad[n][i] + (0..nx).map(|j| hn[j * nx + i] * xi[n][j]).sum::<f64>())
+        .collect();
+    let mut g = vec![0.0; m];
+    let mut pb = vec![0.0; nx * nu];
+    let mut pa = vec![0.0; nx * nx];
+    let mut mk = vec![0.0; nu * nx];
+    let mut next_p = vec![0.0; nx * nx];
+    let mut next_v = vec![0.0; nx];
     for k in (0..n).rev() {
-        let hk = &data.hess[k];
-        let a = data.jac[k].columns(0, nx);
-        let b = data.jac[k].columns(nx, nu);
-        let g = hk.columns(0, nx) * &xi[k] + DVector::from_column_slice(&data.grad[k]);
-        let fk = g.rows(nx, nu) + b.transpose() * &p_vec;
-        f.rows_mut(k * nu, nu).copy_from(&fk);
-        let pb = &p_mat * b;
-        let diag = hk.view((nx, nx), (nu, nu)) + b.transpose() * &pb;
-        h.view_mut((k * nu, k * nu), (nu, nu)).copy_from(&diag);
-        if k > 0 {
-            let m = pb.transpose() * a + hk.view((nx, 0), (nu, nx));
-            let block = m * gam[k].columns(0, k * nu);
-            h.view_mut((k * nu, 0), (nu, k * nu)).copy_from(&block);
-            h.view_mut((0, k * nu), (k * nu, nu))
-                .copy_from(&block.transpose());
+        let hk = data.hess[k].as_slice();
+        let jac = data.jac[k].as_slice();
+        let a = |i: usize, j: usize| jac[j * nx + i];
+        let b = |i: usize, j: usize| jac[(nx + j) * nx + i];
+        let hkv = |i: usize, j: usize| hk[j * m + i];
+        // g = H_k [xi_k; 0] + grad_k.
+        for (i, gi) in g.iter_mut().enumerate() {
+            *gi = data.grad[k][i] + (0..nx).map(|j| hkv(i, j) * xi[k][j]).sum::<f64>();
         }
-        p_vec = g.rows(0, nx) + a.transpose() * &p_vec;
-        p_mat = hk.view((0, 0), (nx, nx)) + a.transpose() * &p_mat * a;
+        // f_c[k] = gu_k + B^T p.
+        for j in 0..nu {
+            f[k * nu + j] = g[nx + j] + (0..nx).map(|i| b(i, j) * p_vec[i]).sum::<f64>();
+        }
+        // P B, then the diagonal block R + B^T P B.
+        for j in 0..nu {
+            for i in 0..nx {
+                pb[j * nx + i] = (0..nx).map(|l| p_mat[l * nx + i] * b(l, j)).sum();
+            }
+        }
+        for j in 0..nu {
+            for i in 0..nu {
+                let btpb: f64 = (0..nx).map(|l| b(l, i) * pb[j * nx + l]).sum();
+                h[(k * nu + i, k * nu + j)] = hkv(nx + i, nx + j) + btpb;
+            }
+        }
+        if k > 0 {
+            // M_k = (P B)^T A + S^T, then the blocks M_k G_(k,j) of every earlier input.
+            for j in 0..nx {
+                for i in 0..nu {
+                    mk[j * nu + i] =
+                        hkv(nx + i, j) + (0..nx).map(|l| pb[i * nx + l] * a(l, j)).sum::<f64>();
+                }
+            }
+            let gk = gam[k].as_slice();
+            for c in 0..k * nu {
+                let col = &gk[c * nx..(c + 1) * nx];
+                for i in 0..nu {
+                    let v: f64 = (0..nx).map(|l| mk[l * nu + i] * col[l]).sum();
+                    h[(k * nu + i, c)] = v;
+                    h[(c, k * nu + i)] = v;
+                }
+            }
+        }
+        // p_k = gx_k + A^T p_(k+1),  P_k = Q_k + A^T P_(k+1) A.
+        for (j, v) in next_v.iter_mut().enumerate() {
+            *v = g[j] + (0..nx).map(|i| a(i, j) * p_vec[i]).sum::<f64>();
+        }
+        // (A^T P) A, in the order of the sum over the stages' products.
+        for j in 0..nx {
+            for i in 0..nx {
+                pa[j * nx + i] = (0..nx).map(|l| a(l, i) * p_mat[j * nx + l]).sum();
+            }
+        }
+        for j in 0..nx {
+            for i in 0..nx {
+                next_p[j * nx + i] =
+                    hkv(i, j) + (0..nx).map(|l| pa[l * nx + i] * a(l, j)).sum::<f64>();
+            }
+        }
+        std::mem::swap(&mut p_vec, &mut next_v);
+        std::mem::swap(&mut p_mat, &mut next_p);
     }
     for j in nuv..nv {
         f[j] = data.slack_weight;
