@@ -178,7 +178,12 @@ fn every_kinds_solve_is_the_same_on_both_paths_and_warm_equals_cold() {
             warm.stats.qp_iterations <= cold.stats.qp_iterations,
             "{kind}"
         );
-        assert!(input_diff(&warm, &sparse) < 1e-5, "{kind}");
+        // The upper layer's condensed solve keeps curvature the sparse path cannot take (the
+        // economic terms' as it is, with the bound curvature, `mpc::HessianOptions`): the two
+        // take different steps and stop at their KKT test (1e-6) at points apart along the
+        // objective's flat directions (this test's instance: inputs 2.5e-4, cost 1.5e-12).
+        let inputs_tol = if kind == "upper" { 1e-3 } else { 1e-5 };
+        assert!(input_diff(&warm, &sparse) < inputs_tol, "{kind}");
         assert!(rel(warm.plan.cost, sparse.plan.cost) < 1e-7, "{kind}");
     }
 }

@@ -35,7 +35,8 @@ pub use rk4::Rk4;
 pub use sqp::{
     compare_qp_paths, ConvergenceTest, Convexity, FailureKind, HessianOptions, KktResidual, Mode,
     NextCall, Plan, QpComparison, QpPath, SolveReport, SolveStats, SolveStatus, Sqp, SqpSettings,
-    SqpSettingsError, StepCorrection, UnknownQpPath, CONTROLLER_QP_TOL,
+    SqpSettingsError, StepCorrection, UnknownQpPath, BOUND_CURVATURE_ESCALATIONS,
+    CONTROLLER_QP_TOL, PROXIMAL_ESCALATIONS,
 };
 
 /// A real scalar or a (hyper-)dual number over `f64`: every model and cost of the engine is

@@ -67,7 +67,7 @@ pub use report::{
 };
 pub use settings::{
     Convexity, HessianOptions, Mode, QpPath, SqpSettings, SqpSettingsError, StepCorrection,
-    UnknownQpPath, CONTROLLER_QP_TOL,
+    UnknownQpPath, BOUND_CURVATURE_ESCALATIONS, CONTROLLER_QP_TOL, PROXIMAL_ESCALATIONS,
 };
 
 /// An initial guess set by the caller for the next call.
@@ -114,8 +114,12 @@ pub struct Sqp<D, O, S = ClarabelQp> {
     /// QPs the condensed path did not solve (sent to the sparse backend), over every call.
     qp_fallbacks: usize,
     /// This solve's QPs go without the curvature: one was not convex with it as it is
-    /// ([`Convexity::Condensed`]).
+    /// ([`Convexity::Condensed`]), even with the bound curvature raised.
     curvature_dropped: bool,
+    /// Times this solve raised the bound curvature ([`HessianOptions::bound_curvature`]).
+    bound_escalations: u32,
+    /// The proximal curvature of this solve's QPs ([`HessianOptions::proximal_curvature`]).
+    proximal: f64,
 }
 
 impl<D, O, S> std::fmt::Debug for Sqp<D, O, S> {
@@ -203,6 +207,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             fallbacks: 0,
             qp_fallbacks: 0,
             curvature_dropped: false,
+            bound_escalations: 0,
+            proximal: 0.0,
         })
     }
 
@@ -364,6 +370,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let start = Instant::now();
         self.calls += 1;
         self.curvature_dropped = false;
+        self.bound_escalations = 0;
+        self.proximal = 0.0;
         let mut stats = SolveStats::default();
         let mut w = self.initial_point(input, self.same_sample);
         let same_sample = std::mem::take(&mut self.same_sample);
@@ -406,7 +414,10 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             let lin = match first_lin.take() {
                 Some(lin) => Some(lin),
                 None if iteration == 0 => None,
-                None => self.linearize(&w, input, &lam),
+                None => {
+                    self.relax_proximal();
+                    self.linearize(&w, input, &lam)
+                }
             };
             let Some(mut lin) = lin else {
                 status = SolveStatus::Fallback(FailureKind::NonFinite);
@@ -435,10 +446,11 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             }
             // The first QP of a new sample warm starts from the last sample's working set.
             let new_sample = iteration == 0 && !same_sample;
+            // (`lin` becomes the linearization the QP was solved with.)
             let sol = match self.solve_step_qp(
                 &w,
                 input,
-                &lin,
+                &mut lin,
                 new_sample,
                 &mut stats,
                 observer.as_deref_mut(),
@@ -449,11 +461,6 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     break;
                 }
             };
-            if stats.indefinite_qps > 0 && !self.curvature_dropped {
-                // The step came from the QP without the curvature; so do the rest.
-                self.curvature_dropped = true;
-                lin = lin.without_curvature();
-            }
             stats.sqp_iterations += 1;
             stats.qp_iterations += sol.iterations;
             if !sol.status.is_usable() {

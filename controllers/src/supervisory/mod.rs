@@ -84,6 +84,25 @@ const REFINE_RTOL: f64 = 1e-6;
 /// warm, 762 cold; at 1e-8, 2171 warm, 839 cold).
 pub const UPPER_REGULARIZATION: f64 = 1e-6;
 
+/// The curvature per squared typical magnitude on the upper layer's inputs on their bounds
+/// once a condensed QP of a solve was not convex without it
+/// ([`mpc::HessianOptions::bound_curvature`]). The afternoon's condensed QPs are not convex
+/// with the economic terms' curvature as it is, and at their solutions that curvature is
+/// negative only along inputs held at their bounds (calls of a 24 h P2 at 13:00 to 16:20: 11
+/// or 12 negative eigenvalues of the condensed Hessian over all inputs, none on the null
+/// space of the active rows). Those calls went on without the curvature: 23, 64, 200 and 114
+/// SQP iterations at 13:00, 13:30, 15:10 and 16:20; with it 10, 7, 83 and 6, the same costs
+/// to 1e-10 but at 13:30, where the two end at different local minima (2e-5 apart). The 24 h
+/// P2 through ies.fmu: upper SQP iterations mean 25.3 to 13.7, median 7 to 6, solves at the
+/// 200 limit 41 to 11 (15:00-16:00: mean 131 to 53), user CPU 474 to 265 s, E_p within 5e-4
+/// (P3: limit 40 to 18, 523 to 291 s; P4: 86 to 17, 693 to 399 s).
+pub const UPPER_BOUND_CURVATURE: f64 = 1.0;
+
+/// The first proximal curvature per squared typical magnitude of an upper-layer QP still not
+/// convex with the bound curvature ([`mpc::HessianOptions::proximal_curvature`]): the 15:25
+/// call of a 24 h P2, 200 SQP iterations without the curvature (at the limit), 114 with it.
+pub const UPPER_PROXIMAL_CURVATURE: f64 = 1e-2;
+
 /// The upper layer's SQP: converged at every 60 s sample from the shifted plan; the KKT test at
 /// the step test's 1e-6 (P2 15:00-15:30: KPIs equal to 1e-8 relative to the step test alone);
 /// the Hessian's regularization per squared typical magnitude ([`UPPER_REGULARIZATION`],
@@ -96,7 +115,9 @@ pub const UPPER_REGULARIZATION: f64 = 1e-6;
 /// curvature they do not have and the steps crawl (the calls of a 24 h P2 at 09:10 and 00:08:
 /// 81 and 107 iterations without, 200 and 200 clipped, 8 and 14 as it is, the same cost to
 /// 2e-12). From about 11:50 to 16:50 the condensed QP is not convex with it (the electric
-/// chiller runs) and those solves go on without it, as before.
+/// chiller runs): it is built again with curvature on the inputs on their bounds
+/// ([`UPPER_BOUND_CURVATURE`]), then with a proximal curvature ([`UPPER_PROXIMAL_CURVATURE`]),
+/// and only then without the curvature.
 pub fn upper_sqp_settings() -> SqpSettings {
     let base = whole_plant_sqp_settings(UPPER_SQP_MAX_ITER, QpPath::Condensed);
     SqpSettings {
@@ -107,6 +128,8 @@ pub fn upper_sqp_settings() -> SqpSettings {
             regularization: UPPER_REGULARIZATION,
             economic_exact: true,
             convexity: Convexity::Condensed,
+            bound_curvature: UPPER_BOUND_CURVATURE,
+            proximal_curvature: UPPER_PROXIMAL_CURVATURE,
             ..base.hessian
         },
         ..base

@@ -36,6 +36,10 @@ pub struct QpComparison {
     pub max_rel_multiplier_diff: f64,
     /// QPs the oracle did not solve (compared with the timed sparse solve instead).
     pub oracle_failures: usize,
+    /// QPs convex only in condensed form (a stage block holding the curvature as it is not
+    /// positive definite, [`Convexity::Condensed`](super::Convexity::Condensed)), which the
+    /// sparse backend cannot solve: solved on the condensed path alone, not in the figures.
+    pub not_comparable: usize,
     /// SQP iterations of the solve (on the condensed steps).
     pub sqp_iterations: usize,
     /// How the solve ended.
@@ -65,6 +69,7 @@ pub(super) struct Observer {
     /// The accurate sparse solve the differences are taken against.
     pub oracle: ClarabelQp,
     oracle_failures: usize,
+    not_comparable: usize,
 }
 
 impl Observer {
@@ -84,6 +89,7 @@ impl Observer {
             fallback_reasons: Vec::new(),
             oracle: ClarabelQp::with_tolerance(oracle_tol),
             oracle_failures: 0,
+            not_comparable: 0,
         }
     }
 
@@ -124,6 +130,11 @@ impl Observer {
             .max((oc - os).abs() / (1.0 + os.abs()));
     }
 
+    /// A QP convex only in condensed form, which the sparse backend cannot solve.
+    pub fn not_comparable(&mut self) {
+        self.not_comparable += 1;
+    }
+
     /// A QP the condensed path did not solve.
     pub fn fallback(&mut self, reason: String) {
         self.fallbacks += 1;
@@ -150,6 +161,7 @@ impl Observer {
             max_rel_objective_diff: self.max_rel_objective_diff,
             max_rel_multiplier_diff: self.max_rel_multiplier_diff,
             oracle_failures: self.oracle_failures,
+            not_comparable: self.not_comparable,
             sqp_iterations: report.stats.sqp_iterations,
             status: report.status.clone(),
         }

@@ -116,9 +116,9 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             StepCorrection::None => None,
             StepCorrection::SimulatedStates => Some(self.simulate_from(full, input)),
             StepCorrection::SecondOrder => {
-                let moved = self.moved_dynamics(s.lin, full, input);
+                let mut moved = self.moved_dynamics(s.lin, full, input);
                 self.assemble(s.w, input, &moved);
-                let sol = self.solve_step_qp(s.w, input, &moved, false, stats, None);
+                let sol = self.solve_step_qp(s.w, input, &mut moved, false, stats, None);
                 self.assemble(s.w, input, s.lin);
                 stats.correction_qps += 1;
                 let sol = sol.ok().filter(|q| q.status.is_usable())?;
@@ -158,6 +158,9 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             grad: lin.grad.clone(),
             hess: lin.hess.clone(),
             convex_hess: lin.convex_hess.clone(),
+            bound_inputs: lin.bound_inputs.clone(),
+            bound_curvature: lin.bound_curvature,
+            proximal: lin.proximal,
         }
     }
 }

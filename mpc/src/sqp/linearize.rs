@@ -26,6 +26,15 @@ pub(super) struct Linearization {
     /// when `hess` holds that curvature as it is ([`Convexity::Condensed`]): what a QP whose
     /// Hessian is not positive definite is solved with instead.
     pub convex_hess: Option<Vec<DMatrix<f64>>>,
+    /// Per stage, the inputs on one of their bounds at the linearization point, as their
+    /// index in `[x_k; u_k]` and `1 / s^2` (`s` the input's typical magnitude), when `hess`
+    /// holds the curvature as it is ([`super::HessianOptions::bound_curvature`]).
+    pub bound_inputs: Vec<Vec<(usize, f64)>>,
+    /// The curvature per squared typical magnitude `hess` holds on those inputs.
+    pub bound_curvature: f64,
+    /// The proximal curvature per squared typical magnitude `hess` holds on every state and
+    /// input ([`super::HessianOptions::proximal_curvature`]).
+    pub proximal: f64,
 }
 
 impl Linearization {
@@ -41,6 +50,78 @@ impl Linearization {
                 .clone()
                 .unwrap_or_else(|| self.hess.clone()),
             convex_hess: None,
+            bound_inputs: Vec::new(),
+            bound_curvature: 0.0,
+            proximal: 0.0,
+        }
+    }
+
+    /// Whether the sparse QP of this linearization is convex: its Hessian blocks hold no
+    /// curvature as it is, or every block is positive definite in the typical magnitudes
+    /// `scale` of `[x; u]` (the terminal block: of `x`), as the sparse backend sees it.
+    pub fn sparse_convex(&self, scale: &[f64]) -> bool {
+        self.convex_hess.is_none()
+            || self.hess.iter().all(|h| {
+                let scaled =
+                    DMatrix::from_fn(h.nrows(), h.ncols(), |r, c| h[(r, c)] * scale[r] * scale[c]);
+                nalgebra::Cholesky::new(scaled).is_some()
+            })
+    }
+
+    /// Whether any input lies on a bound whose curvature [`Self::with_bound_curvature`] can
+    /// raise.
+    pub fn has_bound_inputs(&self) -> bool {
+        self.bound_inputs.iter().any(|b| !b.is_empty())
+    }
+
+    /// This linearization with `curvature` per squared typical magnitude on the inputs on
+    /// their bounds (in place of what it holds there).
+    pub fn with_bound_curvature(&self, curvature: f64) -> Linearization {
+        let mut hess = self.hess.clone();
+        let extra = curvature - self.bound_curvature;
+        for (h, inputs) in hess.iter_mut().zip(&self.bound_inputs) {
+            for &(i, inv_s2) in inputs {
+                h[(i, i)] += extra * inv_s2;
+            }
+        }
+        Linearization {
+            bound_curvature: curvature,
+            ..self.with_blocks(hess)
+        }
+    }
+
+    /// This linearization with `proximal` per squared typical magnitude on every state and
+    /// input (in place of what it holds), `inv_s2` being `1 / s^2` of `[x; u]`.
+    pub fn with_proximal(&self, proximal: f64, inv_s2: &[f64]) -> Linearization {
+        let mut hess = self.hess.clone();
+        add_proximal(&mut hess, proximal - self.proximal, inv_s2);
+        Linearization {
+            proximal,
+            ..self.with_blocks(hess)
+        }
+    }
+
+    /// This linearization with the Hessian blocks `hess`.
+    fn with_blocks(&self, hess: Vec<DMatrix<f64>>) -> Linearization {
+        Linearization {
+            f: self.f.clone(),
+            jac: self.jac.clone(),
+            grad: self.grad.clone(),
+            hess,
+            convex_hess: self.convex_hess.clone(),
+            bound_inputs: self.bound_inputs.clone(),
+            bound_curvature: self.bound_curvature,
+            proximal: self.proximal,
+        }
+    }
+}
+
+/// Adds `delta * inv_s2[i]` to the diagonal entry `i` of every block (the terminal one: its
+/// states).
+fn add_proximal(hess: &mut [DMatrix<f64>], delta: f64, inv_s2: &[f64]) {
+    for h in hess {
+        for (i, w) in inv_s2.iter().enumerate().take(h.nrows()) {
+            h[(i, i)] += delta * w;
         }
     }
 }
@@ -119,6 +200,8 @@ struct StageLinearization {
     hess: DMatrix<f64>,
     /// `hess` without the curvature, when it holds the curvature as it is.
     convex: Option<DMatrix<f64>>,
+    /// The inputs on a bound that `hess` holds the bound curvature on (index, `1 / s^2`).
+    bound_inputs: Vec<(usize, f64)>,
 }
 
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
@@ -142,6 +225,14 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         let unclipped = hopt.convexity == Convexity::Condensed;
         let sparse_path = unclipped && self.settings.qp_path == QpPath::Sparse;
         let curvature_on = !(self.curvature_dropped || sparse_path);
+        let ocp = &self.ocp;
+        let dynamics_on = curvature_on && hopt.dynamics_exact;
+        let u_scale = &ocp.u_scale[..];
+        let bound_curvature = if unclipped && curvature_on {
+            self.bound_curvature()
+        } else {
+            0.0
+        };
         // The diagonal regularization of `[x; u]` (`HessianOptions::scaled_regularization`).
         let reg: Vec<f64> = self
             .ocp
@@ -186,7 +277,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 curvature += derivatives::hessian_of(v, &EconomicOf(StageOf { obj, k, p, nx }));
                 need_curv = true;
             }
-            if curvature_on && hopt.dynamics_exact {
+            if dynamics_on {
                 let lk = &lam[k * nx..(k + 1) * nx];
                 if lk.iter().any(|&x| x != 0.0) {
                     curvature += derivatives::hessian(v, |vd| {
@@ -197,11 +288,20 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                     need_curv = true;
                 }
             }
-            // With the curvature as it is, the block without it is kept beside.
+            // With the curvature as it is, the block without it is kept beside, and the inputs
+            // on their bounds get the bound curvature.
             let mut convex = None;
+            let mut bound_inputs = Vec::new();
             if need_curv {
                 if unclipped {
                     convex = Some(h.clone());
+                    if hopt.bound_curvature > 0.0 {
+                        let (lo, hi) = (input.u_lo(ocp, k), input.u_hi(ocp, k));
+                        bound_inputs = inputs_on_bounds(&v[nx..], lo, hi, u_scale, nx);
+                        for &(i, inv_s2) in &bound_inputs {
+                            curvature[(i, i)] += bound_curvature * inv_s2;
+                        }
+                    }
                 } else {
                     derivatives::clip_eigenvalues(&mut curvature, hopt.eig_floor);
                 }
@@ -218,6 +318,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 grad: g,
                 hess: h,
                 convex,
+                bound_inputs,
             }
         });
         let mut lin = Linearization {
@@ -226,6 +327,9 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             grad: Vec::with_capacity(n + 1),
             hess: Vec::with_capacity(n + 1),
             convex_hess: None,
+            bound_inputs: Vec::with_capacity(n),
+            bound_curvature,
+            proximal: 0.0,
         };
         // The blocks without the curvature, if any stage holds it as it is.
         let mut convex: Option<Vec<DMatrix<f64>>> = stages
@@ -240,6 +344,7 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             lin.jac.push(st.jac);
             lin.grad.push(st.grad);
             lin.hess.push(st.hess);
+            lin.bound_inputs.push(st.bound_inputs);
         }
         // Terminal terms.
         let xn = &w[l.ix(n)..l.ix(n) + nx];
@@ -279,8 +384,71 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 .iter()
                 .chain(&lin.hess)
                 .all(|m| m.iter().all(|v| v.is_finite()));
+        if finite && self.proximal > 0.0 && lin.convex_hess.is_some() {
+            let inv_s2 = self.inverse_squared_scales();
+            lin = lin.with_proximal(self.proximal, &inv_s2);
+        }
         finite.then_some(lin)
     }
+
+    /// The proximal curvature of the next linearization: a tenth of the last one, or none
+    /// below the first of [`HessianOptions::proximal_curvature`] (as interior-point methods
+    /// lower their inertia correction at each iterate: a proximal term kept for a whole solve
+    /// makes its convergence linear).
+    ///
+    /// [`HessianOptions::proximal_curvature`]: super::HessianOptions::proximal_curvature
+    pub(super) fn relax_proximal(&mut self) {
+        let next = self.proximal / 10.0;
+        self.proximal = if next >= self.settings.hessian.proximal_curvature {
+            next
+        } else {
+            0.0
+        };
+    }
+
+    /// `1 / s^2` of every state and input (`s` its typical magnitude).
+    pub(super) fn inverse_squared_scales(&self) -> Vec<f64> {
+        self.stage_scales().iter().map(|s| 1.0 / (s * s)).collect()
+    }
+
+    /// The typical magnitude of every state and input.
+    pub(super) fn stage_scales(&self) -> Vec<f64> {
+        self.ocp
+            .x_scale
+            .iter()
+            .chain(&self.ocp.u_scale)
+            .copied()
+            .collect()
+    }
+
+    /// The bound curvature of this solve's QPs: none until a QP was not convex without it,
+    /// then [`HessianOptions::bound_curvature`] times ten for each escalation after the first.
+    ///
+    /// [`HessianOptions::bound_curvature`]: super::HessianOptions::bound_curvature
+    pub(super) fn bound_curvature(&self) -> f64 {
+        match self.bound_escalations {
+            0 => 0.0,
+            e => self.settings.hessian.bound_curvature * 10f64.powi(e as i32 - 1),
+        }
+    }
+}
+
+/// The inputs `u` of a stage on one of their bounds `lo`, `hi`, to a millionth of their
+/// typical magnitudes `scale`, as their index in `[x; u]` (`nx` states first) and `1 / s^2`.
+fn inputs_on_bounds(
+    u: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    scale: &[f64],
+    nx: usize,
+) -> Vec<(usize, f64)> {
+    u.iter()
+        .zip(lo.iter().zip(hi))
+        .zip(scale)
+        .enumerate()
+        .filter(|(_, ((&v, (&a, &b)), &s))| (v - a).min(b - v) <= 1e-6 * s)
+        .map(|(i, (_, &s))| (nx + i, 1.0 / (s * s)))
+        .collect()
 }
 
 /// Adds the gradient `2 J^T r` and the Gauss-Newton Hessian `2 J^T J` of `||r(v)||^2` from

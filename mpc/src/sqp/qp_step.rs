@@ -4,6 +4,7 @@
 use super::compare::Observer;
 use super::condensed::{CondensedFailure, CondensedQp, QpStart, Shape, StageData};
 use super::linearize::Linearization;
+use super::settings::{BOUND_CURVATURE_ESCALATIONS, PROXIMAL_ESCALATIONS};
 use super::{QpPath, Sqp};
 use crate::problem::{DiscreteDynamics, Objective, StageInput};
 use crate::qp::{QpError, QpSolution, QpSolver};
@@ -11,13 +12,15 @@ use crate::qp::{QpError, QpSolution, QpSolver};
 impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
     /// The QP of the iteration at `w` (linearization `lin`; its sparse QP assembled, or left for
     /// this to assemble if the condensed path fails): on the condensed path if it is on and
-    /// solves it, otherwise (or after its failure, counted) on the sparse backend. With an `observer`, a QP the condensed path solves is solved by the sparse
+    /// solves it, otherwise (or after its failure, counted) on the sparse backend. A condensed
+    /// QP that is not convex with the curvature as it is changes `lin` into the one it was
+    /// solved with. With an `observer`, a QP the condensed path solves is solved by the sparse
     /// backend too and both are handed to it.
     pub(super) fn solve_step_qp(
         &mut self,
         w: &[f64],
         input: &StageInput,
-        lin: &Linearization,
+        lin: &mut Linearization,
         new_sample: bool,
         stats: &mut super::SolveStats,
         observer: Option<&mut Observer>,
@@ -30,28 +33,67 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
             match condensed {
                 Ok(mut sol) => {
                     sol.solve_time = condensed_time;
-                    if let Some(obs) = observer {
-                        let start = std::time::Instant::now();
-                        let sparse = self.solve_qp()?;
-                        let sparse_time = start.elapsed().as_secs_f64();
-                        let oracle = self.solve_qp_by(&mut obs.oracle).ok();
-                        if let Some(qp) = self.qp.as_ref() {
-                            obs.record(qp, &sol, &sparse, sparse_time, oracle);
+                    match observer {
+                        Some(obs) if !lin.sparse_convex(&self.stage_scales()) => {
+                            obs.not_comparable()
                         }
+                        Some(obs) => {
+                            let start = std::time::Instant::now();
+                            let sparse = self.solve_qp()?;
+                            let sparse_time = start.elapsed().as_secs_f64();
+                            let oracle = self.solve_qp_by(&mut obs.oracle).ok();
+                            if let Some(qp) = self.qp.as_ref() {
+                                obs.record(qp, &sol, &sparse, sparse_time, oracle);
+                            }
+                        }
+                        None => {}
                     }
                     return Ok(sol);
                 }
                 Err(CondensedFailure::NotConvex) if lin.convex_hess.is_some() => {
-                    // The curvature as it is made the QP non-convex: the QP again without it
-                    // (its sparse form too, if it was assembled, for a fallback or observer).
+                    // The curvature as it is made the QP non-convex: the QP again with more
+                    // curvature on the inputs on their bounds, or without the curvature (its
+                    // sparse form too, if it was assembled, for a fallback or observer); the
+                    // solve's later iterations keep what worked. A compared solve (`observer`)
+                    // goes without it at once: the sparse backend cannot solve a QP whose stage
+                    // blocks hold a curvature only the condensed form makes convex.
                     stats.indefinite_qps += 1;
-                    let convex = lin.without_curvature();
+                    let first_proximal = self.settings.hessian.proximal_curvature;
+                    let next = if observer.is_some() {
+                        self.curvature_dropped = true;
+                        lin.without_curvature()
+                    } else if lin.has_bound_inputs()
+                        && self.bound_escalations < BOUND_CURVATURE_ESCALATIONS
+                    {
+                        self.bound_escalations += 1;
+                        lin.with_bound_curvature(self.bound_curvature())
+                    } else if first_proximal > 0.0
+                        && self.proximal < first_proximal * 10f64.powi(PROXIMAL_ESCALATIONS)
+                    {
+                        self.proximal = if self.proximal > 0.0 {
+                            self.proximal * 10.0
+                        } else {
+                            first_proximal
+                        };
+                        lin.with_proximal(self.proximal, &self.inverse_squared_scales())
+                    } else {
+                        self.curvature_dropped = true;
+                        lin.without_curvature()
+                    };
+                    *lin = next;
                     if !self.qp_stale {
-                        self.assemble(w, input, &convex);
+                        self.assemble(w, input, lin);
                     }
-                    return self.solve_step_qp(w, input, &convex, new_sample, stats, observer);
+                    return self.solve_step_qp(w, input, lin, new_sample, stats, observer);
                 }
                 Err(failure) => {
+                    // The sparse backend needs each stage block convex: without the curvature
+                    // as it is, for this QP and the rest of the solve.
+                    if !lin.sparse_convex(&self.stage_scales()) {
+                        *lin = lin.without_curvature();
+                        self.curvature_dropped = true;
+                        self.qp_stale = true;
+                    }
                     if self.qp_stale {
                         self.assemble(w, input, lin);
                     }

@@ -104,8 +104,8 @@ pub struct SolveStats {
     /// [`Self::qp_iterations`], not in [`Self::sqp_iterations`]).
     pub correction_qps: usize,
     /// Condensed QPs whose Hessian with the curvature as it is was not positive definite
-    /// ([`super::Convexity::Condensed`]): each solved again without the curvature, as was the
-    /// rest of the solve (0 or 1 per call).
+    /// ([`super::Convexity::Condensed`]), each built again with more bound or proximal
+    /// curvature, or without the curvature ([`super::HessianOptions::bound_curvature`]).
     pub indefinite_qps: usize,
     /// The test that ended a converged solve.
     pub converged_by: Option<ConvergenceTest>,

@@ -98,9 +98,14 @@ pub enum Convexity {
     /// The curvature as it is on the condensed path ([`QpPath::Condensed`]), whose QP is convex
     /// when its Hessian in the inputs (the states eliminated through the dynamics) is positive
     /// definite, which the stage blocks need not be. A condensed QP whose Hessian is not (the
-    /// dense solver's Cholesky fails) is solved again without the curvature (Gauss-Newton and
-    /// regularization only), and so are the solve's remaining iterations (counted in
-    /// [`super::SolveStats::indefinite_qps`]). The sparse path cannot tell and goes without it.
+    /// dense solver's Cholesky fails) is built again with curvature on the inputs on their
+    /// bounds ([`HessianOptions::bound_curvature`]), then with a proximal curvature on every
+    /// variable ([`HessianOptions::proximal_curvature`]), each raised tenfold while the QP is
+    /// still not convex, and finally without the curvature (Gauss-Newton and regularization
+    /// only) for the rest of the solve; every refusal is counted in
+    /// [`super::SolveStats::indefinite_qps`]. The sparse path cannot tell and goes without it,
+    /// and so does a condensed QP that falls back to it with a stage block not positive
+    /// definite.
     Condensed,
 }
 
@@ -128,7 +133,36 @@ pub struct HessianOptions {
     pub scaled_regularization: bool,
     /// How an indefinite curvature is kept convex.
     pub convexity: Convexity,
+    /// With the curvature as it is ([`Convexity::Condensed`]), the curvature per squared
+    /// typical magnitude on the diagonal of every input that lies on one of its bounds at the
+    /// iterate, once a condensed QP of the solve was not convex without it (0: none). A QP step
+    /// that keeps such an input on its bound does not move it, so the term changes neither
+    /// that step nor its multipliers; it gives the condensed Hessian curvature along the
+    /// bounds where the objective's own is negative (a saddle whose negative direction leans
+    /// on an input held at its bound). A QP still not convex is built again with ten times as
+    /// much, up to [`BOUND_CURVATURE_ESCALATIONS`] amounts in all (the solve's later iterations
+    /// keep the amount that worked), then with the proximal curvature
+    /// ([`Self::proximal_curvature`]), before it goes without the curvature. Not from the
+    /// start: on an input that leaves its bound the term acts as a proximal one and slows the
+    /// solve (a 24 h P2's 03:30 call: 11 SQP iterations without, 34 with 1 from the start).
+    pub bound_curvature: f64,
+    /// With the curvature as it is, the proximal curvature per squared typical magnitude on
+    /// every state and input that a condensed QP still not convex with the bound curvature at
+    /// its largest ([`HessianOptions::bound_curvature`]) is built again with, ten times as much
+    /// each time, up to [`PROXIMAL_ESCALATIONS`] times, before it goes without the curvature
+    /// (0: none; the inertia correction of interior-point methods, on the condensed QP). The
+    /// next iteration starts from a tenth of the amount that worked (none below this one): a
+    /// proximal term kept for a whole solve makes its convergence linear.
+    pub proximal_curvature: f64,
 }
+
+/// How many times a condensed QP that is not convex is built again with ten times the
+/// proximal curvature ([`HessianOptions::proximal_curvature`]).
+pub const PROXIMAL_ESCALATIONS: i32 = 3;
+
+/// How many amounts of [`HessianOptions::bound_curvature`] (each ten times the last) a
+/// condensed QP that is not convex is built again with before the proximal curvature.
+pub const BOUND_CURVATURE_ESCALATIONS: u32 = 4;
 
 impl Default for HessianOptions {
     fn default() -> Self {
@@ -139,6 +173,8 @@ impl Default for HessianOptions {
             regularization: 1e-8,
             scaled_regularization: false,
             convexity: Convexity::ClipPerStage,
+            bound_curvature: 0.0,
+            proximal_curvature: 0.0,
         }
     }
 }
@@ -304,7 +340,8 @@ fn at_least_one(setting: &'static str, value: u64) -> Result<(), SqpSettingsErro
 impl SqpSettings {
     /// Checks every setting's range: iteration limits at least 1, tolerances finite and above
     /// 0, the Armijo constant and the backtracking factor in `(0, 1)`, the smallest step length
-    /// in `(0, 1]`, the Hessian's eigenvalue floor and regularization finite and at least 0.
+    /// in `(0, 1]`, the Hessian's eigenvalue floor, regularization and bound curvature finite and
+    /// at least 0.
     /// [`Sqp::new`], [`Sqp::with_backend`] and [`Sqp::set_settings`] take only settings that
     /// pass.
     ///
@@ -324,7 +361,12 @@ impl SqpSettings {
         in_unit("backtrack", self.backtrack, false)?;
         in_unit("min_alpha", self.min_alpha, true)?;
         non_negative("hessian.eig_floor", self.hessian.eig_floor)?;
-        non_negative("hessian.regularization", self.hessian.regularization)
+        non_negative("hessian.regularization", self.hessian.regularization)?;
+        non_negative("hessian.bound_curvature", self.hessian.bound_curvature)?;
+        non_negative(
+            "hessian.proximal_curvature",
+            self.hessian.proximal_curvature,
+        )
     }
 }
 
@@ -364,6 +406,10 @@ mod tests {
         assert_eq!(
             refused(|s| s.hessian.regularization = -1.0),
             "hessian.regularization"
+        );
+        assert_eq!(
+            refused(|s| s.hessian.bound_curvature = f64::NAN),
+            "hessian.bound_curvature"
         );
         // The edges of the ranges that are allowed.
         let edges = SqpSettings {
