@@ -36,7 +36,9 @@ pub struct Settings {
     /// stronger (a new factorization of the same `H` and `A`; the limits apply to each attempt).
     /// Weights far below a variable's linear cost leave the transformed problem's shifts that
     /// many times the solution's scale, and the working-set tests of a degenerate vertex then
-    /// cycle on rounding.
+    /// cycle on rounding. The stronger weights stay with the factorization: later solves on the
+    /// same matrices (until the next [`crate::Solver::set_matrices_proximal`]) start with them.
+    /// The weights change the path of the proximal iterations, not the optimum they reach.
     pub prox_escalations: usize,
     /// The factor of each escalation of the proximal weights.
     pub prox_escalation_factor: f64,

@@ -147,7 +147,7 @@ impl Solver {
     }
 
     /// The optimum of the QP `(h, a, v)` if the working set `guess` is optimal for it, found by
-    /// one KKT system in the variables the guess leaves free ([`crate::guess`]), without
+    /// one KKT system in the variables the guess leaves free (`guess.rs`), without
     /// factoring `h`; `None` when the guess is not optimal (then [`Solver::set_matrices`] and
     /// [`Solver::solve`], warm started from the guess, solve it). The solver's matrices and
     /// working set are left as they are.
