@@ -38,29 +38,35 @@ fn check_finite(what: &'static str, m: &DMatrix<f64>) -> Result<(), QpError> {
     }
 }
 
+/// The variables `n` of a QP whose `H` is `n x n` and whose `A` has `n` columns.
+pub(crate) fn check_shapes(h: &DMatrix<f64>, a: &DMatrix<f64>) -> Result<usize, QpError> {
+    let n = h.nrows();
+    if h.ncols() != n {
+        return Err(QpError::Shape {
+            what: "H",
+            rows: h.nrows(),
+            cols: h.ncols(),
+            expected_rows: n,
+            expected_cols: n,
+        });
+    }
+    if a.ncols() != n {
+        return Err(QpError::Shape {
+            what: "A",
+            rows: a.nrows(),
+            cols: a.ncols(),
+            expected_rows: a.nrows(),
+            expected_cols: n,
+        });
+    }
+    Ok(n)
+}
+
 impl Factorization {
     /// Factors `H + diag(prox)` (the lower triangle of `H` is read) and transforms the rows of
     /// `A`.
     pub fn new(h: &DMatrix<f64>, a: &DMatrix<f64>, prox: &[f64]) -> Result<Self, QpError> {
-        let n = h.nrows();
-        if h.ncols() != n {
-            return Err(QpError::Shape {
-                what: "H",
-                rows: h.nrows(),
-                cols: h.ncols(),
-                expected_rows: n,
-                expected_cols: n,
-            });
-        }
-        if a.ncols() != n {
-            return Err(QpError::Shape {
-                what: "A",
-                rows: a.nrows(),
-                cols: a.ncols(),
-                expected_rows: a.nrows(),
-                expected_cols: n,
-            });
-        }
+        let n = check_shapes(h, a)?;
         check_finite("H", h)?;
         check_finite("A", a)?;
         if prox.len() != n {

@@ -161,17 +161,7 @@ impl Solver {
         v: &Vectors<'_>,
         guess: &[ActiveConstraint],
     ) -> Result<Option<Solution>, QpError> {
-        let n = h.nrows();
-        if h.ncols() != n || a.ncols() != n {
-            let (what, m) = if h.ncols() == n { ("A", a) } else { ("H", h) };
-            return Err(QpError::Shape {
-                what,
-                rows: m.nrows(),
-                cols: m.ncols(),
-                expected_rows: if what == "H" { n } else { a.nrows() },
-                expected_cols: n,
-            });
-        }
+        let n = crate::factor::check_shapes(h, a)?;
         v.check(n, a.nrows())?;
         Ok(crate::guess::on_guess(h, a, v, guess, &self.settings))
     }

@@ -3,7 +3,9 @@
 
 mod common;
 
-use common::{assert_agrees, assert_kkt, clarabel, random_feasible, rel_diff, Problem, INF};
+use common::{
+    assert_agrees, assert_kkt, assert_objective, clarabel, random_feasible, rel_diff, Problem, INF,
+};
 use dense_qp::{ActiveConstraint, Constraint, QpError, Side, Solver, Status, Vectors, WarmStart};
 use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
@@ -384,13 +386,7 @@ fn semidefinite_qps_with_proximal_weights_agree_with_clarabel() {
         // clarabel's point has the same objective to the digits it reports.
         assert_eq!(s.status, o.status, "case {case}");
         if s.status == Status::Optimal {
-            let dj = (s.objective - o.objective).abs() / o.objective.abs().max(1.0);
-            assert!(
-                dj < 1e-8,
-                "case {case}: objective {} vs {}",
-                s.objective,
-                o.objective
-            );
+            assert_objective(&s, &o, 1e-8, &format!("case {case}"));
             assert_kkt(&p, &s, 1e-7, &format!("semidefinite case {case}"));
         }
     }

@@ -11,7 +11,7 @@
 
 mod common;
 
-use common::{assert_kkt, clarabel, rel_diff, Problem};
+use common::{assert_kkt, assert_objective, clarabel, rel_diff, Problem};
 use dense_qp::{ActiveConstraint, Constraint, Settings, Side, Solver, Status, WarmStart};
 use nalgebra::DMatrix;
 
@@ -112,13 +112,7 @@ fn a_cycling_lower_tracker_qp_is_solved_with_escalated_proximal_weights() {
     assert_kkt(&p, &s, 1e-7, "escalated");
     let dx = rel_diff(&s.x, &o.x);
     assert!(dx < 1e-7, "x differs from clarabel's by {dx:e}");
-    let dj = (s.objective - o.objective).abs() / o.objective.abs().max(1.0);
-    assert!(
-        dj < 1e-6,
-        "objective {} vs clarabel's {}",
-        s.objective,
-        o.objective
-    );
+    assert_objective(&s, &o, 1e-6, "escalated");
     // The escalation happens after the first attempt's iteration limit, within the next one.
     let limit = Settings::default().max_iter;
     assert!(

@@ -171,6 +171,18 @@ pub fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
     d / amax(a).max(amax(b)).max(1.0)
 }
 
+/// Asserts that the objectives of `s` and clarabel's `o` differ by less than `tol`, relative to
+/// the oracle's (at least 1).
+pub fn assert_objective(s: &Solution, o: &Oracle, tol: f64, what: &str) {
+    let dj = (s.objective - o.objective).abs() / o.objective.abs().max(1.0);
+    assert!(
+        dj < tol,
+        "{what}: objective {} vs clarabel's {}",
+        s.objective,
+        o.objective
+    );
+}
+
 /// Asserts that `s` and clarabel's `o` agree: status, and for optimal problems the KKT
 /// conditions of `s`, the objective, the solution (to `x_tol`, relative) and (when
 /// `multipliers`) the multipliers.
@@ -187,13 +199,7 @@ pub fn assert_agrees(
         return;
     }
     assert_kkt(p, s, 1e-7, what);
-    let dj = (s.objective - o.objective).abs() / o.objective.abs().max(1.0);
-    assert!(
-        dj < 1e-9,
-        "{what}: objective {} vs {}",
-        s.objective,
-        o.objective
-    );
+    assert_objective(s, o, 1e-9, what);
     let dx = rel_diff(&s.x, &o.x);
     assert!(
         dx < x_tol,
