@@ -139,8 +139,8 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
         input: &StageInput,
     ) -> Linearization {
         let l = self.layout;
-        let mut f = lin.f.clone();
-        for (k, fk) in f.iter_mut().enumerate() {
+        let mut moved = lin.clone();
+        for (k, fk) in moved.f.iter_mut().enumerate() {
             let mut xn = vec![0.0; l.nx];
             self.ocp.dynamics.step(
                 &full[l.ix(k)..l.ix(k) + l.nx],
@@ -152,15 +152,6 @@ impl<D: DiscreteDynamics, O: Objective, S: QpSolver> Sqp<D, O, S> {
                 *v += a - b;
             }
         }
-        Linearization {
-            f,
-            jac: lin.jac.clone(),
-            grad: lin.grad.clone(),
-            hess: lin.hess.clone(),
-            convex_hess: lin.convex_hess.clone(),
-            bound_inputs: lin.bound_inputs.clone(),
-            bound_curvature: lin.bound_curvature,
-            proximal: lin.proximal,
-        }
+        moved
     }
 }

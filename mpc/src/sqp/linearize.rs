@@ -13,6 +13,7 @@ use crate::qp::QpSolver;
 use crate::Scalar;
 
 /// Derivatives of one linearization point.
+#[derive(Clone)]
 pub(super) struct Linearization {
     /// `F(x_k, u_k, p_k)`, per stage.
     pub f: Vec<Vec<f64>>,
@@ -77,42 +78,24 @@ impl Linearization {
     /// This linearization with `curvature` per squared typical magnitude on the inputs on
     /// their bounds (in place of what it holds there).
     pub fn with_bound_curvature(&self, curvature: f64) -> Linearization {
-        let mut hess = self.hess.clone();
+        let mut next = self.clone();
         let extra = curvature - self.bound_curvature;
-        for (h, inputs) in hess.iter_mut().zip(&self.bound_inputs) {
+        for (h, inputs) in next.hess.iter_mut().zip(&self.bound_inputs) {
             for &(i, inv_s2) in inputs {
                 h[(i, i)] += extra * inv_s2;
             }
         }
-        Linearization {
-            bound_curvature: curvature,
-            ..self.with_blocks(hess)
-        }
+        next.bound_curvature = curvature;
+        next
     }
 
     /// This linearization with `proximal` per squared typical magnitude on every state and
     /// input (in place of what it holds), `inv_s2` being `1 / s^2` of `[x; u]`.
     pub fn with_proximal(&self, proximal: f64, inv_s2: &[f64]) -> Linearization {
-        let mut hess = self.hess.clone();
-        add_proximal(&mut hess, proximal - self.proximal, inv_s2);
-        Linearization {
-            proximal,
-            ..self.with_blocks(hess)
-        }
-    }
-
-    /// This linearization with the Hessian blocks `hess`.
-    fn with_blocks(&self, hess: Vec<DMatrix<f64>>) -> Linearization {
-        Linearization {
-            f: self.f.clone(),
-            jac: self.jac.clone(),
-            grad: self.grad.clone(),
-            hess,
-            convex_hess: self.convex_hess.clone(),
-            bound_inputs: self.bound_inputs.clone(),
-            bound_curvature: self.bound_curvature,
-            proximal: self.proximal,
-        }
+        let mut next = self.clone();
+        add_proximal(&mut next.hess, proximal - self.proximal, inv_s2);
+        next.proximal = proximal;
+        next
     }
 }
 
